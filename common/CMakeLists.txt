@@ -1,0 +1,32 @@
+# The shared library: model, map, planning, STN, bidding. Pure C++: no DDS, HTTP, threads or clock
+# in the allocation core, so the agent, the tests and the experiment runner run the same code.
+set(HMR_MAP_SOURCES
+  src/distance_table.cpp
+  src/jump_point_search.cpp
+  src/map.cpp
+  src/occupancy_grid.cpp
+)
+set(HMR_CORE_SOURCES
+  src/command_line.cpp
+  src/validation.cpp
+  src/fleet.cpp
+  src/energy.cpp
+  src/request.cpp
+  src/stn.cpp
+  src/schedule.cpp
+  src/planner.cpp
+  src/bid.cpp
+  src/auction.cpp
+  src/execution.cpp
+  src/scenario.cpp
+  src/fleet_simulator.cpp
+  src/trace.cpp
+)
+add_library(hmr_common STATIC ${HMR_MAP_SOURCES} ${HMR_CORE_SOURCES})
+add_library(hmr::common ALIAS hmr_common)
+target_include_directories(hmr_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_definitions(hmr_common PUBLIC HMR_DATA_DIR="${HMR_DATA_DIR}")
+target_link_libraries(hmr_common
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json octomap octomath
+  PRIVATE PkgConfig::YAMLCPP)
+hmr_warnings(hmr_common)

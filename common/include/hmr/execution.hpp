@@ -1,0 +1,105 @@
+// Algorithm 5: a robot driving out its schedule. Advances the robot's state (place, energy,
+// load, SRL) to a given time and reports what happened on the way; re-plans when it wins,
+// loses or is told to drop a request. The robot agent, the tests and the in-process fleet
+// simulator all move robots through this one model.
+#pragma once
+
+#include <optional>
+#include <vector>
+
+#include "hmr/bid.hpp"
+#include "hmr/planner.hpp"
+
+namespace hmr {
+
+enum class RobotStatus { free, busy, charging };  // the paper's free / busy / in charging mode
+const char* to_string(RobotStatus status);
+
+struct ExecutionEvent {
+  enum class Kind { picked_up, delivered, charge_start, charge_end };
+  Kind kind;
+  Millis time = 0;
+  RequestId request = -1;  // -1 for charging events
+  LocationId location = kNoLocation;
+  double energy_j = 0;
+  double load_kg = 0;      // after the event
+  Millis penalty = 0;      // delivered: eq. 1
+  bool operator==(const ExecutionEvent&) const = default;
+};
+const char* to_string(ExecutionEvent::Kind kind);
+
+// What the robot is doing at one instant; a travel segment runs between two named points.
+struct Segment {
+  enum class Kind { travel, charge, wait };
+  Kind kind = Kind::wait;
+  LocationId from = kNoLocation, to = kNoLocation;  // equal unless travelling
+  Millis begin = 0, end = 0;
+  double energy_begin_j = 0, energy_end_j = 0;
+  double load_kg = 0;
+  std::optional<StopKind> serves;  // a stop of `serves_request` is served when the segment ends
+  RequestId serves_request = -1;
+};
+
+struct ExecutionOptions {
+  // A free robot whose energy falls below this fraction of a full battery goes to the nearest
+  // dock to charge (a busy one charges through the detours its plan contains).
+  double idle_charge_below = 0.3;
+};
+
+class RobotExecution {
+ public:
+  RobotExecution(RobotId id, const RobotPlanner& planner, LocationId location, Millis now, double energy_j,
+                 ExecutionOptions options = {});
+
+  RobotId id() const { return id_; }
+  const RobotPlanner& planner() const { return planner_; }
+
+  // The inputs of a bid made at `now`: the plan may change only after the segment under way.
+  struct PlanningView {
+    RobotPlanState state;
+    std::vector<ScheduledRequest> srl;
+    std::vector<Stop> sequence;  // stops not yet served, in plan order, indexing `srl`
+  };
+  PlanningView planning_view(Millis now) const;
+  Bid bid(Millis now, const ServiceRequest& request, BidMethod method = BidMethod::fast) const;
+
+  // Adopts a request it won with `bid` (computed from planning_view(now)). Throws when the bid
+  // no longer fits, e.g. because the robot moved on since it was computed.
+  void assign(Millis now, const ServiceRequest& request, const Bid& bid);
+  // Drops a request not yet picked up; false if unknown or already on board.
+  bool cancel(Millis now, RequestId request);
+
+  // Moves time forward to `t`, returning every event up to and including `t`, in order.
+  std::vector<ExecutionEvent> advance_to(Millis t);
+
+  Millis time() const { return time_; }
+  RobotStatus status() const;
+  // Where the robot is at the current time: a travel segment and how far along, or a place.
+  const Segment* current_segment() const;
+  LocationId location() const { return location_; }  // last place reached
+  double energy_j() const { return energy_j_; }  // at the last place reached
+  double energy_at(Millis t) const;             // interpolated along the segment under way
+  double load_kg() const;
+  const std::vector<ScheduledRequest>& srl() const { return srl_; }
+  const std::vector<Segment>& plan() const { return plan_; }
+  // Time when everything planned is done (now when free).
+  Millis plan_end() const { return plan_.empty() ? time_ : plan_.back().end; }
+
+ private:
+  std::size_t committed_segments(Millis now) const;
+  void rebuild_or_throw(Millis now, PlanningView view);
+  bool maybe_go_charging();
+  void finish_segment(const Segment& s, std::vector<ExecutionEvent>& events);
+
+  RobotId id_;
+  const RobotPlanner& planner_;
+  ExecutionOptions options_;
+  LocationId location_;
+  Millis time_;
+  double energy_j_;
+  std::vector<ScheduledRequest> srl_;  // not yet delivered
+  std::vector<Segment> plan_;          // from the current time on; front() may be under way
+  bool front_announced_ = false;       // charge_start of a charge segment at the front was reported
+};
+
+}  // namespace hmr

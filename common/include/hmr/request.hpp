@@ -1,0 +1,54 @@
+// Service requests: the eight attributes of the paper's section 3.2, their validation
+// (section 3.5) and the penalty of eq. 1.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "hmr/distance_table.hpp"
+#include "hmr/fleet.hpp"
+#include "hmr/time.hpp"
+
+namespace hmr {
+
+using RequestId = std::int64_t;  // j: also drives auctioneer determination (algorithm 2)
+
+enum class TimeConstraint : std::uint8_t { hard, soft };
+
+struct ServiceRequest {
+  RequestId id = 0;
+  LocationId pickup = kNoLocation;   // j_PL
+  LocationId dropoff = kNoLocation;  // j_DL
+  TypeId type = 0;                   // j_Tp
+  double demand_kg = 0;              // j_dem
+  Millis arrival = 0;                // j_AT
+  Millis earliest = 0;               // j_ET: earliest pickup
+  Millis deadline = 0;               // j_DD: delivery deadline, absolute simulation time
+  TimeConstraint constraint = TimeConstraint::soft;  // j_TC
+
+  bool hard() const { return constraint == TimeConstraint::hard; }
+  bool operator==(const ServiceRequest&) const = default;
+};
+
+// Eq. 1: lateness of delivery; zero when on time.
+inline Millis penalty(Millis completion, Millis deadline) { return completion > deadline ? completion - deadline : 0; }
+
+// Objective of eq. 10 summed over delivered requests is kept by callers; this is one term.
+
+// Parses and validates a request body as users send it:
+//   {"pickup": "Pharmacy", "dropoff": "GeneralWard1", "type": "T1", "demand_kg": 5,
+//    "earliest_time": 10, "deadline": 400, "constraint": "hard"}
+// Times are simulation seconds; earliest_time defaults to the arrival time. Throws
+// ValidationError naming every failing field (section 3.5 rules; unknown fields are refused
+// so a typo is not silently ignored).
+ServiceRequest parse_request(const nlohmann::json& body, RequestId id, Millis arrival, const Fleet& fleet,
+                             const DistanceTable& map);
+
+// The inverse of parse_request, plus id and arrival_time.
+nlohmann::json request_to_json(const ServiceRequest& request, const Fleet& fleet, const DistanceTable& map);
+
+const char* to_string(TimeConstraint constraint);
+
+}  // namespace hmr

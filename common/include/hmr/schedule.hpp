@@ -1,0 +1,83 @@
+// A robot's service request list (SRL) and the timeline of its schedule: what the STN of
+// section 4.2 decides for one ordering of pickups and drop-offs.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "hmr/distance_table.hpp"
+#include "hmr/request.hpp"
+#include "hmr/time.hpp"
+
+namespace hmr {
+
+// One entry of the SRL: a request won and not yet delivered.
+struct ScheduledRequest {
+  ServiceRequest request;
+  bool picked_up = false;  // its payload is on board
+  bool operator==(const ScheduledRequest&) const = default;
+};
+
+enum class StopKind : std::uint8_t { pickup, dropoff };
+
+// A visit in the schedule; `request` indexes the SRL the schedule belongs to.
+struct Stop {
+  std::uint16_t request = 0;
+  StopKind kind = StopKind::pickup;
+  bool operator==(const Stop&) const = default;
+};
+
+// Where planning starts: the place the robot is at, or the end of the leg it is committed to,
+// when it will be there, and with how much energy. The load is that of the picked-up requests.
+struct RobotPlanState {
+  LocationId location = kNoLocation;
+  Millis time = 0;
+  double energy_j = 0;
+};
+
+// Eq. 7 as written bounds the demand of the whole SRL; the on-board reading bounds only what
+// is carried at any moment (docs/model.md).
+enum class CapacityRule : std::uint8_t { whole_list, on_board };
+
+struct PlanningOptions {
+  CapacityRule capacity = CapacityRule::whole_list;
+};
+
+// Why a schedule or a bid is infeasible; `none` when it is feasible. Ordered: when every
+// insertion fails, a bid reports the largest reason any of them met.
+enum class Infeasibility : std::uint8_t { none, type, capacity, energy, deadline };
+const char* to_string(Infeasibility reason);
+
+struct PlannedStop {
+  Stop stop;
+  LocationId location = kNoLocation;
+  LocationId charge_dock = kNoLocation;  // the leg to this stop detours to charge here
+  Millis departure = 0;                  // leaves the previous stop (or the start state)
+  Millis charge_start = 0, charge_end = 0;  // only with a charge_dock
+  Millis arrival = 0;
+  Millis start = 0;  // service: pickups wait for earliest time; a drop-off completes on arrival
+  double energy_j = 0;  // on arrival
+  double load_kg = 0;   // after the stop is served
+  bool operator==(const PlannedStop&) const = default;
+};
+
+struct Timeline {
+  Infeasibility status = Infeasibility::none;
+  std::vector<PlannedStop> stops;  // up to the first failing stop when infeasible
+  Millis total_penalty = 0;        // eq. 1 summed over the drop-offs (eq. 10 for one robot)
+  double used_energy_j = 0;
+  double final_energy_j = 0;
+  bool feasible() const { return status == Infeasibility::none; }
+  bool operator==(const Timeline&) const = default;
+};
+
+// The stops an SRL still needs, request by request in list order: its pickup unless already
+// picked up, then its drop-off.
+std::vector<Stop> stops_in_list_order(const std::vector<ScheduledRequest>& srl);
+
+// Inserts the pickup and drop-off of SRL entry `request` so they land at `pickup_position` and
+// `dropoff_position` (pickup_position < dropoff_position ≤ sequence.size() + 1).
+std::vector<Stop> with_insertion(const std::vector<Stop>& sequence, std::uint16_t request, std::size_t pickup_position,
+                                 std::size_t dropoff_position);
+
+}  // namespace hmr

@@ -1,0 +1,28 @@
+// Input errors that name the offending field, so a user (HTTP client, config author) can fix
+// every problem in one go instead of one per round trip.
+#pragma once
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace hmr {
+
+struct FieldError {
+  std::string field;   // JSON path of the field, e.g. "classes[2].speed_mps" or "deadline"
+  std::string reason;  // why it was refused, in plain words
+  bool operator==(const FieldError&) const = default;
+};
+
+class ValidationError : public std::runtime_error {
+ public:
+  ValidationError(std::string source, std::vector<FieldError> errors);
+  const std::string& source() const { return source_; }
+  const std::vector<FieldError>& errors() const { return errors_; }
+
+ private:
+  std::string source_;
+  std::vector<FieldError> errors_;
+};
+
+}  // namespace hmr

@@ -1,0 +1,48 @@
+#include "hmr/auction.hpp"
+
+#include <stdexcept>
+#include <tuple>
+
+namespace hmr {
+
+bool outbids(const Bid& a, const Bid& b, const WinnerRule& rule) {
+  if (a.feasible() != b.feasible()) return a.feasible();
+  if (!a.feasible()) return a.robot < b.robot;
+  const Millis pa = rule.penalty == PenaltyBasis::total ? a.penalty : a.marginal_penalty;
+  const Millis pb = rule.penalty == PenaltyBasis::total ? b.penalty : b.marginal_penalty;
+  return std::tie(pa, a.efficiency, a.remaining_energy_j, a.robot) <
+         std::tie(pb, b.efficiency, b.remaining_energy_j, b.robot);
+}
+
+std::optional<std::size_t> select_winner(const std::vector<Bid>& bids, const WinnerRule& rule) {
+  std::optional<std::size_t> best;
+  for (std::size_t i = 0; i < bids.size(); ++i) {
+    if (!bids[i].feasible()) continue;
+    if (!best || outbids(bids[i], bids[*best], rule)) best = i;
+  }
+  return best;
+}
+
+RobotId auctioneer(RequestId j, const Fleet& fleet) {
+  if (j < 0) throw std::invalid_argument("request ids are not negative");
+  const auto m = static_cast<RequestId>(fleet.classes.size());
+  const auto x = static_cast<int>(j % m);
+  const auto z = j / m;
+  const auto y = static_cast<int>(z % fleet.robot_class(x).robot_count);
+  return {x, y};
+}
+
+std::vector<RobotId> auctioneer_succession(RequestId j, const Fleet& fleet) {
+  const RobotId first = auctioneer(j, fleet);
+  const int m = static_cast<int>(fleet.classes.size());
+  std::vector<RobotId> order;
+  order.reserve(fleet.robot_count());
+  for (int k = 0; k < m; ++k) {
+    const int cls = (first.cls + k) % m;
+    const int count = fleet.robot_class(cls).robot_count;
+    for (int r = 0; r < count; ++r) order.push_back({cls, (first.index + r) % count});
+  }
+  return order;
+}
+
+}  // namespace hmr

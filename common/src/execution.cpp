@@ -1,0 +1,219 @@
+#include "hmr/execution.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace hmr {
+
+const char* to_string(RobotStatus status) {
+  switch (status) {
+    case RobotStatus::free: return "free";
+    case RobotStatus::busy: return "busy";
+    case RobotStatus::charging: return "charging";
+  }
+  return "unknown";
+}
+
+const char* to_string(ExecutionEvent::Kind kind) {
+  switch (kind) {
+    case ExecutionEvent::Kind::picked_up: return "picked_up";
+    case ExecutionEvent::Kind::delivered: return "delivered";
+    case ExecutionEvent::Kind::charge_start: return "charge_start";
+    case ExecutionEvent::Kind::charge_end: return "charge_end";
+  }
+  return "unknown";
+}
+
+RobotExecution::RobotExecution(RobotId id, const RobotPlanner& planner, LocationId location, Millis now,
+                               double energy_j, ExecutionOptions options)
+    : id_(id), planner_(planner), options_(options), location_(location), time_(now), energy_j_(energy_j) {}
+
+std::size_t RobotExecution::committed_segments(Millis now) const {
+  // A robot finishes the leg or the charge under way before it changes plan; waiting is free.
+  if (plan_.empty()) return 0;
+  const Segment& front = plan_.front();
+  return front.begin <= now && now < front.end && front.kind != Segment::Kind::wait ? 1 : 0;
+}
+
+RobotExecution::PlanningView RobotExecution::planning_view(Millis now) const {
+  PlanningView view;
+  const std::size_t committed = committed_segments(now);
+  if (committed == 1) {
+    const Segment& s = plan_.front();
+    view.state = {s.to, s.end, s.energy_end_j};
+  } else {
+    view.state = {location_, std::max(now, time_), energy_j_};
+  }
+  view.srl = srl_;
+  auto index_of = [&](RequestId id) {
+    for (std::size_t i = 0; i < srl_.size(); ++i)
+      if (srl_[i].request.id == id) return static_cast<std::uint16_t>(i);
+    throw std::logic_error("plan serves a request missing from the SRL");
+  };
+  for (const Segment& s : plan_)
+    if (s.serves) view.sequence.push_back({index_of(s.serves_request), *s.serves});
+  return view;
+}
+
+Bid RobotExecution::bid(Millis now, const ServiceRequest& request, BidMethod method) const {
+  const PlanningView view = planning_view(now);
+  return compute_bid(planner_, view.state, view.srl, view.sequence, request, id_, method);
+}
+
+void RobotExecution::rebuild_or_throw(Millis now, PlanningView view) {
+  const Timeline timeline = planner_.evaluate(view.state, view.srl, view.sequence);
+  if (!timeline.feasible())
+    throw std::runtime_error("robot " + id_.str() + ": the new plan is infeasible (" + to_string(timeline.status) + ")");
+  const std::size_t committed = committed_segments(now);
+  std::vector<Segment> plan(plan_.begin(), plan_.begin() + static_cast<std::ptrdiff_t>(committed));
+  if (committed == 0) front_announced_ = false;
+  // The stop the committed leg was heading for is in the new sequence again (served on arrival
+  // at no extra travel, or later), so the leg itself no longer serves it.
+  for (Segment& s : plan) s.serves.reset();
+
+  const RobotClass& cls = planner_.robot_class();
+  const EnergyModel& energy = planner_.energy();
+  const DistanceTable& map = planner_.map();
+  LocationId at = view.state.location;
+  double energy_j = view.state.energy_j;
+  for (const PlannedStop& ps : timeline.stops) {
+    const ServiceRequest& req = view.srl[ps.stop.request].request;
+    const double load_during = ps.stop.kind == StopKind::pickup ? ps.load_kg - req.demand_kg : ps.load_kg + req.demand_kg;
+    Millis t = ps.departure;
+    if (ps.charge_dock != kNoLocation) {
+      const double at_dock = energy_j - energy.travel_energy(cls, map.meters(at, ps.charge_dock), load_during);
+      plan.push_back({Segment::Kind::travel, at, ps.charge_dock, t, ps.charge_start, energy_j, at_dock, load_during, {}, -1});
+      plan.push_back({Segment::Kind::charge, ps.charge_dock, ps.charge_dock, ps.charge_start, ps.charge_end, at_dock,
+                      cls.initial_energy_j, load_during, {}, -1});
+      at = ps.charge_dock;
+      energy_j = cls.initial_energy_j;
+      t = ps.charge_end;
+    }
+    plan.push_back({at == ps.location ? Segment::Kind::wait : Segment::Kind::travel, at, ps.location, t, ps.arrival,
+                    energy_j, ps.energy_j, load_during, {}, -1});
+    if (ps.start > ps.arrival)
+      plan.push_back({Segment::Kind::wait, ps.location, ps.location, ps.arrival, ps.start, ps.energy_j, ps.energy_j,
+                      load_during, {}, -1});
+    plan.back().serves = ps.stop.kind;
+    plan.back().serves_request = req.id;
+    at = ps.location;
+    energy_j = ps.energy_j;
+  }
+  plan_ = std::move(plan);
+  srl_ = std::move(view.srl);
+}
+
+void RobotExecution::assign(Millis now, const ServiceRequest& request, const Bid& bid) {
+  PlanningView view = planning_view(now);
+  apply_bid(view.srl, view.sequence, request, bid);
+  rebuild_or_throw(now, std::move(view));
+}
+
+bool RobotExecution::cancel(Millis now, RequestId request) {
+  const auto it = std::find_if(srl_.begin(), srl_.end(), [&](const auto& e) { return e.request.id == request; });
+  if (it == srl_.end() || it->picked_up) return false;
+  PlanningView view = planning_view(now);
+  const auto removed = static_cast<std::uint16_t>(it - srl_.begin());
+  view.srl.erase(view.srl.begin() + removed);
+  std::vector<Stop> sequence;
+  for (Stop s : view.sequence) {
+    if (s.request == removed) continue;
+    if (s.request > removed) --s.request;
+    sequence.push_back(s);
+  }
+  view.sequence = std::move(sequence);
+  try {
+    rebuild_or_throw(now, std::move(view));
+  } catch (const std::runtime_error&) {
+    // Dropping a stop can, rarely, move a charging detour so that the rest no longer fits; then
+    // keep driving the old route and just skip the cancelled stops.
+    for (Segment& s : plan_)
+      if (s.serves_request == request) s.serves.reset();
+    srl_.erase(srl_.begin() + removed);
+  }
+  return true;
+}
+
+bool RobotExecution::maybe_go_charging() {
+  const RobotClass& cls = planner_.robot_class();
+  if (!plan_.empty() || !srl_.empty() || energy_j_ >= options_.idle_charge_below * cls.initial_energy_j) return false;
+  const DistanceTable& map = planner_.map();
+  const LocationId dock = map.nearest_dock(location_);
+  const EnergyModel& energy = planner_.energy();
+  const double at_dock = energy_j_ - energy.travel_energy(cls, map.meters(location_, dock), 0.0);
+  const Millis arrive = time_ + energy.travel_time(cls, map.meters(location_, dock));
+  if (dock != location_) plan_.push_back({Segment::Kind::travel, location_, dock, time_, arrive, energy_j_, at_dock, 0.0, {}, -1});
+  plan_.push_back({Segment::Kind::charge, dock, dock, arrive, arrive + energy.charging_time(), at_dock,
+                   cls.initial_energy_j, 0.0, {}, -1});
+  front_announced_ = false;
+  return true;
+}
+
+void RobotExecution::finish_segment(const Segment& s, std::vector<ExecutionEvent>& events) {
+  location_ = s.to;
+  time_ = s.end;
+  energy_j_ = s.energy_end_j;
+  if (s.kind == Segment::Kind::charge)
+    events.push_back({ExecutionEvent::Kind::charge_end, s.end, -1, s.to, energy_j_, s.load_kg, 0});
+  if (!s.serves) return;
+  const auto it = std::find_if(srl_.begin(), srl_.end(), [&](const auto& e) { return e.request.id == s.serves_request; });
+  if (it == srl_.end()) throw std::logic_error("served a request missing from the SRL");
+  if (*s.serves == StopKind::pickup) {
+    it->picked_up = true;
+    events.push_back({ExecutionEvent::Kind::picked_up, s.end, s.serves_request, s.to, energy_j_, load_kg(), 0});
+  } else {
+    const Millis late = penalty(s.end, it->request.deadline);
+    srl_.erase(it);
+    events.push_back({ExecutionEvent::Kind::delivered, s.end, s.serves_request, s.to, energy_j_, load_kg(), late});
+  }
+}
+
+std::vector<ExecutionEvent> RobotExecution::advance_to(Millis t) {
+  std::vector<ExecutionEvent> events;
+  while (true) {
+    if (!plan_.empty() && !front_announced_ && plan_.front().kind == Segment::Kind::charge && plan_.front().begin <= t) {
+      const Segment& s = plan_.front();
+      events.push_back({ExecutionEvent::Kind::charge_start, s.begin, -1, s.to, s.energy_begin_j, s.load_kg, 0});
+      front_announced_ = true;
+    }
+    if (!plan_.empty() && plan_.front().end <= t) {
+      const Segment s = plan_.front();
+      plan_.erase(plan_.begin());
+      front_announced_ = false;
+      finish_segment(s, events);
+      continue;
+    }
+    if (plan_.empty() && maybe_go_charging()) continue;
+    break;
+  }
+  time_ = std::max(time_, t);
+  return events;
+}
+
+RobotStatus RobotExecution::status() const {
+  const Segment* s = current_segment();
+  if (s && s->kind == Segment::Kind::charge) return RobotStatus::charging;
+  if (!srl_.empty()) return RobotStatus::busy;
+  return plan_.empty() ? RobotStatus::free : RobotStatus::charging;
+}
+
+const Segment* RobotExecution::current_segment() const {
+  return !plan_.empty() && plan_.front().begin <= time_ ? &plan_.front() : nullptr;
+}
+
+double RobotExecution::load_kg() const {
+  double load = 0;
+  for (const auto& e : srl_)
+    if (e.picked_up) load += e.request.demand_kg;
+  return load;
+}
+
+double RobotExecution::energy_at(Millis t) const {
+  const Segment* s = current_segment();
+  if (!s || t <= s->begin) return energy_j_;
+  if (t >= s->end) return s->energy_end_j;
+  const double f = static_cast<double>(t - s->begin) / static_cast<double>(s->end - s->begin);
+  return s->energy_begin_j + f * (s->energy_end_j - s->energy_begin_j);
+}
+
+}  // namespace hmr

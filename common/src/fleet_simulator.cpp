@@ -1,0 +1,86 @@
+#include "hmr/fleet_simulator.hpp"
+
+#include <algorithm>
+#include <map>
+#include <stdexcept>
+
+namespace hmr {
+
+FleetSimulator::FleetSimulator(const Fleet& fleet, const DistanceTable& map, SimulationOptions options)
+    : fleet_(fleet), map_(map), options_(options), energy_(fleet.energy) {
+  fleet.check_against(map);
+  planners_.reserve(fleet.classes.size());
+  for (std::size_t c = 0; c < fleet.classes.size(); ++c)
+    planners_.emplace_back(fleet.classes[c], fleet.efficiency(static_cast<int>(c)), map, energy_, options.planning);
+}
+
+SimulationResult FleetSimulator::run(const std::vector<ServiceRequest>& requests) const {
+  std::vector<RobotExecution> robots;
+  for (const RobotId id : fleet_.robots()) {
+    const RobotClass& cls = fleet_.robot_class(id.cls);
+    robots.emplace_back(id, planners_[static_cast<std::size_t>(id.cls)], map_.find(cls.start_dock), 0,
+                        cls.initial_energy_j, options_.execution);
+  }
+
+  SimulationResult result;
+  std::map<RequestId, std::size_t> outcome_of;
+  auto advance_all = [&](Millis t) {
+    for (auto& robot : robots) {
+      for (const ExecutionEvent& e : robot.advance_to(t)) {
+        result.events.push_back({robot.id(), e});
+        if (e.request < 0) continue;
+        RequestOutcome& o = result.outcomes[outcome_of.at(e.request)];
+        if (e.kind == ExecutionEvent::Kind::picked_up) o.picked_up = e.time;
+        if (e.kind == ExecutionEvent::Kind::delivered) {
+          o.delivered = e.time;
+          o.penalty = e.penalty;
+          o.state = RequestOutcome::State::completed;
+        }
+      }
+    }
+  };
+
+  std::vector<Bid> bids(robots.size());
+  Millis previous_arrival = 0;
+  for (const ServiceRequest& request : requests) {
+    if (request.arrival < previous_arrival) throw std::invalid_argument("requests must be sorted by arrival");
+    previous_arrival = request.arrival;
+    advance_all(request.arrival);
+    outcome_of[request.id] = result.outcomes.size();
+    RequestOutcome& outcome = result.outcomes.emplace_back();
+    outcome.id = request.id;
+    for (std::size_t i = 0; i < robots.size(); ++i)
+      bids[i] = robots[i].bid(request.arrival, request, options_.bid_method);
+    if (const auto winner = select_winner(bids, options_.winner)) {
+      robots[*winner].assign(request.arrival, request, bids[*winner]);
+      outcome.robot = robots[*winner].id();
+      outcome.awarded = request.arrival;
+      outcome.state = RequestOutcome::State::in_progress;
+    } else {
+      Infeasibility reason = Infeasibility::type;
+      for (const Bid& b : bids) reason = std::max(reason, b.status);
+      outcome.reason = reason;
+    }
+  }
+  Millis end = previous_arrival;
+  for (const auto& robot : robots) end = std::max(end, robot.plan_end());
+  advance_all(end);
+  advance_all(end + energy_.charging_time() * 2 + seconds_to_millis(3600));  // let idle robots finish charging
+
+  std::stable_sort(result.events.begin(), result.events.end(),
+                   [](const RobotEvent& a, const RobotEvent& b) { return a.event.time < b.event.time; });
+  for (const RequestOutcome& o : result.outcomes) {
+    if (o.state == RequestOutcome::State::completed) {
+      ++result.completed;
+      result.total_penalty += o.penalty;
+      result.makespan = std::max(result.makespan, o.delivered);
+    } else if (o.state == RequestOutcome::State::rejected) {
+      ++result.rejected;
+    } else {
+      throw std::logic_error("request " + std::to_string(o.id) + " was awarded but never delivered");
+    }
+  }
+  return result;
+}
+
+}  // namespace hmr

@@ -1,0 +1,215 @@
+#include "hmr/planner.hpp"
+
+#include <algorithm>
+
+#include "hmr/stn.hpp"
+
+namespace hmr {
+
+RobotPlanner::RobotPlanner(const RobotClass& robot_class, double efficiency, const DistanceTable& map,
+                           const EnergyModel& energy, PlanningOptions options)
+    : cls_(robot_class), efficiency_(efficiency), map_(map), energy_(energy), options_(options),
+      charging_ms_(energy.charging_time()) {
+  const std::size_t n = map.size();
+  energy_per_kg_.resize(n * n);
+  travel_ms_.resize(n * n);
+  reserve_per_kg_.resize(n);
+  for (std::size_t a = 0; a < n; ++a) {
+    for (std::size_t b = 0; b < n; ++b) {
+      const double meters = map.meters(static_cast<LocationId>(a), static_cast<LocationId>(b));
+      energy_per_kg_[a * n + b] = energy.energy_per_kg(cls_, meters);
+      travel_ms_[a * n + b] = energy.travel_time(cls_, meters);
+    }
+    const auto at = static_cast<LocationId>(a);
+    reserve_per_kg_[a] = energy_per_kg_[a * n + map.nearest_dock(at)];
+  }
+}
+
+LegPlan RobotPlanner::plan_leg(LocationId from, LocationId to, double energy_j, double load_kg,
+                               double load_after_kg) const {
+  LegPlan leg;
+  const double reserve = reserve_energy(to, load_after_kg);
+  const double direct = leg_energy(from, to, load_kg);
+  if (energy_j - direct >= reserve) {
+    leg.feasible = true;
+    leg.to_target = leg_time(from, to);
+    leg.used_energy_j = direct;
+    leg.energy_on_arrival_j = energy_j - direct;
+    return leg;
+  }
+  // Detour through the dock that costs least time, charging to full there (section 4.2's
+  // pickup → dock → drop-off, applied to any leg).
+  for (LocationId dock : map_.docks()) {
+    const double to_dock = leg_energy(from, dock, load_kg);
+    if (energy_j - to_dock < 0) continue;
+    const double from_dock = leg_energy(dock, to, load_kg);
+    if (cls_.initial_energy_j - from_dock < reserve) continue;
+    LegPlan via;
+    via.feasible = true;
+    via.charge_dock = dock;
+    via.to_dock = leg_time(from, dock);
+    via.charging = charging_ms_;
+    via.to_target = leg_time(dock, to);
+    via.used_energy_j = to_dock + from_dock;
+    via.energy_on_arrival_j = cls_.initial_energy_j - from_dock;
+    if (!leg.feasible || via.duration() < leg.duration()) leg = via;
+  }
+  return leg;
+}
+
+RobotPlanner::Cursor RobotPlanner::start(const RobotPlanState& state, const std::vector<ScheduledRequest>& srl) const {
+  Cursor c;
+  c.location = state.location;
+  c.time = state.time;
+  c.energy_j = state.energy_j;
+  double listed = 0;
+  for (const auto& entry : srl) {
+    if (entry.picked_up) c.load_kg += entry.request.demand_kg;
+    listed += entry.request.demand_kg;
+  }
+  if (options_.capacity == CapacityRule::whole_list && listed > cls_.capacity_kg) c.failure = Infeasibility::capacity;
+  return c;
+}
+
+void RobotPlanner::advance(Cursor& c, const ScheduledRequest& entry, StopKind kind, PlannedStop* record) const {
+  if (c.failure != Infeasibility::none) return;
+  const ServiceRequest& req = entry.request;
+  const bool pickup = kind == StopKind::pickup;
+  const LocationId target = pickup ? req.pickup : req.dropoff;
+  const double load_after = pickup ? c.load_kg + req.demand_kg : c.load_kg - req.demand_kg;
+  if (pickup && options_.capacity == CapacityRule::on_board && load_after > cls_.capacity_kg) {
+    c.failure = Infeasibility::capacity;
+    return;
+  }
+  const LegPlan leg = plan_leg(c.location, target, c.energy_j, c.load_kg, load_after);
+  if (!leg.feasible) {
+    c.failure = Infeasibility::energy;
+    return;
+  }
+  const Millis departure = c.time;
+  const Millis arrival = departure + leg.duration();
+  const Millis begin = pickup ? std::max(arrival, req.earliest) : arrival;
+  if (!pickup) {
+    if (req.hard() && arrival > req.deadline) c.deadline_missed = true;
+    c.penalty += penalty(arrival, req.deadline);
+  }
+  c.location = target;
+  c.time = begin;
+  c.energy_j = leg.energy_on_arrival_j;
+  c.load_kg = load_after;
+  c.used_energy_j += leg.used_energy_j;
+  if (record) {
+    record->location = target;
+    record->charge_dock = leg.charge_dock;
+    record->departure = departure;
+    record->charge_start = leg.charge_dock == kNoLocation ? 0 : departure + leg.to_dock;
+    record->charge_end = leg.charge_dock == kNoLocation ? 0 : departure + leg.to_dock + leg.charging;
+    record->arrival = arrival;
+    record->start = begin;
+    record->energy_j = c.energy_j;
+    record->load_kg = c.load_kg;
+  }
+}
+
+namespace {
+Timeline infeasible(Infeasibility reason) {
+  Timeline t;
+  t.status = reason;
+  return t;
+}
+}  // namespace
+
+Timeline RobotPlanner::evaluate(const RobotPlanState& state, const std::vector<ScheduledRequest>& srl,
+                                const std::vector<Stop>& sequence) const {
+  Timeline out;
+  Cursor c = start(state, srl);
+  out.stops.reserve(sequence.size());
+  for (const Stop& stop : sequence) {
+    PlannedStop planned;
+    planned.stop = stop;
+    advance(c, srl.at(stop.request), stop.kind, &planned);
+    if (c.failure != Infeasibility::none) break;
+    out.stops.push_back(planned);
+  }
+  if (c.status() != Infeasibility::none) return infeasible(c.status());
+  out.total_penalty = c.penalty;
+  out.used_energy_j = c.used_energy_j;
+  out.final_energy_j = c.energy_j;
+  return out;
+}
+
+Timeline RobotPlanner::evaluate_stn(const RobotPlanState& state, const std::vector<ScheduledRequest>& srl,
+                                    const std::vector<Stop>& sequence) const {
+  // 1. Legs. Energy and load depend on the order of stops only (idling costs nothing), so the
+  //    charging detours are fixed before any time is decided.
+  double listed = 0, load = 0;
+  for (const auto& entry : srl) {
+    listed += entry.request.demand_kg;
+    if (entry.picked_up) load += entry.request.demand_kg;
+  }
+  if (options_.capacity == CapacityRule::whole_list && listed > cls_.capacity_kg)
+    return infeasible(Infeasibility::capacity);
+  std::vector<LegPlan> legs;
+  std::vector<double> loads;
+  legs.reserve(sequence.size());
+  LocationId at = state.location;
+  double energy = state.energy_j, used = 0;
+  for (const Stop& stop : sequence) {
+    const ServiceRequest& req = srl.at(stop.request).request;
+    const bool pickup = stop.kind == StopKind::pickup;
+    const double load_after = pickup ? load + req.demand_kg : load - req.demand_kg;
+    if (pickup && options_.capacity == CapacityRule::on_board && load_after > cls_.capacity_kg)
+      return infeasible(Infeasibility::capacity);
+    const LocationId target = pickup ? req.pickup : req.dropoff;
+    LegPlan leg = plan_leg(at, target, energy, load, load_after);
+    if (!leg.feasible) return infeasible(Infeasibility::energy);
+    energy = leg.energy_on_arrival_j;
+    used += leg.used_energy_j;
+    load = load_after;
+    at = target;
+    legs.push_back(leg);
+    loads.push_back(load);
+  }
+
+  // 2. The STN: point 0 is the start state's time, point i the start of service at stop i.
+  const std::size_t n = sequence.size();
+  SimpleTemporalNetwork stn(n + 1);
+  for (std::size_t i = 1; i <= n; ++i) {
+    const ServiceRequest& req = srl[sequence[i - 1].request].request;
+    stn.constrain(i - 1, i, legs[i - 1].duration(), kNever);  // travel (and charging) takes this long
+    if (sequence[i - 1].kind == StopKind::pickup)
+      stn.constrain(0, i, req.earliest - state.time, kNever);  // not before the earliest pickup time
+    else if (req.hard())
+      stn.constrain(0, i, -kNever, req.deadline - state.time);  // hard deadline
+  }
+  if (!stn.solve()) return infeasible(Infeasibility::deadline);
+
+  // 3. The earliest solution minimises every completion time at once, hence the penalty.
+  Timeline out;
+  out.stops.reserve(n);
+  Millis previous_start = state.time;
+  for (std::size_t i = 1; i <= n; ++i) {
+    const Stop stop = sequence[i - 1];
+    const ServiceRequest& req = srl[stop.request].request;
+    const LegPlan& leg = legs[i - 1];
+    PlannedStop p;
+    p.stop = stop;
+    p.location = stop.kind == StopKind::pickup ? req.pickup : req.dropoff;
+    p.charge_dock = leg.charge_dock;
+    p.departure = previous_start;
+    p.charge_start = leg.charge_dock == kNoLocation ? 0 : previous_start + leg.to_dock;
+    p.charge_end = leg.charge_dock == kNoLocation ? 0 : previous_start + leg.to_dock + leg.charging;
+    p.arrival = previous_start + leg.duration();
+    p.start = state.time + stn.earliest(i);
+    p.energy_j = leg.energy_on_arrival_j;
+    p.load_kg = loads[i - 1];
+    if (stop.kind == StopKind::dropoff) out.total_penalty += penalty(p.start, req.deadline);
+    previous_start = p.start;
+    out.stops.push_back(p);
+  }
+  out.used_energy_j = used;
+  out.final_energy_j = energy;
+  return out;
+}
+
+}  // namespace hmr

@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Installs every build and test dependency of hmr-fleet from Debian's packages.
+set -euo pipefail
+packages=(
+  cmake g++ make pkg-config git
+  cyclonedds-dev cyclonedds-tools     # DDS middleware and its IDL compiler (idlc)
+  libeigen3-dev liboctomap-dev        # kinematics and the 3-D static map
+  nlohmann-json3-dev libcpp-httplib-dev libyaml-cpp-dev libsqlite3-dev
+  libgtest-dev libgmock-dev
+)
+as_root=()
+[[ $(id -u) -eq 0 ]] || as_root=(sudo)
+export DEBIAN_FRONTEND=noninteractive
+"${as_root[@]}" apt-get update
+"${as_root[@]}" apt-get install -y --no-install-recommends "${packages[@]}"

@@ -1,0 +1,225 @@
+// hmr_map: inspect and convert hospital maps.
+//
+//   hmr_map MAPFILE [--table] [--octree OUT.bt] [--export-ros OUT_PREFIX] [--render OUT.ppm|OUT.pgm]
+//                   [--scale PX]
+//
+// Exit codes: 0 success, 1 bad map or unwritable output, 2 bad command line.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <octomap/OcTree.h>
+
+#include "hmr/map.hpp"
+
+namespace {
+
+constexpr const char* kUsage = R"(usage: hmr_map MAPFILE [options]
+
+Loads a map (.map: hmr-fleet text format, .yaml: ROS map_server map with a
+<stem>.locations.json side file), checks it, prints a summary and optionally:
+
+  --table               print the geodesic distance (m) between every pair of named points
+  --octree OUT.bt       write the static world as an OctoMap binary tree
+  --export-ros PREFIX   write PREFIX.yaml, PREFIX.pgm and PREFIX.locations.json
+  --render OUT.ppm      draw the map (walls dark, service locations red, docks green);
+                        OUT.pgm draws it in gray levels
+  --scale PX            pixels per cell side for --render (default 8)
+  -h, --help            show this help
+
+Exit status: 0 success, 1 bad map or unwritable output, 2 bad command line.
+)";
+
+struct Options {
+  std::filesystem::path map_file;
+  bool table = false;
+  std::optional<std::filesystem::path> octree;
+  std::optional<std::filesystem::path> export_ros;
+  std::optional<std::filesystem::path> render;
+  int scale = 8;
+};
+
+struct UsageError {
+  std::string message;
+};
+
+Options parse_args(int argc, char** argv) {
+  Options o;
+  bool have_map = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string_view arg = argv[i];
+    const auto value = [&]() -> std::string {
+      if (i + 1 >= argc) throw UsageError{"option '" + std::string(arg) + "' needs a value"};
+      return argv[++i];
+    };
+    if (arg == "--table") {
+      o.table = true;
+    } else if (arg == "--octree") {
+      o.octree = value();
+    } else if (arg == "--export-ros") {
+      o.export_ros = value();
+    } else if (arg == "--render") {
+      o.render = value();
+      const std::string ext = o.render->extension().string();
+      if (ext != ".ppm" && ext != ".pgm") throw UsageError{"--render writes .ppm or .pgm files, not '" + ext + "'"};
+    } else if (arg == "--scale") {
+      const std::string v = value();
+      try {
+        std::size_t used = 0;
+        o.scale = std::stoi(v, &used);
+        if (used != v.size() || o.scale < 1 || o.scale > 64) throw std::invalid_argument(v);
+      } catch (const std::exception&) {
+        throw UsageError{"--scale needs a whole number of pixels from 1 to 64, not '" + v + "'"};
+      }
+    } else if (arg.size() > 1 && arg[0] == '-') {
+      throw UsageError{"unknown option '" + std::string(arg) + "'"};
+    } else if (have_map) {
+      throw UsageError{"more than one map file given ('" + o.map_file.string() + "' and '" + std::string(arg) + "')"};
+    } else {
+      o.map_file = arg;
+      have_map = true;
+    }
+  }
+  if (!have_map) throw UsageError{"no map file given"};
+  return o;
+}
+
+std::string meters_text(double m) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(1) << m;
+  return s.str();
+}
+
+void print_summary(const hmr::Map& map, const std::filesystem::path& file, double load_ms) {
+  const hmr::OccupancyGrid& g = map.grid();
+  const hmr::DistanceTable& d = map.distances();
+  const std::size_t cells = static_cast<std::size_t>(g.width()) * static_cast<std::size_t>(g.height());
+  std::vector<std::string> dock_names;
+  for (hmr::LocationId id : d.docks()) dock_names.push_back(d.name(id));
+  hmr::LocationId far_a = 0, far_b = 0;
+  for (hmr::LocationId a = 0; a < d.size(); ++a)
+    for (hmr::LocationId b = a + 1; b < d.size(); ++b)
+      if (d.meters(a, b) > d.meters(far_a, far_b)) far_a = a, far_b = b;
+
+  std::cout << "map " << map.name() << " (" << file.string() << ")\n"
+            << "  grid       " << g.width() << " x " << g.height() << " cells, " << g.resolution() << " m/cell = "
+            << g.width() * g.resolution() << " x " << g.height() * g.resolution() << " m, origin (" << g.origin().x()
+            << ", " << g.origin().y() << ")\n"
+            << "  free floor " << g.free_count() << " of " << cells << " cells\n"
+            << "  locations  " << d.size() << " named points: " << d.size() - d.docks().size()
+            << " service locations, " << d.docks().size() << " docks (";
+  for (std::size_t i = 0; i < dock_names.size(); ++i) std::cout << (i ? ", " : "") << dock_names[i];
+  std::cout << ")\n"
+            << "  distances  " << d.size() * (d.size() - 1) / 2 << " pairs, longest " << meters_text(d.meters(far_a, far_b))
+            << " m (" << d.name(far_a) << " - " << d.name(far_b) << "); loaded and computed in " << std::fixed
+            << std::setprecision(1) << load_ms << " ms\n";
+  std::cout.unsetf(std::ios::fixed);
+}
+
+void print_table(const hmr::DistanceTable& d) {
+  std::size_t name_width = 0;
+  for (hmr::LocationId i = 0; i < d.size(); ++i) name_width = std::max(name_width, d.name(i).size());
+  std::cout << "\ndistances in metres\n" << std::string(name_width, ' ');
+  std::vector<std::size_t> widths;
+  for (hmr::LocationId j = 0; j < d.size(); ++j) {
+    widths.push_back(std::max<std::size_t>(d.name(j).size(), 5) + 2);
+    std::cout << std::setw(static_cast<int>(widths.back())) << d.name(j);
+  }
+  std::cout << '\n';
+  for (hmr::LocationId i = 0; i < d.size(); ++i) {
+    std::cout << std::left << std::setw(static_cast<int>(name_width)) << d.name(i) << std::right;
+    for (hmr::LocationId j = 0; j < d.size(); ++j)
+      std::cout << std::setw(static_cast<int>(widths[j])) << meters_text(d.meters(i, j));
+    std::cout << '\n';
+  }
+}
+
+// Each cell becomes a scale x scale block; named points are filled squares inset by a border so
+// neighbouring points stay distinguishable.
+void render(const hmr::Map& map, const std::filesystem::path& file, int scale) {
+  struct Rgb {
+    unsigned char r, g, b;
+  };
+  const Rgb wall{40, 40, 40}, floor{255, 255, 255}, service{220, 40, 40}, dock{30, 160, 60};
+  const hmr::OccupancyGrid& g = map.grid();
+  const int w = g.width() * scale;
+  const int h = g.height() * scale;
+  std::vector<Rgb> px(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
+  const auto fill = [&](hmr::GridCell c, int inset, Rgb color) {
+    const int top = (g.height() - 1 - c.row) * scale;  // image rows run from the top of the map
+    for (int y = top + inset; y < top + scale - inset; ++y)
+      for (int x = c.col * scale + inset; x < (c.col + 1) * scale - inset; ++x)
+        px[static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x)] = color;
+  };
+  for (int row = 0; row < g.height(); ++row)
+    for (int col = 0; col < g.width(); ++col) fill({col, row}, 0, g.free({col, row}) ? floor : wall);
+  for (const hmr::NamedLocation& l : map.locations())
+    fill(l.cell, scale / 8, l.kind == hmr::LocationKind::dock ? dock : service);
+
+  const bool gray = file.extension() == ".pgm";
+  std::ofstream out(file, std::ios::binary);
+  out << (gray ? "P5\n" : "P6\n") << "# hmr-fleet map " << map.name() << "\n" << w << " " << h << "\n255\n";
+  for (const Rgb& p : px) {
+    if (gray) {
+      out.put(static_cast<char>((p.r * 299 + p.g * 587 + p.b * 114) / 1000));
+    } else {
+      out.put(static_cast<char>(p.r)).put(static_cast<char>(p.g)).put(static_cast<char>(p.b));
+    }
+  }
+  if (!out.flush()) throw hmr::MapError(file.string() + ": cannot write the image");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i) {
+    if (std::string_view(argv[i]) == "--help" || std::string_view(argv[i]) == "-h") {
+      std::cout << kUsage;
+      return 0;
+    }
+  }
+  Options opt;
+  try {
+    opt = parse_args(argc, argv);
+  } catch (const UsageError& e) {
+    std::cerr << "hmr_map: " << e.message << "\nTry 'hmr_map --help'.\n";
+    return 2;
+  }
+
+  try {
+    const auto t0 = std::chrono::steady_clock::now();
+    const hmr::Map map = hmr::Map::load(opt.map_file);
+    const double load_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    print_summary(map, opt.map_file, load_ms);
+    if (opt.table) print_table(map.distances());
+    if (opt.octree) {
+      map.write_octree(*opt.octree);
+      std::cout << "wrote octree " << opt.octree->string() << " (" << map.octree().getNumLeafNodes() << " leaves, "
+                << map.octree().getResolution() << " m voxels)\n";
+    }
+    if (opt.export_ros) {
+      map.write_ros(*opt.export_ros);
+      std::cout << "wrote ROS map (yaml, pgm, locations.json) with prefix " << opt.export_ros->string() << "\n";
+    }
+    if (opt.render) {
+      if (static_cast<long long>(map.grid().width()) * map.grid().height() * opt.scale * opt.scale > 200'000'000LL)
+        throw hmr::MapError(opt.render->string() + ": the image would be too large; lower --scale");
+      render(map, *opt.render, opt.scale);
+      std::cout << "wrote image " << opt.render->string() << "\n";
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "hmr_map: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,143 @@
+// Runs the allocation core in process on a fleet and a request stream (generated or from a
+// scenario file) and prints the outcome: the quickest way to see HMR-ODTA work end to end.
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <map>
+
+#include "hmr/command_line.hpp"
+#include "hmr/fleet_simulator.hpp"
+#include "hmr/map.hpp"
+#include "hmr/scenario.hpp"
+#include "hmr/trace.hpp"
+#include "hmr/validation.hpp"
+
+namespace {
+
+struct Options {
+  std::string fleet = std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json";
+  std::string map = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
+  std::string scenario, save_scenario, trace;
+  std::uint64_t requests = 120;
+  std::uint64_t seed = 1;
+  std::string deadlines = "E-10E";
+  double hard_fraction = 0.5;
+  std::string capacity = "whole-list", penalty = "total", bids = "fast";
+};
+
+void print_summary(const hmr::Fleet& fleet, const hmr::SimulationResult& r, std::size_t requests) {
+  std::printf("\n  %-9s %10s %9s %14s %13s\n", "requests", "completed", "rejected", "total penalty", "mean penalty");
+  std::printf("  %-9zu %10zu %9zu %12.1f s %11.2f s\n", requests, r.completed, r.rejected,
+              hmr::millis_to_seconds(r.total_penalty), r.mean_penalty_s());
+
+  struct ClassRow {
+    int won = 0, late = 0, charges = 0;
+    hmr::Millis penalty = 0;
+  };
+  std::vector<ClassRow> rows(fleet.classes.size());
+  for (const auto& o : r.outcomes) {
+    if (o.state != hmr::RequestOutcome::State::completed) continue;
+    ClassRow& row = rows[static_cast<std::size_t>(o.robot.cls)];
+    ++row.won;
+    row.penalty += o.penalty;
+    row.late += o.penalty > 0;
+  }
+  for (const auto& e : r.events)
+    if (e.event.kind == hmr::ExecutionEvent::Kind::charge_start) ++rows[static_cast<std::size_t>(e.robot.cls)].charges;
+  std::printf("\n  %-6s %6s %5s %11s %5s %11s %8s\n", "class", "robots", "eta", "delivered", "late", "penalty", "charges");
+  for (std::size_t c = 0; c < rows.size(); ++c)
+    std::printf("  %-6s %6d %5.2f %11d %5d %9.1f s %8d\n", fleet.classes[c].name.c_str(), fleet.classes[c].robot_count,
+                fleet.efficiency(static_cast<int>(c)), rows[c].won, rows[c].late,
+                hmr::millis_to_seconds(rows[c].penalty), rows[c].charges);
+
+  std::map<hmr::Infeasibility, int> reasons;
+  for (const auto& o : r.outcomes)
+    if (o.state == hmr::RequestOutcome::State::rejected) ++reasons[o.reason];
+  if (!reasons.empty()) {
+    std::printf("\n  rejected because:");
+    for (const auto& [reason, count] : reasons) std::printf("  %s %d", hmr::to_string(reason), count);
+    std::printf("\n");
+  }
+  std::printf("  last delivery at %.1f s\n", hmr::millis_to_seconds(r.makespan));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  hmr::CommandLine cli("hmr_sim",
+                       "Allocates a request stream to a robot fleet with HMR-ODTA, in process and in simulated time,\n"
+                       "and prints completed and rejected requests and penalties.");
+  cli.option("fleet", "FILE", "Fleet file (robot classes, Tables 1-3)", o.fleet);
+  cli.option("map", "FILE", "Map: our .map text format or a ROS map_server .yaml", o.map);
+  cli.option("scenario", "FILE", "Play this scenario file instead of generating requests", o.scenario);
+  cli.option("requests", "N", "Number of generated requests", o.requests);
+  cli.option("seed", "N", "Seed of the generated requests", o.seed);
+  cli.choice("deadlines", {"E", "2E", "5E-10E", "E-10E"}, "Deadline configuration of section 5.2", o.deadlines);
+  cli.option("hard-fraction", "X", "Share of generated requests with hard deadlines", o.hard_fraction);
+  cli.option("save-scenario", "FILE", "Write the generated requests as a scenario file", o.save_scenario);
+  cli.choice("capacity", {"whole-list", "on-board"}, "Eq. 7 as written (whole SRL) or load on board", o.capacity);
+  cli.choice("penalty", {"total", "marginal"}, "Bids compare the schedule's total penalty or the added one", o.penalty);
+  cli.choice("bids", {"fast", "stn"}, "Bid computation: fast path or Floyd-Warshall reference", o.bids);
+  cli.option("trace", "FILE", "Write the lifecycle trace as JSON Lines (docs/trace.md)", o.trace);
+  cli.parse_or_exit(argc, argv);
+  if (o.hard_fraction < 0 || o.hard_fraction > 1) {
+    std::cerr << "hmr_sim: --hard-fraction must be between 0 and 1\n";
+    return 2;
+  }
+
+  try {
+    const hmr::Map map = hmr::Map::load(o.map);
+    const hmr::Fleet fleet = hmr::Fleet::load(o.fleet);
+    const hmr::DistanceTable& distances = map.distances();
+    fleet.check_against(distances, o.fleet);
+
+    hmr::Scenario scenario;
+    if (!o.scenario.empty()) {
+      scenario = hmr::load_scenario(o.scenario, fleet, distances);
+    } else {
+      hmr::ScenarioParams p;
+      p.requests = o.requests;
+      p.seed = o.seed;
+      p.deadlines = *hmr::parse_deadline_config(o.deadlines);
+      p.hard_fraction = o.hard_fraction;
+      scenario = hmr::generate_scenario(p, fleet, distances);
+    }
+    if (!o.save_scenario.empty()) hmr::save_scenario(o.save_scenario, scenario, fleet, distances);
+
+    hmr::SimulationOptions options;
+    options.planning.capacity = o.capacity == "on-board" ? hmr::CapacityRule::on_board : hmr::CapacityRule::whole_list;
+    options.winner.penalty = o.penalty == "marginal" ? hmr::PenaltyBasis::marginal : hmr::PenaltyBasis::total;
+    options.bid_method = o.bids == "stn" ? hmr::BidMethod::stn_reference : hmr::BidMethod::fast;
+
+    std::size_t hard = 0;
+    for (const auto& r : scenario.requests) hard += r.hard();
+    std::printf("fleet %s: %zu robots in %zu classes; map %s: %zu locations, %zu docks\n", fleet.name.c_str(),
+                fleet.robot_count(), fleet.classes.size(), map.name().c_str(), distances.size(),
+                distances.docks().size());
+    std::printf("scenario %s: %zu requests (%zu hard) arriving over %.1f s\n", scenario.name.c_str(),
+                scenario.requests.size(), hard,
+                scenario.requests.empty() ? 0.0 : hmr::millis_to_seconds(scenario.requests.back().arrival));
+    std::printf("allocator hmr-odta: penalty %s, capacity %s, bids %s\n", o.penalty.c_str(), o.capacity.c_str(),
+                o.bids.c_str());
+
+    const auto started = std::chrono::steady_clock::now();
+    const hmr::FleetSimulator simulator(fleet, distances, options);
+    const hmr::SimulationResult result = simulator.run(scenario.requests);
+    const double wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
+
+    print_summary(fleet, result, scenario.requests.size());
+    std::printf("  allocated and simulated in %.0f ms of wall time\n", wall_ms);
+    if (!o.trace.empty()) {
+      std::ofstream out(o.trace);
+      if (!out) throw std::runtime_error("cannot write " + o.trace);
+      hmr::write_trace(out, hmr::simulation_trace(scenario.requests, result, distances));
+      std::printf("  trace written to %s\n", o.trace.c_str());
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "hmr_sim: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

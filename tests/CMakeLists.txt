@@ -1,0 +1,27 @@
+include(GoogleTest)
+
+# One GoogleTest executable per concept; ctest sees each TEST as its own case.
+function(hmr_add_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE hmr::common GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE HMR_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  hmr_warnings(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30)
+endfunction()
+
+# Map and planning
+hmr_add_test(test_distance_table distance_table_test.cpp)
+hmr_add_test(test_jump_point_search jump_point_search_test.cpp)
+hmr_add_test(test_map map_test.cpp)
+
+# Allocation core
+hmr_add_test(test_fleet fleet_test.cpp)
+hmr_add_test(test_energy energy_test.cpp)
+hmr_add_test(test_request request_test.cpp)
+hmr_add_test(test_stn stn_test.cpp)
+hmr_add_test(test_planner planner_test.cpp)
+hmr_add_test(test_bid bid_test.cpp)
+hmr_add_test(test_auction auction_test.cpp)
+hmr_add_test(test_execution execution_test.cpp)
+hmr_add_test(test_scenario scenario_test.cpp)
+hmr_add_test(test_fleet_simulator fleet_simulator_test.cpp)

@@ -1,0 +1,120 @@
+#include "hmr/execution.hpp"
+
+#include <gtest/gtest.h>
+
+#include "test_support.hpp"
+
+namespace hmr {
+namespace {
+
+using Kind = ExecutionEvent::Kind;
+using test::request;
+
+class ExecutionTest : public ::testing::Test {
+ protected:
+  DistanceTable map = test::line_world();
+  LocationId dock1 = map.find("Dock1"), a = map.find("A"), b = map.find("B"), c = map.find("C");
+  RobotClass cls = test::simple_class();
+  EnergyModel energy{test::simple_energy()};
+  RobotPlanner planner{cls, 1.0, map, energy};
+
+  RobotExecution robot_at(LocationId where, double energy_j = 10000) {
+    return RobotExecution({0, 0}, planner, where, 0, energy_j);
+  }
+  static void win(RobotExecution& robot, Millis now, const ServiceRequest& r) {
+    const Bid bid = robot.bid(now, r);
+    ASSERT_TRUE(bid.feasible());
+    robot.assign(now, r, bid);
+  }
+};
+
+TEST_F(ExecutionTest, DrivesOneRequestAndReportsEvents) {
+  RobotExecution robot = robot_at(dock1);
+  EXPECT_EQ(robot.status(), RobotStatus::free);
+  win(robot, 0, request(1, a, b, 5, 0, 12));
+  EXPECT_EQ(robot.status(), RobotStatus::busy);
+  EXPECT_TRUE(robot.advance_to(4999).empty());
+  EXPECT_NEAR(robot.energy_at(2500), 10000 - 100, 1e-9);  // halfway along the first leg
+  const auto first = robot.advance_to(5000);
+  ASSERT_EQ(first.size(), 1u);
+  EXPECT_EQ(first[0], (ExecutionEvent{Kind::picked_up, 5000, 1, a, 9800, 5, 0}));
+  EXPECT_DOUBLE_EQ(robot.load_kg(), 5);
+  const auto second = robot.advance_to(60000);
+  ASSERT_EQ(second.size(), 1u);
+  EXPECT_EQ(second[0], (ExecutionEvent{Kind::delivered, 15000, 1, b, 9470, 0, 3000}));  // 3 s late
+  EXPECT_EQ(robot.status(), RobotStatus::free);
+  EXPECT_TRUE(robot.srl().empty());
+  EXPECT_EQ(robot.location(), b);
+}
+
+TEST_F(ExecutionTest, ReplansFromTheEndOfTheLegUnderWay) {
+  RobotExecution robot = robot_at(dock1);
+  win(robot, 0, request(1, c, c, 1, 0, 1000));  // 30 s to C
+  robot.advance_to(10000);
+  const auto view = robot.planning_view(10000);
+  EXPECT_EQ(view.state.location, c);  // committed to the leg towards C
+  EXPECT_EQ(view.state.time, 30000);
+  ASSERT_EQ(view.sequence.size(), 2u);  // pickup and drop-off at C still to serve
+  // A request at A, which the robot passed already, is served after C.
+  win(robot, 10000, request(2, a, a, 1, 0, 1000));
+  std::vector<RequestId> delivered;
+  for (const auto& e : robot.advance_to(200000))
+    if (e.kind == Kind::delivered) delivered.push_back(e.request);
+  EXPECT_EQ(delivered, (std::vector<RequestId>{1, 2}));
+}
+
+TEST_F(ExecutionTest, CancelDropsARequestNotYetPickedUp) {
+  RobotExecution robot = robot_at(dock1);
+  win(robot, 0, request(1, a, b, 1, 0, 1000));
+  win(robot, 0, request(2, c, c, 1, 0, 1000));
+  EXPECT_TRUE(robot.cancel(0, 2));
+  EXPECT_FALSE(robot.cancel(0, 2));  // gone already
+  robot.advance_to(5000);            // request 1 picked up
+  EXPECT_FALSE(robot.cancel(5000, 1));
+  std::vector<RequestId> delivered;
+  for (const auto& e : robot.advance_to(100000))
+    if (e.kind == Kind::delivered) delivered.push_back(e.request);
+  EXPECT_EQ(delivered, (std::vector<RequestId>{1}));
+}
+
+TEST_F(ExecutionTest, ChargingDetourIsReported) {
+  RobotExecution robot = robot_at(a, 400);
+  win(robot, 0, request(1, a, c, 0, 0, 400, TimeConstraint::hard));
+  std::vector<Kind> kinds;
+  std::vector<Millis> times;
+  for (const auto& e : robot.advance_to(400000)) {
+    kinds.push_back(e.kind);
+    times.push_back(e.time);
+  }
+  EXPECT_EQ(kinds, (std::vector<Kind>{Kind::picked_up, Kind::charge_start, Kind::charge_end, Kind::delivered}));
+  EXPECT_EQ(times, (std::vector<Millis>{0, 5000, 305000, 335000}));
+}
+
+TEST_F(ExecutionTest, FreeRobotLowOnEnergyGoesToCharge) {
+  RobotExecution robot = robot_at(b, 2000);  // below 30 % of 10 kJ
+  const auto events = robot.advance_to(1000);
+  EXPECT_TRUE(events.empty());
+  EXPECT_EQ(robot.status(), RobotStatus::charging);  // on its way to Dock1, 30 m away
+  const auto later = robot.advance_to(400000);
+  ASSERT_EQ(later.size(), 2u);
+  EXPECT_EQ(later[0].kind, Kind::charge_start);
+  EXPECT_EQ(later[0].time, 15000);
+  EXPECT_EQ(later[1].kind, Kind::charge_end);
+  EXPECT_EQ(later[1].time, 315000);
+  EXPECT_DOUBLE_EQ(robot.energy_j(), 10000);
+  EXPECT_EQ(robot.status(), RobotStatus::free);
+}
+
+TEST_F(ExecutionTest, AssignRefusesAStaleBid) {
+  RobotExecution robot = robot_at(dock1);
+  const ServiceRequest r = request(1, a, b, 1, 0, 1000);
+  const Bid bid = robot.bid(0, r);
+  Bid stale = bid;
+  stale.pickup_position = 3;  // positions that do not exist in the robot's schedule
+  stale.dropoff_position = 4;
+  EXPECT_THROW(robot.assign(0, r, stale), std::invalid_argument);
+  EXPECT_NO_THROW(robot.assign(0, r, bid));
+}
+
+}  // namespace
+}  // namespace hmr

@@ -1,0 +1,119 @@
+#include "hmr/planner.hpp"
+
+#include <gtest/gtest.h>
+
+#include "test_support.hpp"
+
+namespace hmr {
+namespace {
+
+using test::request;
+
+class PlannerTest : public ::testing::Test {
+ protected:
+  DistanceTable map = test::line_world();
+  LocationId dock1 = map.find("Dock1"), a = map.find("A"), b = map.find("B"), c = map.find("C");
+  RobotClass cls = test::simple_class();
+  EnergyModel energy{test::simple_energy()};
+
+  Timeline both(const RobotPlanner& planner, const RobotPlanState& s, const std::vector<ScheduledRequest>& srl,
+                const std::vector<Stop>& seq) {
+    const Timeline fast = planner.evaluate(s, srl, seq);
+    const Timeline reference = planner.evaluate_stn(s, srl, seq);
+    EXPECT_EQ(fast, reference) << "forward pass and Floyd-Warshall disagree";
+    return fast;
+  }
+};
+
+TEST_F(PlannerTest, OneRequestTimelineByHand) {
+  const RobotPlanner planner(cls, 1.0, map, energy);
+  const std::vector<ScheduledRequest> srl = {{request(1, a, b, 5, 0, 100), false}};
+  const Timeline t = both(planner, {dock1, 0, 10000}, srl, stops_in_list_order(srl));
+  ASSERT_TRUE(t.feasible());
+  ASSERT_EQ(t.stops.size(), 2u);
+  EXPECT_EQ(t.stops[0].arrival, 5000);  // 10 m at 2 m/s
+  EXPECT_EQ(t.stops[0].start, 5000);
+  EXPECT_DOUBLE_EQ(t.stops[0].energy_j, 10000 - 200);  // ½·50·4 + 0.2·50·10
+  EXPECT_DOUBLE_EQ(t.stops[0].load_kg, 5);
+  EXPECT_EQ(t.stops[1].arrival, 15000);
+  EXPECT_DOUBLE_EQ(t.stops[1].energy_j, 10000 - 200 - 330);  // ½·55·4 + 0.2·55·20
+  EXPECT_DOUBLE_EQ(t.stops[1].load_kg, 0);
+  EXPECT_EQ(t.total_penalty, 0);
+  EXPECT_DOUBLE_EQ(t.used_energy_j, 530);
+  EXPECT_DOUBLE_EQ(t.final_energy_j, 9470);
+}
+
+TEST_F(PlannerTest, WaitsForEarliestPickupAndChargesSoftLateness) {
+  const RobotPlanner planner(cls, 1.0, map, energy);
+  const std::vector<ScheduledRequest> srl = {{request(1, a, b, 5, 20, 25), false}};
+  const Timeline t = both(planner, {dock1, 0, 10000}, srl, stops_in_list_order(srl));
+  ASSERT_TRUE(t.feasible());
+  EXPECT_EQ(t.stops[0].arrival, 5000);
+  EXPECT_EQ(t.stops[0].start, 20000);
+  EXPECT_EQ(t.stops[1].arrival, 30000);
+  EXPECT_EQ(t.total_penalty, 5000);  // delivered at 30 s, due at 25 s
+}
+
+TEST_F(PlannerTest, HardDeadlineThatCannotBeMetIsInfeasible) {
+  const RobotPlanner planner(cls, 1.0, map, energy);
+  const std::vector<ScheduledRequest> srl = {{request(1, a, b, 5, 20, 29.999, TimeConstraint::hard), false}};
+  EXPECT_EQ(both(planner, {dock1, 0, 10000}, srl, stops_in_list_order(srl)).status, Infeasibility::deadline);
+  const std::vector<ScheduledRequest> on_time = {{request(1, a, b, 5, 20, 30, TimeConstraint::hard), false}};
+  EXPECT_TRUE(both(planner, {dock1, 0, 10000}, on_time, stops_in_list_order(on_time)).feasible());
+}
+
+TEST_F(PlannerTest, CapacityWholeListVersusOnBoard) {
+  const std::vector<ScheduledRequest> srl = {{request(1, a, b, 6, 0, 100), false}, {request(2, b, c, 6, 0, 100), false}};
+  const std::vector<Stop> sequential = stops_in_list_order(srl);  // P1 D1 P2 D2: never 12 kg aboard
+  const std::vector<Stop> together = {{0, StopKind::pickup}, {1, StopKind::pickup}, {0, StopKind::dropoff},
+                                      {1, StopKind::dropoff}};
+  const RobotPlanner whole(cls, 1.0, map, energy, {CapacityRule::whole_list});
+  EXPECT_EQ(both(whole, {dock1, 0, 10000}, srl, sequential).status, Infeasibility::capacity);  // eq. 7: 12 > 10
+  const RobotPlanner on_board(cls, 1.0, map, energy, {CapacityRule::on_board});
+  EXPECT_TRUE(both(on_board, {dock1, 0, 10000}, srl, sequential).feasible());
+  EXPECT_EQ(both(on_board, {dock1, 0, 10000}, srl, together).status, Infeasibility::capacity);
+}
+
+TEST_F(PlannerTest, ChargingDetourMakesARequestFeasible) {
+  const RobotPlanner planner(cls, 1.0, map, energy);
+  // At A with 400 J: driving A → C costs 600 J. Via Dock1 (10 m back, 200 J), charge 300 s to
+  // full, then 60 m to C (700 J): arrives at 5 + 300 + 30 = 335 s with 9300 J.
+  const std::vector<ScheduledRequest> srl = {{request(1, a, c, 0, 0, 335, TimeConstraint::hard), false}};
+  const Timeline t = both(planner, {a, 0, 400}, srl, stops_in_list_order(srl));
+  ASSERT_TRUE(t.feasible()) << to_string(t.status);
+  EXPECT_EQ(t.stops[0].charge_dock, kNoLocation);
+  EXPECT_EQ(t.stops[1].charge_dock, dock1);
+  EXPECT_EQ(t.stops[1].charge_start, 5000);
+  EXPECT_EQ(t.stops[1].charge_end, 305000);
+  EXPECT_EQ(t.stops[1].arrival, 335000);
+  EXPECT_DOUBLE_EQ(t.stops[1].energy_j, 9300);
+  EXPECT_DOUBLE_EQ(t.used_energy_j, 200 + 700);
+
+  // One millisecond less and the detour no longer fits the hard deadline.
+  const std::vector<ScheduledRequest> tight = {{request(1, a, c, 0, 0, 334.999, TimeConstraint::hard), false}};
+  EXPECT_EQ(both(planner, {a, 0, 400}, tight, stops_in_list_order(tight)).status, Infeasibility::deadline);
+  // With too little energy to reach any dock, nothing is possible.
+  EXPECT_EQ(both(planner, {a, 0, 150}, srl, stops_in_list_order(srl)).status, Infeasibility::energy);
+}
+
+TEST_F(PlannerTest, KeepsTheMinimumEnergyToReachADockAtEveryStop) {
+  const RobotPlanner planner(cls, 1.0, map, energy);
+  // From Dock1 with 1000 J, C costs 700 J and leaves 300 J; Dock2 is 40 m from C and needs
+  // 500 J: the robot must charge first (at Dock1, where it is) although it could reach C.
+  const std::vector<ScheduledRequest> srl = {{request(1, c, c, 0, 0, 1000), false}};
+  const Timeline t = both(planner, {dock1, 0, 1000}, srl, stops_in_list_order(srl));
+  ASSERT_TRUE(t.feasible());
+  EXPECT_EQ(t.stops[0].charge_dock, dock1);
+  EXPECT_EQ(t.stops[0].arrival, 330000);
+}
+
+TEST_F(PlannerTest, OnBoardLoadCountsFromTheStart) {
+  const RobotPlanner planner(cls, 1.0, map, energy);
+  std::vector<ScheduledRequest> srl = {{request(1, a, b, 10, 0, 100), true}};  // already picked up
+  const Timeline t = both(planner, {a, 0, 10000}, srl, stops_in_list_order(srl));
+  ASSERT_EQ(t.stops.size(), 1u);
+  EXPECT_DOUBLE_EQ(t.stops[0].energy_j, 10000 - (0.5 * 60 * 4 + 0.2 * 60 * 20));
+}
+
+}  // namespace
+}  // namespace hmr
