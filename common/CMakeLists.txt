@@ -16,6 +16,7 @@ set(HMR_CORE_SOURCES
   src/schedule.cpp
   src/planner.cpp
   src/bid.cpp
+  src/bid_bounds.cpp
   src/auction.cpp
   src/execution.cpp
   src/scenario.cpp

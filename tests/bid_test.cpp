@@ -2,10 +2,9 @@
 
 #include <gtest/gtest.h>
 
-#include <algorithm>
 #include <map>
-#include <random>
 
+#include "random_case.hpp"
 #include "test_support.hpp"
 
 namespace hmr {
@@ -71,83 +70,12 @@ TEST(Bid, MarginalPenaltyExcludesLatenessAlreadyThere) {
 }
 
 // Random worlds, robots and schedules: the fast path must return exactly the reference bid.
-class RandomCase {
- public:
-  explicit RandomCase(std::uint64_t seed) : rng_(seed) {}
-
-  double uniform(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng_); }
-  std::size_t index(std::size_t n) { return std::uniform_int_distribution<std::size_t>(0, n - 1)(rng_); }
-  bool chance(double p) { return uniform(0, 1) < p; }
-
-  DistanceTable world() {
-    const std::size_t n = 3 + index(6);
-    std::vector<std::string> names;
-    std::vector<bool> docks;
-    std::vector<std::pair<double, double>> xy;
-    for (std::size_t i = 0; i < n; ++i) {
-      names.push_back("P" + std::to_string(i));
-      docks.push_back(i == 0 || chance(0.2));
-      xy.push_back({uniform(0, 52), uniform(0, 25)});
-    }
-    std::vector<double> meters;
-    for (auto [x1, y1] : xy)
-      for (auto [x2, y2] : xy) meters.push_back(std::hypot(x1 - x2, y1 - y2));
-    return DistanceTable(names, docks, meters);
-  }
-
-  RobotClass robot_class() {
-    RobotClass c;
-    c.name = "R";
-    c.start_dock = "P0";
-    c.speed_mps = uniform(0.5, 1.5);
-    c.capacity_kg = uniform(10, 95);
-    c.initial_energy_j = uniform(800, 7000);
-    c.weight_kg = uniform(60, 90);
-    c.robot_count = 1;
-    c.type_mask = chance(0.9) ? 0b1 : 0b10;
-    return c;
-  }
-
-  ServiceRequest random_request(RequestId id, const DistanceTable& map, Millis now, double capacity) {
-    ServiceRequest r;
-    r.id = id;
-    r.pickup = static_cast<LocationId>(index(map.size()));
-    r.dropoff = static_cast<LocationId>(index(map.size()));
-    r.type = 0;
-    r.demand_kg = uniform(0, capacity * 0.6);
-    r.earliest = now + seconds_to_millis(chance(0.5) ? 0 : uniform(0, 120));
-    r.deadline = r.earliest + seconds_to_millis(uniform(10, 400));
-    r.constraint = chance(0.5) ? TimeConstraint::hard : TimeConstraint::soft;
-    return r;
-  }
-
-  // A random order of the SRL's stops with every pickup before its drop-off.
-  std::vector<Stop> random_sequence(const std::vector<ScheduledRequest>& srl) {
-    std::vector<Stop> pending;
-    for (std::size_t i = 0; i < srl.size(); ++i)
-      pending.push_back({static_cast<std::uint16_t>(i), srl[i].picked_up ? StopKind::dropoff : StopKind::pickup});
-    std::vector<Stop> out;
-    while (!pending.empty()) {
-      const std::size_t k = index(pending.size());
-      out.push_back(pending[k]);
-      if (pending[k].kind == StopKind::pickup)
-        pending[k].kind = StopKind::dropoff;
-      else
-        pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(k));
-    }
-    return out;
-  }
-
- private:
-  std::mt19937_64 rng_;
-};
-
 TEST(Bid, FastPathAgreesWithFloydWarshallOnRandomCases) {
   constexpr int kCases = 12000;
   std::map<Infeasibility, int> outcomes;
   int with_detours = 0, timelines_compared = 0;
   for (int i = 0; i < kCases; ++i) {
-    RandomCase rc(static_cast<std::uint64_t>(i) * 7919 + 17);
+    test::RandomCase rc(static_cast<std::uint64_t>(i) * 7919 + 17);
     const DistanceTable map = rc.world();
     const RobotClass cls = rc.robot_class();
     EnergyParams params;
@@ -158,7 +86,7 @@ TEST(Bid, FastPathAgreesWithFloydWarshallOnRandomCases) {
     const RobotPlanState state{static_cast<LocationId>(rc.index(map.size())), now,
                                cls.initial_energy_j * rc.uniform(0.05, 1.0)};
     std::vector<ScheduledRequest> srl;
-    const std::size_t listed = rc.index(6);
+    const std::size_t listed = rc.index(9);  // up to 8 requests: 16 stops
     for (std::size_t k = 0; k < listed; ++k)
       srl.push_back({rc.random_request(static_cast<RequestId>(k + 1), map, now - 60000, cls.capacity_kg / 3),
                      rc.chance(0.3)});
@@ -186,6 +114,43 @@ TEST(Bid, FastPathAgreesWithFloydWarshallOnRandomCases) {
   EXPECT_GT(outcomes[Infeasibility::type], 100);
   EXPECT_GT(with_detours, 500);
   EXPECT_EQ(timelines_compared, kCases);
+}
+
+// Schedules grown the way robots grow them, by winning bids one after another: long, feasible
+// and charge-heavy, which is where the fast path prunes most. Every step must agree.
+TEST(Bid, FastPathAgreesOnGrownSchedules) {
+  const DistanceTable map = test::hospital_corridor();
+  int compared = 0, with_penalty = 0, with_charges = 0;
+  for (std::uint64_t seed = 1; seed <= 200; ++seed) {
+    test::RandomCase rc(seed);
+    RobotClass cls = rc.robot_class();
+    if (seed % 2 == 0) {  // the paper's CL0: fast, heavy, small battery, so it charges often
+      cls.speed_mps = 1.5;
+      cls.weight_kg = 90;
+      cls.capacity_kg = 60;
+      cls.initial_energy_j = 4000;
+    }
+    cls.type_mask = 1;
+    const EnergyModel energy{EnergyParams{}};
+    const RobotPlanner planner(cls, 0.5, map, energy);
+    const RobotPlanState state{map.docks()[rc.index(3)], 0, cls.initial_energy_j};
+    std::vector<ScheduledRequest> srl;
+    std::vector<Stop> seq;
+    for (int k = 0; k < 24 && srl.size() < 10; ++k) {
+      ServiceRequest r = rc.random_request(k + 1, map, 0, cls.capacity_kg / 5);
+      if (seed % 2 == 0) r.constraint = rc.chance(0.25) ? TimeConstraint::hard : TimeConstraint::soft;
+      const Bid fast = compute_bid(planner, state, srl, seq, r, {}, BidMethod::fast);
+      ASSERT_EQ(fast, compute_bid(planner, state, srl, seq, r, {}, BidMethod::stn_reference))
+          << "seed " << seed << " step " << k;
+      ++compared;
+      with_penalty += fast.feasible() && fast.penalty > 0;
+      if (fast.feasible()) apply_bid(srl, seq, r, fast);
+    }
+    for (const auto& s : planner.evaluate(state, srl, seq).stops) with_charges += s.charge_dock != kNoLocation;
+  }
+  EXPECT_GT(compared, 2000);
+  EXPECT_GT(with_penalty, 500);  // lateness and charging are what the bounds work on
+  EXPECT_GT(with_charges, 150) << compared << " bids, " << with_penalty << " with penalty";
 }
 
 TEST(Bid, ApplyBidInsertsAtTheChosenPositions) {

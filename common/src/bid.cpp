@@ -1,8 +1,12 @@
 #include "hmr/bid.hpp"
 
 #include <algorithm>
+#include <limits>
+#include <optional>
 #include <stdexcept>
 #include <tuple>
+
+#include "hmr/bid_bounds.hpp"
 
 namespace hmr {
 
@@ -91,12 +95,13 @@ std::optional<Millis> fast_search(const RobotPlanner& planner, const RobotPlanSt
   auto settled_late = [&](const Cursor& c) {
     return c.deadline_missed && (out.best() || out.reason() == Infeasibility::deadline);
   };
-  // Travel times are rounded to the millisecond leg by leg, so the direct leg may exceed a
-  // chain of legs by up to half a millisecond per leg: the completion bound allows for it.
-  const Millis rounding_slack = 2 * static_cast<Millis>(n + 2);
-  const EnergyModel& energy = planner.energy();
-  const RobotClass& cls = planner.robot_class();
-  const DistanceTable& map = planner.map();
+  const InsertionBounds bounds(planner, srl, sequence, prefix.front().load_kg);
+  const Millis rounding_slack = bounds.rounding_slack();
+  // Bounds only decide whether a candidate can still beat the best: summing them can stop once
+  // past the best penalty.
+  auto remaining_penalty_bound = [&](const Cursor& c, std::size_t from, Millis extra) {
+    return bounds.remaining_penalty(c, from, extra, out.best()->penalty);
+  };
 
   auto search_from = [&](std::size_t p) {
     if (p >= prefix.size()) {  // the old prefix itself fails before p
@@ -105,6 +110,14 @@ std::optional<Millis> fast_search(const RobotPlanner& planner, const RobotPlanSt
     }
     Cursor carrying = prefix[p];
     planner.advance(carrying, added, StopKind::pickup);
+    if (out.best() && carrying.failure == Infeasibility::none) {
+      // One test for every drop-off position of this pickup position.
+      const Millis completion_bound =
+          carrying.time + planner.leg_time(carrying.location, added.request.dropoff) - rounding_slack;
+      const Millis penalty_bound =
+          remaining_penalty_bound(carrying, p, penalty(completion_bound, added.request.deadline));
+      if (cannot_win(penalty_bound, completion_bound, carrying.used_energy_j, p, p + 1)) return;
+    }
     for (std::size_t d = p + 1; d <= n + 1; ++d) {
       // `carrying` has served the new pickup and old stops p .. d-2; every later drop-off
       // position shares that prefix.
@@ -113,14 +126,15 @@ std::optional<Millis> fast_search(const RobotPlanner& planner, const RobotPlanSt
         return;
       }
       const Millis earliest_completion =
-          carrying.time + energy.travel_time(cls, map.meters(carrying.location, added.request.dropoff)) - rounding_slack;
+          carrying.time + planner.leg_time(carrying.location, added.request.dropoff) - rounding_slack;
       if (cannot_win(carrying.penalty, earliest_completion, carrying.used_energy_j, p, d)) return;
 
       Cursor branch = carrying;
       planner.advance(branch, added, StopKind::dropoff);
       const Millis completion = branch.time;
-      bool dropped = false;
-      for (std::size_t i = d - 1; i <= n; ++i) {
+      bool dropped = branch.failure == Infeasibility::none && out.best() &&
+                     cannot_win(remaining_penalty_bound(branch, d - 1, 0), completion, branch.used_energy_j, p, d);
+      for (std::size_t i = d - 1; i <= n && !dropped; ++i) {
         if (branch.failure != Infeasibility::none || settled_late(branch)) break;
         if (cannot_win(branch.penalty, completion, branch.used_energy_j, p, d)) {
           dropped = true;
@@ -136,10 +150,9 @@ std::optional<Millis> fast_search(const RobotPlanner& planner, const RobotPlanSt
       if (d <= n) planner.advance(carrying, srl[sequence[d - 1].request], sequence[d - 1].kind);
     }
   };
-  // Appending leaves the current schedule untouched and costs one pass over two stops, which
-  // makes it a good first bound when the schedule already carries lateness.
-  search_from(n);
-  for (std::size_t p = 0; p < n; ++p) search_from(p);
+  // Late pickup positions first: they disturb the fewest old stops and cost the shortest passes,
+  // so they give a tight bound early (appending leaves the current schedule untouched).
+  for (std::size_t p = n + 1; p-- > 0;) search_from(p);
 
   // The prefix pass is a pass over the current schedule: the new request is listed but not yet
   // visited, which changes nothing there whenever some candidate is feasible.

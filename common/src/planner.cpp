@@ -23,6 +23,18 @@ RobotPlanner::RobotPlanner(const RobotClass& robot_class, double efficiency, con
     const auto at = static_cast<LocationId>(a);
     reserve_per_kg_[a] = energy_per_kg_[a * n + map.nearest_dock(at)];
   }
+  // Docks for a detour on each leg, quickest first (ties: lower id), so the first one that
+  // the energy allows is the one to take.
+  const std::vector<LocationId>& docks = map.docks();
+  detour_docks_.reserve(n * n * docks.size());
+  for (std::size_t a = 0; a < n; ++a) {
+    for (std::size_t b = 0; b < n; ++b) {
+      std::vector<LocationId> order = docks;
+      auto via = [&](LocationId dock) { return travel_ms_[a * n + dock] + travel_ms_[dock * n + b]; };
+      std::stable_sort(order.begin(), order.end(), [&](LocationId x, LocationId y) { return via(x) < via(y); });
+      detour_docks_.insert(detour_docks_.end(), order.begin(), order.end());
+    }
+  }
 }
 
 LegPlan RobotPlanner::plan_leg(LocationId from, LocationId to, double energy_j, double load_kg,
@@ -37,22 +49,24 @@ LegPlan RobotPlanner::plan_leg(LocationId from, LocationId to, double energy_j, 
     leg.energy_on_arrival_j = energy_j - direct;
     return leg;
   }
-  // Detour through the dock that costs least time, charging to full there (section 4.2's
+  // Detour through the quickest dock the energy allows, charging to full there (section 4.2's
   // pickup → dock → drop-off, applied to any leg).
-  for (LocationId dock : map_.docks()) {
+  const std::size_t dock_count = map_.docks().size();
+  const LocationId* order = &detour_docks_[(from * map_.size() + to) * dock_count];
+  for (std::size_t k = 0; k < dock_count; ++k) {
+    const LocationId dock = order[k];
     const double to_dock = leg_energy(from, dock, load_kg);
     if (energy_j - to_dock < 0) continue;
     const double from_dock = leg_energy(dock, to, load_kg);
     if (cls_.initial_energy_j - from_dock < reserve) continue;
-    LegPlan via;
-    via.feasible = true;
-    via.charge_dock = dock;
-    via.to_dock = leg_time(from, dock);
-    via.charging = charging_ms_;
-    via.to_target = leg_time(dock, to);
-    via.used_energy_j = to_dock + from_dock;
-    via.energy_on_arrival_j = cls_.initial_energy_j - from_dock;
-    if (!leg.feasible || via.duration() < leg.duration()) leg = via;
+    leg.feasible = true;
+    leg.charge_dock = dock;
+    leg.to_dock = leg_time(from, dock);
+    leg.charging = charging_ms_;
+    leg.to_target = leg_time(dock, to);
+    leg.used_energy_j = to_dock + from_dock;
+    leg.energy_on_arrival_j = cls_.initial_energy_j - from_dock;
+    break;
   }
   return leg;
 }

@@ -64,17 +64,18 @@ class RobotPlanner {
   const EnergyModel& energy() const { return energy_; }
   const PlanningOptions& options() const { return options_; }
 
- private:
   // Per class, every leg's energy is (W + load) × a factor of the leg alone (eq. 3), so the
   // factors and travel times are tabulated once: a planning step is then a few look-ups.
   double leg_energy(LocationId from, LocationId to, double load_kg) const {
     return (cls_.weight_kg + load_kg) * energy_per_kg_[from * map_.size() + to];
   }
-  double reserve_energy(LocationId at, double load_kg) const {
+  double reserve_energy(LocationId at, double load_kg) const {  // ME (eq. 4)
     return (cls_.weight_kg + load_kg) * reserve_per_kg_[at];
   }
   Millis leg_time(LocationId from, LocationId to) const { return travel_ms_[from * map_.size() + to]; }
+  Millis charging_time() const { return charging_ms_; }
 
+ private:
   const RobotClass& cls_;
   double efficiency_;
   const DistanceTable& map_;
@@ -83,6 +84,7 @@ class RobotPlanner {
   std::vector<double> energy_per_kg_;  // J per kg of total mass, row-major over locations
   std::vector<double> reserve_per_kg_;  // ME (eq. 4) per kg at each location
   std::vector<Millis> travel_ms_;
+  std::vector<LocationId> detour_docks_;  // per leg, every dock, quickest detour first
   Millis charging_ms_;
 };
 
