@@ -45,7 +45,9 @@ class Draw {
   std::mt19937_64 rng_;
 };
 
-double round_to(double value, double step) { return std::round(value / step) * step; }
+// Dividing by a power of ten (exact in binary) gives the double nearest the decimal, so files
+// read 22.7 rather than 22.700000000000003.
+double round_to(double value, double decimals_scale) { return std::round(value * decimals_scale) / decimals_scale; }
 
 }  // namespace
 
@@ -64,7 +66,7 @@ Scenario generate_scenario(const ScenarioParams& params, const Fleet& fleet, con
   s.params = params;
   double arrival = 0;
   for (std::size_t i = 0; i < params.requests; ++i) {
-    arrival += round_to(draw.uniform(0.0, params.max_interarrival_s), 0.001);
+    arrival += round_to(draw.uniform(0.0, params.max_interarrival_s), 1000);
     ServiceRequest r;
     r.id = static_cast<RequestId>(i + 1);
     r.arrival = seconds_to_millis(arrival);
@@ -75,8 +77,8 @@ Scenario generate_scenario(const ScenarioParams& params, const Fleet& fleet, con
     double capacity = 0;
     for (const auto& c : fleet.classes)
       if (c.serves(r.type)) capacity = std::max(capacity, c.capacity_kg);
-    r.demand_kg = round_to(draw.uniform(1.0, std::max(1.0, params.max_demand_share * capacity)), 0.1);
-    r.earliest = r.arrival + seconds_to_millis(round_to(draw.uniform(0.0, params.max_earliest_delay_s), 0.001));
+    r.demand_kg = round_to(draw.uniform(1.0, std::max(1.0, params.max_demand_share * capacity)), 10);
+    r.earliest = r.arrival + seconds_to_millis(round_to(draw.uniform(0.0, params.max_earliest_delay_s), 1000));
     const double e = map.meters(r.pickup, r.dropoff) / slowest;
     DeadlineConfig config = params.deadlines;
     if (config == DeadlineConfig::mixed)
@@ -84,7 +86,7 @@ Scenario generate_scenario(const ScenarioParams& params, const Fleet& fleet, con
     double factor = 1.0;
     if (config == DeadlineConfig::two_e) factor = 2.0;
     if (config == DeadlineConfig::five_to_ten_e) factor = draw.uniform(5.0, 10.0);
-    r.deadline = r.earliest + seconds_to_millis(round_to(factor * e, 0.001));
+    r.deadline = r.earliest + seconds_to_millis(round_to(factor * e, 1000));
     r.constraint = draw.chance(params.hard_fraction) ? TimeConstraint::hard : TimeConstraint::soft;
     s.requests.push_back(r);
   }
