@@ -1,9 +1,4 @@
-// hmr_map: inspect and convert hospital maps.
-//
-//   hmr_map MAPFILE [--table] [--octree OUT.bt] [--export-ros OUT_PREFIX] [--render OUT.ppm|OUT.pgm]
-//                   [--scale PX]
-//
-// Exit codes: 0 success, 1 bad map or unwritable output, 2 bad command line.
+// hmr_map: inspect and convert hospital maps (hmr_map --help).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -20,79 +15,10 @@
 
 #include <octomap/OcTree.h>
 
+#include "hmr/command_line.hpp"
 #include "hmr/map.hpp"
 
 namespace {
-
-constexpr const char* kUsage = R"(usage: hmr_map MAPFILE [options]
-
-Loads a map (.map: hmr-fleet text format, .yaml: ROS map_server map with a
-<stem>.locations.json side file), checks it, prints a summary and optionally:
-
-  --table               print the geodesic distance (m) between every pair of named points
-  --octree OUT.bt       write the static world as an OctoMap binary tree
-  --export-ros PREFIX   write PREFIX.yaml, PREFIX.pgm and PREFIX.locations.json
-  --render OUT.ppm      draw the map (walls dark, service locations red, docks green);
-                        OUT.pgm draws it in gray levels
-  --scale PX            pixels per cell side for --render (default 8)
-  -h, --help            show this help
-
-Exit status: 0 success, 1 bad map or unwritable output, 2 bad command line.
-)";
-
-struct Options {
-  std::filesystem::path map_file;
-  bool table = false;
-  std::optional<std::filesystem::path> octree;
-  std::optional<std::filesystem::path> export_ros;
-  std::optional<std::filesystem::path> render;
-  int scale = 8;
-};
-
-struct UsageError {
-  std::string message;
-};
-
-Options parse_args(int argc, char** argv) {
-  Options o;
-  bool have_map = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string_view arg = argv[i];
-    const auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw UsageError{"option '" + std::string(arg) + "' needs a value"};
-      return argv[++i];
-    };
-    if (arg == "--table") {
-      o.table = true;
-    } else if (arg == "--octree") {
-      o.octree = value();
-    } else if (arg == "--export-ros") {
-      o.export_ros = value();
-    } else if (arg == "--render") {
-      o.render = value();
-      const std::string ext = o.render->extension().string();
-      if (ext != ".ppm" && ext != ".pgm") throw UsageError{"--render writes .ppm or .pgm files, not '" + ext + "'"};
-    } else if (arg == "--scale") {
-      const std::string v = value();
-      try {
-        std::size_t used = 0;
-        o.scale = std::stoi(v, &used);
-        if (used != v.size() || o.scale < 1 || o.scale > 64) throw std::invalid_argument(v);
-      } catch (const std::exception&) {
-        throw UsageError{"--scale needs a whole number of pixels from 1 to 64, not '" + v + "'"};
-      }
-    } else if (arg.size() > 1 && arg[0] == '-') {
-      throw UsageError{"unknown option '" + std::string(arg) + "'"};
-    } else if (have_map) {
-      throw UsageError{"more than one map file given ('" + o.map_file.string() + "' and '" + std::string(arg) + "')"};
-    } else {
-      o.map_file = arg;
-      have_map = true;
-    }
-  }
-  if (!have_map) throw UsageError{"no map file given"};
-  return o;
-}
 
 std::string meters_text(double m) {
   std::ostringstream s;
@@ -182,40 +108,52 @@ void render(const hmr::Map& map, const std::filesystem::path& file, int scale) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  for (int i = 1; i < argc; ++i) {
-    if (std::string_view(argv[i]) == "--help" || std::string_view(argv[i]) == "-h") {
-      std::cout << kUsage;
-      return 0;
-    }
+  std::string map_file, octree, export_ros, render_file;
+  bool table = false;
+  std::uint64_t scale = 8;
+  hmr::CommandLine cli("hmr_map",
+                       "Loads a map (.map: hmr-fleet text format, .yaml: ROS map_server map with a\n"
+                       "<stem>.locations.json side file), checks it and prints a summary.\n"
+                       "Exit status: 0 success, 1 bad map or unwritable output, 2 bad command line.");
+  cli.positional("MAPFILE", "the map to load", map_file, true);
+  cli.flag("table", "Print the geodesic distance (m) between every pair of named points", table);
+  cli.option("octree", "OUT.bt", "Write the static world as an OctoMap binary tree", octree);
+  cli.option("export-ros", "PREFIX", "Write PREFIX.yaml, PREFIX.pgm and PREFIX.locations.json", export_ros);
+  cli.option("render", "OUT.ppm",
+             "Draw the map (walls dark, service locations red, docks green); OUT.pgm draws gray levels", render_file);
+  cli.option("scale", "PX", "Pixels per cell side for --render, 1 to 64", scale);
+  cli.parse_or_exit(argc, argv);
+  const std::string render_ext = std::filesystem::path(render_file).extension().string();
+  if (!render_file.empty() && render_ext != ".ppm" && render_ext != ".pgm") {
+    std::cerr << "hmr_map: --render writes .ppm or .pgm files, not '" << render_ext << "'\nTry 'hmr_map --help'.\n";
+    return 2;
   }
-  Options opt;
-  try {
-    opt = parse_args(argc, argv);
-  } catch (const UsageError& e) {
-    std::cerr << "hmr_map: " << e.message << "\nTry 'hmr_map --help'.\n";
+  if (scale < 1 || scale > 64) {
+    std::cerr << "hmr_map: --scale needs a whole number of pixels from 1 to 64\nTry 'hmr_map --help'.\n";
     return 2;
   }
 
   try {
     const auto t0 = std::chrono::steady_clock::now();
-    const hmr::Map map = hmr::Map::load(opt.map_file);
+    const hmr::Map map = hmr::Map::load(map_file);
     const double load_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    print_summary(map, opt.map_file, load_ms);
-    if (opt.table) print_table(map.distances());
-    if (opt.octree) {
-      map.write_octree(*opt.octree);
-      std::cout << "wrote octree " << opt.octree->string() << " (" << map.octree().getNumLeafNodes() << " leaves, "
+    print_summary(map, map_file, load_ms);
+    if (table) print_table(map.distances());
+    if (!octree.empty()) {
+      map.write_octree(octree);
+      std::cout << "wrote octree " << octree << " (" << map.octree().getNumLeafNodes() << " leaves, "
                 << map.octree().getResolution() << " m voxels)\n";
     }
-    if (opt.export_ros) {
-      map.write_ros(*opt.export_ros);
-      std::cout << "wrote ROS map (yaml, pgm, locations.json) with prefix " << opt.export_ros->string() << "\n";
+    if (!export_ros.empty()) {
+      map.write_ros(export_ros);
+      std::cout << "wrote ROS map (yaml, pgm, locations.json) with prefix " << export_ros << "\n";
     }
-    if (opt.render) {
-      if (static_cast<long long>(map.grid().width()) * map.grid().height() * opt.scale * opt.scale > 200'000'000LL)
-        throw hmr::MapError(opt.render->string() + ": the image would be too large; lower --scale");
-      render(map, *opt.render, opt.scale);
-      std::cout << "wrote image " << opt.render->string() << "\n";
+    if (!render_file.empty()) {
+      const auto px = static_cast<long long>(scale);
+      if (static_cast<long long>(map.grid().width()) * map.grid().height() * px * px > 200'000'000LL)
+        throw hmr::MapError(render_file + ": the image would be too large; lower --scale");
+      render(map, render_file, static_cast<int>(scale));
+      std::cout << "wrote image " << render_file << "\n";
     }
   } catch (const std::exception& e) {
     std::cerr << "hmr_map: " << e.what() << "\n";

@@ -26,3 +26,17 @@ hmr_add_test(test_auction auction_test.cpp)
 hmr_add_test(test_execution execution_test.cpp)
 hmr_add_test(test_scenario scenario_test.cpp)
 hmr_add_test(test_fleet_simulator fleet_simulator_test.cpp)
+
+# Tools
+hmr_add_test(test_command_line command_line_test.cpp)
+
+# The executables themselves, as a user runs them.
+add_test(NAME hmr_sim.prints_outcome COMMAND hmr_sim --requests 40 --seed 3)
+set_tests_properties(hmr_sim.prints_outcome PROPERTIES
+  PASS_REGULAR_EXPRESSION "requests +completed +rejected +total penalty +mean penalty\n +40 +[0-9]+ +[0-9]+ ")
+add_test(NAME hmr_sim.refuses_bad_options COMMAND hmr_sim --deadlines 3E)
+set_tests_properties(hmr_sim.refuses_bad_options PROPERTIES WILL_FAIL TRUE)
+add_test(NAME hmr_sim.reports_a_bad_fleet COMMAND hmr_sim --fleet ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.map)
+set_tests_properties(hmr_sim.reports_a_bad_fleet PROPERTIES PASS_REGULAR_EXPRESSION "is not valid JSON")
+add_test(NAME hmr_map.summarises_the_hospital COMMAND hmr_map ${HMR_DATA_DIR}/maps/hospital.map)
+set_tests_properties(hmr_map.summarises_the_hospital PROPERTIES PASS_REGULAR_EXPRESSION "21 service locations, 3 docks")
