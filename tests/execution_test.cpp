@@ -118,3 +118,99 @@ TEST_F(ExecutionTest, AssignRefusesAStaleBid) {
 
 }  // namespace
 }  // namespace hmr
+
+namespace hmr {
+namespace {
+
+using Kind = ExecutionEvent::Kind;
+using test::request;
+
+// Driven by a body: segments end when the body reports, and the rest is re-timed.
+class DrivenExecutionTest : public ::testing::Test {
+ protected:
+  DistanceTable map = test::line_world();
+  LocationId dock1 = map.find("Dock1"), a = map.find("A"), b = map.find("B"), c = map.find("C");
+  RobotClass cls = test::simple_class();
+  EnergyModel energy{test::simple_energy()};
+  RobotPlanner planner{cls, 1.0, map, energy};
+
+  RobotExecution robot_with(const ServiceRequest& r, LocationId where = kNoLocation, double energy_j = 10000) {
+    RobotExecution robot({0, 0}, planner, where == kNoLocation ? dock1 : where, 0, energy_j);
+    const Bid bid = robot.bid(0, r);
+    EXPECT_TRUE(bid.feasible());
+    robot.assign(0, r, bid);
+    return robot;
+  }
+};
+
+TEST_F(DrivenExecutionTest, ArrivalLateRetimesTheRest) {
+  RobotExecution robot = robot_with(request(1, a, b, 5, 0, 100));
+  const auto version = robot.plan_version();
+  const auto events = robot.complete_front(7000, 9750);  // 2 s later than planned, 50 J more used
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_EQ(events[0], (ExecutionEvent{Kind::picked_up, 7000, 1, a, 9750, 5, 0}));
+  EXPECT_NE(robot.plan_version(), version);
+  ASSERT_EQ(robot.plan().size(), 1u);
+  EXPECT_EQ(robot.plan().front().begin, 7000);
+  EXPECT_EQ(robot.plan().front().end, 17000);
+  EXPECT_DOUBLE_EQ(robot.plan().front().energy_end_j, 9750 - 330);
+  const auto delivered = robot.complete_front(18000, 9400);
+  ASSERT_EQ(delivered.size(), 1u);
+  EXPECT_EQ(delivered[0].kind, Kind::delivered);
+  EXPECT_EQ(delivered[0].time, 18000);
+  EXPECT_EQ(robot.status(), RobotStatus::free);
+}
+
+TEST_F(DrivenExecutionTest, ADelayedHardRequestIsStillDeliveredWithItsPenalty) {
+  RobotExecution robot = robot_with(request(1, a, b, 1, 0, 16, TimeConstraint::hard));
+  robot.complete_front(9000, 9800);  // 4 s late at the pickup: the drop-off at 19 s misses 16 s
+  ASSERT_EQ(robot.plan().size(), 1u);
+  const auto events = robot.complete_front(19000, 9500);
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_EQ(events[0].kind, Kind::delivered);
+  EXPECT_EQ(events[0].penalty, 3000);
+}
+
+TEST_F(DrivenExecutionTest, ABatteryLowerThanPlannedSendsTheRobotToChargeFirst) {
+  RobotExecution robot = robot_with(request(1, a, c, 1, 0, 1000));
+  // At A the body reports 250 J: not enough for the 50 m to C (and back to a dock) as planned.
+  const auto events = robot.complete_front(5000, 250);
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_EQ(events[0].kind, Kind::picked_up);
+  ASSERT_GE(robot.plan().size(), 3u);
+  EXPECT_EQ(robot.plan()[0].kind, Segment::Kind::travel);
+  EXPECT_EQ(robot.plan()[0].to, dock1);
+  EXPECT_EQ(robot.plan()[1].kind, Segment::Kind::charge);
+  const auto at_dock = robot.complete_front(10000, 50);
+  ASSERT_EQ(at_dock.size(), 1u);
+  EXPECT_EQ(at_dock[0].kind, Kind::charge_start);
+  const auto charged = robot.complete_front(310000, 10000);
+  ASSERT_EQ(charged.size(), 1u);
+  EXPECT_EQ(charged[0].kind, Kind::charge_end);
+  const auto delivered = robot.complete_front(340000, 9300);
+  ASSERT_EQ(delivered.size(), 1u);
+  EXPECT_EQ(delivered[0].kind, Kind::delivered);
+}
+
+TEST_F(DrivenExecutionTest, WaitsEndByTime) {
+  RobotExecution robot = robot_with(request(1, a, b, 1, 20, 100));
+  robot.complete_front(5000, 9800);  // at A at 5 s; the pickup is not before 20 s
+  ASSERT_EQ(robot.plan().front().kind, Segment::Kind::wait);
+  EXPECT_TRUE(robot.finish_waits(19999).empty());
+  const auto events = robot.finish_waits(20000);
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_EQ(events[0].kind, Kind::picked_up);
+  EXPECT_EQ(events[0].time, 20000);
+  EXPECT_EQ(robot.plan().front().kind, Segment::Kind::travel);
+  EXPECT_TRUE(robot.complete_front(20000, 9000).size() == 1);
+}
+
+TEST_F(DrivenExecutionTest, CompleteFrontIgnoresWaits) {
+  RobotExecution robot = robot_with(request(1, a, a, 1, 0, 100), a);  // served where it stands
+  ASSERT_EQ(robot.plan().front().kind, Segment::Kind::wait);
+  EXPECT_TRUE(robot.complete_front(100, 10000).empty());
+  EXPECT_EQ(robot.finish_waits(0).size(), 2u);  // picked up and delivered at once
+}
+
+}  // namespace
+}  // namespace hmr

@@ -20,6 +20,7 @@ const char* to_string(ExecutionEvent::Kind kind) {
     case ExecutionEvent::Kind::delivered: return "delivered";
     case ExecutionEvent::Kind::charge_start: return "charge_start";
     case ExecutionEvent::Kind::charge_end: return "charge_end";
+    case ExecutionEvent::Kind::dropped: return "dropped";
   }
   return "unknown";
 }
@@ -35,23 +36,28 @@ std::size_t RobotExecution::committed_segments(Millis now) const {
   return front.begin <= now && now < front.end && front.kind != Segment::Kind::wait ? 1 : 0;
 }
 
+std::vector<Stop> RobotExecution::remaining_sequence() const {
+  auto index_of = [&](RequestId id) {
+    for (std::size_t i = 0; i < srl_.size(); ++i)
+      if (srl_[i].request.id == id) return static_cast<std::uint16_t>(i);
+    throw std::logic_error("plan serves a request missing from the SRL");
+  };
+  std::vector<Stop> sequence;
+  for (const Segment& s : plan_)
+    if (s.serves) sequence.push_back({index_of(s.serves_request), *s.serves});
+  return sequence;
+}
+
 RobotExecution::PlanningView RobotExecution::planning_view(Millis now) const {
   PlanningView view;
-  const std::size_t committed = committed_segments(now);
-  if (committed == 1) {
+  if (committed_segments(now) == 1) {
     const Segment& s = plan_.front();
     view.state = {s.to, s.end, s.energy_end_j};
   } else {
     view.state = {location_, std::max(now, time_), energy_j_};
   }
   view.srl = srl_;
-  auto index_of = [&](RequestId id) {
-    for (std::size_t i = 0; i < srl_.size(); ++i)
-      if (srl_[i].request.id == id) return static_cast<std::uint16_t>(i);
-    throw std::logic_error("plan serves a request missing from the SRL");
-  };
-  for (const Segment& s : plan_)
-    if (s.serves) view.sequence.push_back({index_of(s.serves_request), *s.serves});
+  view.sequence = remaining_sequence();
   return view;
 }
 
@@ -61,14 +67,17 @@ Bid RobotExecution::bid(Millis now, const ServiceRequest& request, BidMethod met
 }
 
 void RobotExecution::rebuild_or_throw(Millis now, PlanningView view) {
-  const Timeline timeline = planner_.evaluate(view.state, view.srl, view.sequence);
+  rebuild(committed_segments(now), std::move(view), true);
+}
+
+void RobotExecution::rebuild(std::size_t keep, PlanningView view, bool hard_deadlines) {
+  const Timeline timeline = planner_.evaluate(view.state, view.srl, view.sequence, hard_deadlines);
   if (!timeline.feasible())
     throw std::runtime_error("robot " + id_.str() + ": the new plan is infeasible (" + to_string(timeline.status) + ")");
-  const std::size_t committed = committed_segments(now);
-  std::vector<Segment> plan(plan_.begin(), plan_.begin() + static_cast<std::ptrdiff_t>(committed));
-  if (committed == 0) front_announced_ = false;
-  // The stop the committed leg was heading for is in the new sequence again (served on arrival
-  // at no extra travel, or later), so the leg itself no longer serves it.
+  std::vector<Segment> plan(plan_.begin(), plan_.begin() + static_cast<std::ptrdiff_t>(keep));
+  if (keep == 0) front_announced_ = false;
+  // The stop the kept leg was heading for is in the new sequence again (served on arrival at
+  // no extra travel, or later), so the leg itself no longer serves it.
   for (Segment& s : plan) s.serves.reset();
 
   const RobotClass& cls = planner_.robot_class();
@@ -82,7 +91,8 @@ void RobotExecution::rebuild_or_throw(Millis now, PlanningView view) {
     Millis t = ps.departure;
     if (ps.charge_dock != kNoLocation) {
       const double at_dock = energy_j - energy.travel_energy(cls, map.meters(at, ps.charge_dock), load_during);
-      plan.push_back({Segment::Kind::travel, at, ps.charge_dock, t, ps.charge_start, energy_j, at_dock, load_during, {}, -1});
+      if (at != ps.charge_dock)  // charging where it stands needs no travel
+        plan.push_back({Segment::Kind::travel, at, ps.charge_dock, t, ps.charge_start, energy_j, at_dock, load_during, {}, -1});
       plan.push_back({Segment::Kind::charge, ps.charge_dock, ps.charge_dock, ps.charge_start, ps.charge_end, at_dock,
                       cls.initial_energy_j, load_during, {}, -1});
       at = ps.charge_dock;
@@ -101,6 +111,7 @@ void RobotExecution::rebuild_or_throw(Millis now, PlanningView view) {
   }
   plan_ = std::move(plan);
   srl_ = std::move(view.srl);
+  ++plan_version_;
 }
 
 void RobotExecution::assign(Millis now, const ServiceRequest& request, const Bid& bid) {
@@ -146,6 +157,7 @@ bool RobotExecution::maybe_go_charging() {
   plan_.push_back({Segment::Kind::charge, dock, dock, arrive, arrive + energy.charging_time(), at_dock,
                    cls.initial_energy_j, 0.0, {}, -1});
   front_announced_ = false;
+  ++plan_version_;
   return true;
 }
 
@@ -180,6 +192,7 @@ std::vector<ExecutionEvent> RobotExecution::advance_to(Millis t) {
       const Segment s = plan_.front();
       plan_.erase(plan_.begin());
       front_announced_ = false;
+      ++plan_version_;
       finish_segment(s, events);
       continue;
     }
@@ -188,6 +201,83 @@ std::vector<ExecutionEvent> RobotExecution::advance_to(Millis t) {
   }
   time_ = std::max(time_, t);
   return events;
+}
+
+std::vector<ExecutionEvent> RobotExecution::complete_front(Millis t, double energy_j) {
+  std::vector<ExecutionEvent> events;
+  if (plan_.empty() || plan_.front().kind == Segment::Kind::wait) return events;
+  Segment done = plan_.front();
+  plan_.erase(plan_.begin());
+  front_announced_ = false;
+  done.end = std::max(t, time_);
+  done.energy_end_j = energy_j;
+  finish_segment(done, events);
+  // Re-time what is left from where and when the robot really is. Should the true battery no
+  // longer carry the plan to a dock (the body used more than planned), charge first.
+  PlanningView view{{location_, time_, energy_j_}, srl_, remaining_sequence()};
+  try {
+    rebuild(0, view, false);
+  } catch (const std::runtime_error&) {
+    charge_first(std::move(view), events);
+  }
+  if (plan_.empty()) maybe_go_charging();
+  announce_front(events);
+  ++plan_version_;
+  return events;
+}
+
+std::vector<ExecutionEvent> RobotExecution::finish_waits(Millis now) {
+  std::vector<ExecutionEvent> events;
+  while (!plan_.empty() && plan_.front().kind == Segment::Kind::wait && plan_.front().end <= now) {
+    const Segment done = plan_.front();
+    plan_.erase(plan_.begin());
+    front_announced_ = false;
+    finish_segment(done, events);
+    ++plan_version_;
+  }
+  if (plan_.empty() && maybe_go_charging()) ++plan_version_;
+  announce_front(events);
+  time_ = std::max(time_, now);
+  return events;
+}
+
+void RobotExecution::charge_first(PlanningView view, std::vector<ExecutionEvent>& events) {
+  const RobotClass& cls = planner_.robot_class();
+  const DistanceTable& map = planner_.map();
+  const EnergyModel& energy = planner_.energy();
+  const LocationId dock = map.nearest_dock(location_);
+  const double load = load_kg();
+  const double at_dock = energy_j_ - energy.travel_energy(cls, map.meters(location_, dock), load);
+  const Millis arrive = time_ + energy.travel_time(cls, map.meters(location_, dock));
+  const Millis charged = arrive + energy.charging_time();
+  plan_.clear();
+  if (dock != location_) plan_.push_back({Segment::Kind::travel, location_, dock, time_, arrive, energy_j_, at_dock, load, {}, -1});
+  plan_.push_back({Segment::Kind::charge, dock, dock, arrive, charged, at_dock, cls.initial_energy_j, load, {}, -1});
+  view.state = {dock, charged, cls.initial_energy_j};
+  try {
+    rebuild(plan_.size(), view, false);
+    return;
+  } catch (const std::runtime_error&) {
+  }
+  // Even from a full battery the schedule does not fit: let go of what is not on board, so
+  // the fleet can auction it again, and keep what must be delivered.
+  PlanningView kept{view.state, {}, {}};
+  for (const ScheduledRequest& e : view.srl) {
+    if (e.picked_up) {
+      kept.srl.push_back(e);
+    } else {
+      events.push_back({ExecutionEvent::Kind::dropped, time_, e.request.id, location_, energy_j_, load, 0});
+    }
+  }
+  kept.sequence = stops_in_list_order(kept.srl);
+  rebuild(plan_.size(), kept, false);
+}
+
+void RobotExecution::announce_front(std::vector<ExecutionEvent>& events) {
+  if (plan_.empty() || front_announced_ || plan_.front().kind != Segment::Kind::charge) return;
+  const Segment& s = plan_.front();
+  events.push_back({ExecutionEvent::Kind::charge_start, std::max(s.begin, time_), -1, s.to, energy_j_, s.load_kg, 0});
+  front_announced_ = true;
 }
 
 RobotStatus RobotExecution::status() const {

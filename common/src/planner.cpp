@@ -134,7 +134,7 @@ Timeline infeasible(Infeasibility reason) {
 }  // namespace
 
 Timeline RobotPlanner::evaluate(const RobotPlanState& state, const std::vector<ScheduledRequest>& srl,
-                                const std::vector<Stop>& sequence) const {
+                                const std::vector<Stop>& sequence, bool hard_deadlines) const {
   Timeline out;
   Cursor c = start(state, srl);
   out.stops.reserve(sequence.size());
@@ -145,7 +145,7 @@ Timeline RobotPlanner::evaluate(const RobotPlanState& state, const std::vector<S
     if (c.failure != Infeasibility::none) break;
     out.stops.push_back(planned);
   }
-  if (c.status() != Infeasibility::none) return infeasible(c.status());
+  if (c.failure != Infeasibility::none || (hard_deadlines && c.deadline_missed)) return infeasible(c.status());
   out.total_penalty = c.penalty;
   out.used_energy_j = c.used_energy_j;
   out.final_energy_j = c.energy_j;

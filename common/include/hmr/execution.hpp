@@ -16,7 +16,7 @@ enum class RobotStatus { free, busy, charging };  // the paper's free / busy / i
 const char* to_string(RobotStatus status);
 
 struct ExecutionEvent {
-  enum class Kind { picked_up, delivered, charge_start, charge_end };
+  enum class Kind { picked_up, delivered, charge_start, charge_end, dropped };
   Kind kind;
   Millis time = 0;
   RequestId request = -1;  // -1 for charging events
@@ -69,8 +69,17 @@ class RobotExecution {
   // Drops a request not yet picked up; false if unknown or already on board.
   bool cancel(Millis now, RequestId request);
 
-  // Moves time forward to `t`, returning every event up to and including `t`, in order.
+  // Simulated time: moves time forward to `t`, returning every event up to and including `t`,
+  // in order, each segment ending when its plan says.
   std::vector<ExecutionEvent> advance_to(Millis t);
+
+  // Driven by a real (or simulated) body instead: the travel or charge segment at the front has
+  // ended at `t` with `energy_j` in the battery, as the robot reports. Serves its stop, then
+  // re-times the rest of the plan from that true state (delays may make a hard request late;
+  // it is still delivered, with its penalty). Waits end by time: see finish_waits.
+  std::vector<ExecutionEvent> complete_front(Millis t, double energy_j);
+  // Ends the wait segments at the front whose end is ≤ `now` (serving their stops).
+  std::vector<ExecutionEvent> finish_waits(Millis now);
 
   Millis time() const { return time_; }
   RobotStatus status() const;
@@ -82,13 +91,20 @@ class RobotExecution {
   double load_kg() const;
   const std::vector<ScheduledRequest>& srl() const { return srl_; }
   const std::vector<Segment>& plan() const { return plan_; }
+  // Changes whenever the plan or its front segment changes: when to send the body a new command.
+  std::uint64_t plan_version() const { return plan_version_; }
   // Time when everything planned is done (now when free).
   Millis plan_end() const { return plan_.empty() ? time_ : plan_.back().end; }
 
  private:
   std::size_t committed_segments(Millis now) const;
   void rebuild_or_throw(Millis now, PlanningView view);
+  // Replaces the plan after the first `keep` segments with one for `view`.
+  void rebuild(std::size_t keep, PlanningView view, bool hard_deadlines);
+  std::vector<Stop> remaining_sequence() const;
   bool maybe_go_charging();
+  void charge_first(PlanningView view, std::vector<ExecutionEvent>& events);
+  void announce_front(std::vector<ExecutionEvent>& events);
   void finish_segment(const Segment& s, std::vector<ExecutionEvent>& events);
 
   RobotId id_;
@@ -100,6 +116,7 @@ class RobotExecution {
   std::vector<ScheduledRequest> srl_;  // not yet delivered
   std::vector<Segment> plan_;          // from the current time on; front() may be under way
   bool front_announced_ = false;       // charge_start of a charge segment at the front was reported
+  std::uint64_t plan_version_ = 0;     // changes whenever the plan does
 };
 
 }  // namespace hmr

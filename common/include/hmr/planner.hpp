@@ -52,8 +52,10 @@ class RobotPlanner {
   LegPlan plan_leg(LocationId from, LocationId to, double energy_j, double load_kg, double load_after_kg) const;
 
   // Forward pass: earliest start of each stop = max(arrival, earliest pickup time).
+  // `hard_deadlines` false re-times a plan that runs late rather than refusing it: a robot
+  // delayed on the way keeps its commitments and reports the lateness.
   Timeline evaluate(const RobotPlanState& state, const std::vector<ScheduledRequest>& srl,
-                    const std::vector<Stop>& sequence) const;
+                    const std::vector<Stop>& sequence, bool hard_deadlines = true) const;
   // Reference: legs from the same energy rule, times from an STN solved by Floyd-Warshall.
   Timeline evaluate_stn(const RobotPlanState& state, const std::vector<ScheduledRequest>& srl,
                         const std::vector<Stop>& sequence) const;
