@@ -34,6 +34,7 @@ function(hmr_warnings target)
 endfunction()
 
 add_subdirectory(common)
+add_subdirectory(robot_agent)
 add_subdirectory(experiments)
 
 if(BUILD_TESTING)

@@ -22,6 +22,7 @@ set(HMR_CORE_SOURCES
   src/scenario.cpp
   src/fleet_simulator.cpp
   src/trace.cpp
+  src/request_messages.cpp
 )
 add_library(hmr_common STATIC ${HMR_MAP_SOURCES} ${HMR_CORE_SOURCES})
 add_library(hmr::common ALIAS hmr_common)

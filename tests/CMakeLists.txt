@@ -27,6 +27,10 @@ hmr_add_test(test_execution execution_test.cpp)
 hmr_add_test(test_scenario scenario_test.cpp)
 hmr_add_test(test_fleet_simulator fleet_simulator_test.cpp)
 
+# Robot agent
+hmr_add_test(test_agent_core agent_core_test.cpp)
+target_link_libraries(test_agent_core PRIVATE hmr_agent)
+
 # Tools
 hmr_add_test(test_command_line command_line_test.cpp)
 

@@ -1,0 +1,27 @@
+#include "hmr/request_messages.hpp"
+
+namespace hmr {
+
+msg::ServiceRequest to_message(const ServiceRequest& r, const Fleet& fleet, const DistanceTable& map) {
+  return {r.id,        map.name(r.pickup), map.name(r.dropoff), fleet.types.at(r.type).name,
+          r.demand_kg, r.arrival,          r.earliest,          r.deadline,
+          r.hard() ? msg::TimeConstraint::HARD : msg::TimeConstraint::SOFT};
+}
+
+std::optional<ServiceRequest> from_message(const msg::ServiceRequest& m, const Fleet& fleet, const DistanceTable& map) {
+  const auto type = fleet.find_type(m.type);
+  ServiceRequest r;
+  r.id = m.id;
+  r.pickup = map.find(m.pickup);
+  r.dropoff = map.find(m.dropoff);
+  if (!type || r.pickup == kNoLocation || r.dropoff == kNoLocation) return std::nullopt;
+  r.type = *type;
+  r.demand_kg = m.demand_kg;
+  r.arrival = m.arrival_ms;
+  r.earliest = m.earliest_ms;
+  r.deadline = m.deadline_ms;
+  r.constraint = m.constraint == msg::TimeConstraint::HARD ? TimeConstraint::hard : TimeConstraint::soft;
+  return r;
+}
+
+}  // namespace hmr

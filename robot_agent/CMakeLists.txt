@@ -1,0 +1,5 @@
+# The robot agent: its protocol core is a library so tests drive it without DDS.
+add_library(hmr_agent STATIC src/agent_core.cpp)
+target_include_directories(hmr_agent PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(hmr_agent PUBLIC hmr::common)
+hmr_warnings(hmr_agent)

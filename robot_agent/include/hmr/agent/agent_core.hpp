@@ -1,0 +1,128 @@
+// One robot's side of HMR-ODTA over the fleet's messages: auctioneer determination with
+// failover (algorithm 2), running auctions (algorithms 1 and 4), bidding (algorithm 3), the
+// offer/accept handshake that keeps concurrent auctions from over-committing a robot or giving a
+// request twice, and driving its schedule (algorithm 5). Pure: messages in, messages out, times
+// given by the caller (docs/protocol.md, "Auction protocol"), so tests drive it directly.
+#pragma once
+
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "hmr/auction.hpp"
+#include "hmr/execution.hpp"
+#include "hmr/fleet.hpp"
+#include "hmr/map.hpp"
+#include "hmr/messages.hpp"
+#include "hmr/planner.hpp"
+
+namespace hmr::agent {
+
+struct AgentConfig {
+  RobotId self;
+  Millis bid_window_ms = 500;     // wall time an auction waits for the bids of live robots
+  Millis reply_window_ms = 1500;  // wall time an offer waits for the winner's answer
+  unsigned max_rounds = 6;        // offers declined this often: the request is rejected
+  Millis state_period_ms = 1000;  // wall time between RobotState messages
+  // Before this much wall time has passed (or every robot of the fleet is seen), a robot does
+  // not take over auctions: its view of who is alive is still filling.
+  Millis discovery_grace_ms = 3000;
+  bool driven_by_body = false;    // a world (or real body) reports arrivals; else plan time rules
+  WinnerRule winner;
+  PlanningOptions planning;
+  ExecutionOptions execution;
+};
+
+// What to publish after handling an input.
+struct Outbox {
+  std::vector<msg::AuctionCall> calls;
+  std::vector<msg::Bid> bids;
+  std::vector<msg::Award> awards;
+  std::vector<msg::AwardReply> replies;
+  std::vector<msg::TaskEvent> events;
+  std::optional<msg::RobotState> state;
+  std::optional<msg::MotionCommand> motion;
+};
+
+class AgentCore {
+ public:
+  // The robot starts on its class's dock with a full battery at `sim_start`.
+  AgentCore(AgentConfig config, const Fleet& fleet, const Map& map, Millis sim_start);
+  AgentCore(const AgentCore&) = delete;  // the execution refers to the planner member
+  AgentCore& operator=(const AgentCore&) = delete;
+
+  // `sim`: fleet time in ms (the world's clock); `wall`: a monotonic clock in ms, for protocol
+  // timeouts, which are about message delays and not about simulated travel.
+  void on_request(const msg::ServiceRequest& request, Millis sim, Millis wall, Outbox& out);
+  void on_cancel(const msg::RequestCancel& cancel, Millis sim, Outbox& out);
+  void on_call(const msg::AuctionCall& call, Millis sim, Millis wall, Outbox& out);
+  void on_bid(const msg::Bid& bid, Millis sim, Millis wall, Outbox& out);
+  void on_award(const msg::Award& award, Millis sim, Millis wall, Outbox& out);
+  void on_reply(const msg::AwardReply& reply, Millis sim, Millis wall, Outbox& out);
+  // Another robot appeared or its state writer lost liveliness (process gone).
+  void on_peer(RobotId robot, bool alive, Millis sim, Millis wall, Outbox& out);
+  // This robot's body: pose, battery, and whether the commanded motion is done.
+  void on_body(const msg::WorldRobot& body, Millis sim, Outbox& out);
+  // Timers (auction windows, state period) and, without a body, plan-time execution.
+  void tick(Millis sim, Millis wall, Outbox& out);
+  // The next wall time at which tick has something to do.
+  Millis next_timer(Millis wall) const;
+
+  const RobotExecution& execution() const { return execution_; }
+  RobotId id() const { return config_.self; }
+  std::size_t auctions_running() const { return auctions_.size(); }
+
+ private:
+  enum class Resolution { open, assigned, rejected, cancelled };
+  struct KnownRequest {
+    ServiceRequest request;
+    Resolution resolution = Resolution::open;
+    std::string robot;          // assigned to
+    unsigned last_round = 0;    // highest round seen for it
+    bool seen_round = false;
+  };
+  struct Auction {
+    unsigned round = 0;
+    Millis opened_wall = 0;
+    std::set<RobotId> expected;  // live robots when the call went out
+    std::map<RobotId, Bid> bids;
+    std::optional<RobotId> offered_to;
+    Millis offered_wall = 0;
+    std::set<RobotId> declined;  // robots that declined in earlier rounds
+  };
+
+  bool responsible_for(RequestId id) const;
+  void open_auction(RequestId id, Millis sim, Millis wall, Outbox& out);
+  void close_auction(RequestId id, Millis sim, Millis wall, Outbox& out);
+  bool take_offer(const KnownRequest& known, Millis sim, Outbox& out);
+  void accept(RequestId id, const RobotId& robot, Millis sim, Outbox& out);
+  void take_over_orphans(Millis sim, Millis wall, Outbox& out);
+  void publish_events(const std::vector<ExecutionEvent>& events, Outbox& out);
+  void command_body(Outbox& out);
+  void publish_state(Millis sim, Millis wall, Outbox& out);
+
+  AgentConfig config_;
+  const Fleet& fleet_;
+  const Map& map_;
+  EnergyModel energy_;
+  RobotPlanner planner_;
+  RobotExecution execution_;
+  std::set<RobotId> alive_;
+  std::map<RequestId, KnownRequest> requests_;
+  std::map<RequestId, Auction> auctions_;  // the ones this robot runs
+  std::uint64_t event_sequence_ = 0;
+  std::uint32_t command_id_ = 0;
+  std::optional<Segment> commanded_;       // the segment the body was last told to drive
+  bool holding_ = false;                   // the last command was HOLD with nothing planned
+  Millis last_state_wall_ = -1;
+  std::uint64_t published_version_ = ~std::uint64_t{0};
+  Millis first_tick_wall_ = -1;
+  bool discovered_ = false;  // the view of live robots is complete enough to take over auctions
+  bool took_over_ = false;
+  std::optional<double> body_x_, body_y_;
+  double body_yaw_ = 0;
+};
+
+}  // namespace hmr::agent

@@ -1,0 +1,370 @@
+#include "hmr/agent/agent_core.hpp"
+
+#include <algorithm>
+
+#include "hmr/request_messages.hpp"
+
+namespace hmr::agent {
+
+namespace {
+
+msg::Infeasibility to_msg(Infeasibility reason) {
+  switch (reason) {
+    case Infeasibility::none: return msg::Infeasibility::FEASIBLE;
+    case Infeasibility::type: return msg::Infeasibility::TYPE_NOT_SERVED;
+    case Infeasibility::capacity: return msg::Infeasibility::CAPACITY;
+    case Infeasibility::energy: return msg::Infeasibility::ENERGY;
+    case Infeasibility::deadline: return msg::Infeasibility::DEADLINE;
+  }
+  return msg::Infeasibility::TYPE_NOT_SERVED;
+}
+
+Infeasibility from_msg(msg::Infeasibility reason) {
+  switch (reason) {
+    case msg::Infeasibility::FEASIBLE: return Infeasibility::none;
+    case msg::Infeasibility::TYPE_NOT_SERVED: return Infeasibility::type;
+    case msg::Infeasibility::CAPACITY: return Infeasibility::capacity;
+    case msg::Infeasibility::ENERGY: return Infeasibility::energy;
+    case msg::Infeasibility::DEADLINE: return Infeasibility::deadline;
+  }
+  return Infeasibility::type;
+}
+
+msg::TaskEventKind to_msg(ExecutionEvent::Kind kind) {
+  switch (kind) {
+    case ExecutionEvent::Kind::picked_up: return msg::TaskEventKind::PICKED_UP;
+    case ExecutionEvent::Kind::delivered: return msg::TaskEventKind::DELIVERED;
+    case ExecutionEvent::Kind::charge_start: return msg::TaskEventKind::CHARGE_START;
+    case ExecutionEvent::Kind::charge_end: return msg::TaskEventKind::CHARGE_END;
+    case ExecutionEvent::Kind::dropped: return msg::TaskEventKind::DROPPED;
+  }
+  return msg::TaskEventKind::DROPPED;
+}
+
+bool same_segment(const Segment& a, const Segment& b) {
+  return a.kind == b.kind && a.from == b.from && a.to == b.to && a.begin == b.begin;
+}
+
+}  // namespace
+
+AgentCore::AgentCore(AgentConfig config, const Fleet& fleet, const Map& map, Millis sim_start)
+    : config_(config),
+      fleet_(fleet),
+      map_(map),
+      energy_(fleet.energy),
+      planner_(fleet.robot_class(config.self.cls), fleet.efficiency(config.self.cls), map.distances(), energy_,
+               config.planning),
+      execution_(config.self, planner_, map.find(fleet.robot_class(config.self.cls).start_dock), sim_start,
+                 fleet.robot_class(config.self.cls).initial_energy_j, config.execution) {
+  if (!fleet.contains(config.self)) throw std::invalid_argument("robot " + config.self.str() + " is not in the fleet");
+  alive_.insert(config.self);
+}
+
+bool AgentCore::responsible_for(RequestId id) const {
+  for (const RobotId& candidate : auctioneer_succession(id, fleet_))
+    if (alive_.contains(candidate)) return candidate == config_.self;
+  return false;
+}
+
+void AgentCore::on_request(const msg::ServiceRequest& m, Millis sim, Millis wall, Outbox& out) {
+  if (requests_.contains(m.id)) return;  // re-published after a server restart: known already
+  const auto request = from_message(m, fleet_, map_.distances());
+  if (!request) return;
+  requests_[m.id].request = *request;
+  if (discovered_ && responsible_for(m.id)) open_auction(m.id, sim, wall, out);
+}
+
+void AgentCore::open_auction(RequestId id, Millis sim, Millis wall, Outbox& out) {
+  KnownRequest& known = requests_.at(id);
+  Auction& auction = auctions_[id];
+  auction.round = known.seen_round ? known.last_round + 1 : 0;
+  known.last_round = auction.round;
+  known.seen_round = true;
+  auction.opened_wall = wall;
+  auction.expected = alive_;
+  auction.bids.clear();
+  auction.offered_to.reset();
+  out.calls.push_back({id, auction.round, config_.self.str(), sim + config_.bid_window_ms});
+  // The auctioneer bids too (algorithm 1), without a round trip.
+  auction.bids[config_.self] = execution_.bid(sim, known.request);
+  if (auction.bids.size() >= auction.expected.size()) close_auction(id, sim, wall, out);
+}
+
+void AgentCore::on_call(const msg::AuctionCall& call, Millis sim, Millis wall, Outbox& out) {
+  (void)wall;
+  const auto known = requests_.find(call.request_id);
+  if (known == requests_.end()) return;  // the request itself has not arrived: the auction closes without us
+  known->second.last_round = std::max(known->second.last_round, call.round);
+  known->second.seen_round = true;
+  if (call.auctioneer == config_.self.str()) return;
+  const auto& srl = execution_.srl();
+  if (std::any_of(srl.begin(), srl.end(), [&](const auto& e) { return e.request.id == call.request_id; })) {
+    // A new auctioneer took over a request this robot already holds: say so instead of bidding.
+    out.replies.push_back({call.request_id, call.round, config_.self.str(), true});
+    return;
+  }
+  const Bid bid = execution_.bid(sim, known->second.request);
+  out.bids.push_back({call.request_id, call.round, config_.self.str(), to_msg(bid.status), bid.penalty,
+                      bid.marginal_penalty, bid.completion, bid.efficiency, bid.used_energy_j,
+                      bid.remaining_energy_j, static_cast<std::uint32_t>(execution_.plan_version())});
+}
+
+void AgentCore::on_bid(const msg::Bid& m, Millis sim, Millis wall, Outbox& out) {
+  const auto it = auctions_.find(m.request_id);
+  if (it == auctions_.end() || it->second.round != m.round || it->second.offered_to) return;
+  const auto robot = RobotId::parse(m.robot);
+  if (!robot || !fleet_.contains(*robot)) return;
+  Bid bid;
+  bid.robot = *robot;
+  bid.status = from_msg(m.status);
+  bid.penalty = m.penalty_ms;
+  bid.marginal_penalty = m.marginal_penalty_ms;
+  bid.completion = m.completion_ms;
+  bid.efficiency = m.efficiency;
+  bid.used_energy_j = m.used_energy_j;
+  bid.remaining_energy_j = m.remaining_energy_j;
+  it->second.bids[*robot] = bid;
+  const bool all_in = std::all_of(it->second.expected.begin(), it->second.expected.end(),
+                                  [&](const RobotId& r) { return it->second.bids.contains(r) || !alive_.contains(r); });
+  if (all_in) close_auction(m.request_id, sim, wall, out);
+}
+
+void AgentCore::close_auction(RequestId id, Millis sim, Millis wall, Outbox& out) {
+  Auction& auction = auctions_.at(id);
+  KnownRequest& known = requests_.at(id);
+  std::vector<Bid> bids;
+  for (const auto& [robot, bid] : auction.bids) bids.push_back(bid);
+  const auto winner = select_winner(bids, config_.winner);
+  if (!winner || auction.round >= config_.max_rounds) {
+    Infeasibility reason = Infeasibility::type;
+    for (const Bid& b : bids) reason = std::max(reason, b.status);
+    if (winner) reason = Infeasibility::capacity;  // only reached when offers kept being declined
+    out.awards.push_back({id, auction.round, config_.self.str(), "", msg::AwardState::REJECTED, to_msg(reason), sim});
+    known.resolution = Resolution::rejected;
+    auctions_.erase(id);
+    return;
+  }
+  const RobotId chosen = bids[*winner].robot;
+  if (chosen == config_.self) {
+    if (take_offer(known, sim, out)) {
+      accept(id, chosen, sim, out);
+    } else {
+      auction.declined.insert(chosen);
+      open_auction(id, sim, wall, out);
+    }
+    return;
+  }
+  auction.offered_to = chosen;
+  auction.offered_wall = wall;
+  out.awards.push_back({id, auction.round, config_.self.str(), chosen.str(), msg::AwardState::OFFERED,
+                        msg::Infeasibility::FEASIBLE, sim});
+}
+
+bool AgentCore::take_offer(const KnownRequest& known, Millis sim, Outbox& out) {
+  // The plan may have changed since the bid (another auction won meanwhile): bid again on the
+  // plan as it is now, and take the request only if it still fits.
+  const Bid fresh = execution_.bid(sim, known.request);
+  if (!fresh.feasible()) return false;
+  execution_.assign(sim, known.request, fresh);
+  command_body(out);
+  return true;
+}
+
+void AgentCore::accept(RequestId id, const RobotId& robot, Millis sim, Outbox& out) {
+  const Auction& auction = auctions_.at(id);
+  out.awards.push_back({id, auction.round, config_.self.str(), robot.str(), msg::AwardState::ASSIGNED,
+                        msg::Infeasibility::FEASIBLE, sim});
+  KnownRequest& known = requests_.at(id);
+  known.resolution = Resolution::assigned;
+  known.robot = robot.str();
+  auctions_.erase(id);
+}
+
+void AgentCore::on_award(const msg::Award& award, Millis sim, Millis wall, Outbox& out) {
+  (void)wall;
+  const auto it = requests_.find(award.request_id);
+  if (it == requests_.end()) return;
+  KnownRequest& known = it->second;
+  known.last_round = std::max(known.last_round, award.round);
+  known.seen_round = true;
+  if (award.auctioneer == config_.self.str()) return;  // our own decision, already applied
+  switch (award.state) {
+    case msg::AwardState::OFFERED:
+      if (award.robot == config_.self.str() && known.resolution == Resolution::open)
+        out.replies.push_back({award.request_id, award.round, config_.self.str(), take_offer(known, sim, out)});
+      break;
+    case msg::AwardState::ASSIGNED:
+      known.resolution = Resolution::assigned;
+      known.robot = award.robot;
+      auctions_.erase(award.request_id);  // someone else settled it (a take-over raced ours)
+      break;
+    case msg::AwardState::REJECTED:
+      known.resolution = Resolution::rejected;
+      auctions_.erase(award.request_id);
+      break;
+  }
+}
+
+void AgentCore::on_reply(const msg::AwardReply& reply, Millis sim, Millis wall, Outbox& out) {
+  const auto it = auctions_.find(reply.request_id);
+  if (it == auctions_.end()) return;
+  const auto robot = RobotId::parse(reply.robot);
+  if (!robot) return;
+  Auction& auction = it->second;
+  if (reply.accepted && (auction.offered_to == robot || !auction.offered_to)) {
+    // Accepting the offer, or telling a new auctioneer the request is its already.
+    accept(reply.request_id, *robot, sim, out);
+  } else if (!reply.accepted && auction.offered_to == robot && reply.round == auction.round) {
+    auction.declined.insert(*robot);
+    open_auction(reply.request_id, sim, wall, out);
+  }
+}
+
+void AgentCore::on_cancel(const msg::RequestCancel& cancel, Millis sim, Outbox& out) {
+  const auto it = requests_.find(cancel.id);
+  if (it != requests_.end()) it->second.resolution = Resolution::cancelled;
+  auctions_.erase(cancel.id);
+  if (execution_.cancel(sim, cancel.id)) command_body(out);
+}
+
+void AgentCore::on_peer(RobotId robot, bool alive, Millis sim, Millis wall, Outbox& out) {
+  if (robot == config_.self || !fleet_.contains(robot)) return;
+  if (alive) {
+    alive_.insert(robot);
+    if (!discovered_ && alive_.size() == fleet_.robot_count()) discovered_ = true;
+    return;
+  }
+  alive_.erase(robot);
+  // Auctions waiting on it: stop waiting; an offer to it is as good as declined.
+  std::vector<RequestId> to_close, to_reopen;
+  for (const auto& [id, auction] : auctions_) {
+    if (auction.offered_to == robot) to_reopen.push_back(id);
+    else if (!auction.offered_to && auction.bids.size() + 1 >= auction.expected.size()) to_close.push_back(id);
+  }
+  for (RequestId id : to_reopen) open_auction(id, sim, wall, out);
+  for (RequestId id : to_close)
+    if (auctions_.contains(id) && !auctions_.at(id).offered_to) close_auction(id, sim, wall, out);
+  if (discovered_) take_over_orphans(sim, wall, out);
+}
+
+void AgentCore::take_over_orphans(Millis sim, Millis wall, Outbox& out) {
+  for (auto& [id, known] : requests_) {
+    if (known.resolution != Resolution::open || auctions_.contains(id)) continue;
+    if (responsible_for(id)) open_auction(id, sim, wall, out);
+  }
+}
+
+void AgentCore::on_body(const msg::WorldRobot& body, Millis sim, Outbox& out) {
+  (void)sim;
+  body_x_ = body.x;
+  body_y_ = body.y;
+  body_yaw_ = body.yaw;
+  if (!config_.driven_by_body || body.command_id != command_id_ || !body.command_done || !commanded_) return;
+  if (commanded_->kind == Segment::Kind::wait) return;
+  const Segment done = *commanded_;
+  commanded_.reset();  // a command is completed once
+  if (execution_.plan().empty() || !same_segment(execution_.plan().front(), done)) return;
+  publish_events(execution_.complete_front(body.time_ms, body.energy_j), out);
+  command_body(out);
+}
+
+void AgentCore::tick(Millis sim, Millis wall, Outbox& out) {
+  if (first_tick_wall_ < 0) first_tick_wall_ = wall;
+  if (!discovered_ && wall - first_tick_wall_ >= config_.discovery_grace_ms) discovered_ = true;
+  if (discovered_ && !took_over_) {
+    took_over_ = true;
+    take_over_orphans(sim, wall, out);
+  }
+  publish_events(config_.driven_by_body ? execution_.finish_waits(sim) : execution_.advance_to(sim), out);
+  command_body(out);
+
+  std::vector<RequestId> due_close, due_reoffer;
+  for (const auto& [id, auction] : auctions_) {
+    if (!auction.offered_to && wall - auction.opened_wall >= config_.bid_window_ms) due_close.push_back(id);
+    if (auction.offered_to && wall - auction.offered_wall >= config_.reply_window_ms) due_reoffer.push_back(id);
+  }
+  for (RequestId id : due_close)
+    if (auctions_.contains(id)) close_auction(id, sim, wall, out);
+  for (RequestId id : due_reoffer)
+    if (auctions_.contains(id)) {
+      auctions_.at(id).declined.insert(*auctions_.at(id).offered_to);
+      open_auction(id, sim, wall, out);
+    }
+
+  if (last_state_wall_ < 0 || wall - last_state_wall_ >= config_.state_period_ms ||
+      published_version_ != execution_.plan_version())
+    publish_state(sim, wall, out);
+}
+
+Millis AgentCore::next_timer(Millis wall) const {
+  Millis next = last_state_wall_ < 0 ? wall : last_state_wall_ + config_.state_period_ms;
+  if (!discovered_ && first_tick_wall_ >= 0) next = std::min(next, first_tick_wall_ + config_.discovery_grace_ms);
+  for (const auto& [id, auction] : auctions_)
+    next = std::min(next, auction.offered_to ? auction.offered_wall + config_.reply_window_ms
+                                             : auction.opened_wall + config_.bid_window_ms);
+  return std::max(next, wall);
+}
+
+void AgentCore::publish_events(const std::vector<ExecutionEvent>& events, Outbox& out) {
+  for (const ExecutionEvent& e : events)
+    out.events.push_back({config_.self.str(), ++event_sequence_, to_msg(e.kind), e.request, e.time,
+                          e.location == kNoLocation ? "" : map_.distances().name(e.location), e.energy_j, e.load_kg,
+                          e.penalty});
+}
+
+void AgentCore::command_body(Outbox& out) {
+  if (!config_.driven_by_body) return;
+  const auto& plan = execution_.plan();
+  if (!plan.empty() && commanded_ && same_segment(plan.front(), *commanded_)) return;
+  if (plan.empty() && !commanded_ && command_id_ > 0 && holding_) return;
+  msg::MotionCommand command;
+  command.robot = config_.self.str();
+  command.command_id = ++command_id_;
+  command.max_speed_mps = planner_.robot_class().speed_mps;
+  command.charge_ms = 0;
+  command.load_kg = execution_.load_kg();
+  holding_ = plan.empty();
+  if (plan.empty()) {
+    command.goal = msg::MotionGoal::HOLD;
+    commanded_.reset();
+  } else {
+    const Segment& front = plan.front();
+    commanded_ = front;
+    if (front.kind == Segment::Kind::travel) {
+      command.goal = msg::MotionGoal::FOLLOW;
+      for (const Eigen::Vector2d& p : map_.path(front.from, front.to)) command.path.push_back({p.x(), p.y()});
+    } else if (front.kind == Segment::Kind::charge) {
+      command.goal = msg::MotionGoal::CHARGE;
+      command.charge_ms = front.end - front.begin;
+    } else {
+      command.goal = msg::MotionGoal::HOLD;
+    }
+  }
+  out.motion = std::move(command);
+}
+
+void AgentCore::publish_state(Millis sim, Millis wall, Outbox& out) {
+  last_state_wall_ = wall;
+  published_version_ = execution_.plan_version();
+  msg::RobotState state;
+  state.robot = config_.self.str();
+  state.time_ms = sim;
+  const Eigen::Vector2d at = map_.location(execution_.location()).position;
+  state.x = body_x_.value_or(at.x());
+  state.y = body_y_.value_or(at.y());
+  state.yaw = body_yaw_;
+  state.energy_j = execution_.energy_at(sim);
+  state.load_kg = execution_.load_kg();
+  switch (execution_.status()) {
+    case RobotStatus::free: state.status = msg::RobotStatus::FREE; break;
+    case RobotStatus::busy: state.status = msg::RobotStatus::BUSY; break;
+    case RobotStatus::charging: state.status = msg::RobotStatus::CHARGING; break;
+  }
+  state.location = map_.distances().name(execution_.location());
+  for (const Stop& s : execution_.planning_view(sim).sequence)
+    if (s.kind == StopKind::dropoff) state.srl.push_back(execution_.srl()[s.request].request.id);
+  state.plan_version = static_cast<std::uint32_t>(execution_.plan_version());
+  out.state = std::move(state);
+}
+
+}  // namespace hmr::agent

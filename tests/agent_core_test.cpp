@@ -1,0 +1,288 @@
+#include "hmr/agent/agent_core.hpp"
+
+#include <gtest/gtest.h>
+
+#include <deque>
+#include <map>
+#include <memory>
+#include <random>
+#include <set>
+#include <variant>
+
+#include "hmr/request_messages.hpp"
+#include "hmr/scenario.hpp"
+
+namespace hmr::agent {
+namespace {
+
+// Several agents exchanging their outboxes, messages delivered one at a time in a seeded
+// random order (as a network may reorder across senders), with explicit sim and wall clocks.
+// This drives the protocol logic alone; the DDS integration tests run the real processes.
+class Fleetlet {
+ public:
+  using Message = std::variant<msg::AuctionCall, msg::Bid, msg::Award, msg::AwardReply>;
+
+  Fleetlet(const Fleet& fleet, const Map& map, std::vector<RobotId> robots, std::uint64_t seed,
+           AgentConfig base = {})
+      : fleet_(fleet), map_(map), rng_(seed) {
+    for (const RobotId& id : robots) {
+      AgentConfig config = base;
+      config.self = id;
+      agents_.push_back(std::make_unique<AgentCore>(config, fleet, map, 0));
+    }
+    for (auto& a : agents_)
+      for (auto& b : agents_) {
+        Outbox ignored;
+        a->on_peer(b->id(), true, sim_, wall_, ignored);
+      }
+    tick_all();
+    wall_ += base.discovery_grace_ms;  // discovery settles
+    tick_all();
+  }
+
+  AgentCore& agent(RobotId id) {
+    for (auto& a : agents_)
+      if (a->id() == id) return *a;
+    throw std::out_of_range(id.str());
+  }
+  std::vector<std::unique_ptr<AgentCore>>& agents() { return agents_; }
+
+  void post(const msg::ServiceRequest& r) {
+    for (auto& a : agents_) {
+      if (dead_.contains(a->id())) continue;
+      Outbox out;
+      a->on_request(r, sim_, wall_, out);
+      collect(*a, out);
+    }
+  }
+  void kill(RobotId id) {
+    dead_.insert(id);
+    for (auto& a : agents_) {
+      if (dead_.contains(a->id())) continue;
+      Outbox out;
+      a->on_peer(id, false, sim_, wall_, out);
+      collect(*a, out);
+    }
+  }
+  // Delivers everything queued (in random order), advancing the wall clock a little per message.
+  void settle(int max_messages = 200000) {
+    for (int n = 0; n < max_messages && !queue_.empty(); ++n) {
+      std::uniform_int_distribution<std::size_t> pick(0, std::min<std::size_t>(queue_.size(), 8) - 1);
+      const std::size_t k = pick(rng_);  // reorder among the oldest few
+      auto [sender, message] = queue_[k];
+      queue_.erase(queue_.begin() + static_cast<std::ptrdiff_t>(k));
+      wall_ += 1;
+      for (auto& a : agents_) {
+        if (a->id() == sender || dead_.contains(a->id())) continue;
+        Outbox out;
+        std::visit([&](const auto& m) { deliver(*a, m, out); }, message);
+        collect(*a, out);
+      }
+    }
+  }
+  // Lets protocol timers fire: wall time jumps, every agent ticks, queued messages settle.
+  void run_timers(Millis wall_step, int rounds) {
+    for (int i = 0; i < rounds; ++i) {
+      wall_ += wall_step;
+      tick_all();
+      settle();
+    }
+  }
+  void advance_sim(Millis to) {
+    sim_ = to;
+    tick_all();
+    settle();
+  }
+
+  std::vector<msg::Award> awards;
+  std::vector<msg::AuctionCall> calls;
+  std::vector<msg::TaskEvent> events;
+  std::set<RobotId> muted;  // robots whose messages are lost (a silent robot)
+
+ private:
+  void deliver(AgentCore& a, const msg::AuctionCall& m, Outbox& out) { a.on_call(m, sim_, wall_, out); }
+  void deliver(AgentCore& a, const msg::Bid& m, Outbox& out) { a.on_bid(m, sim_, wall_, out); }
+  void deliver(AgentCore& a, const msg::Award& m, Outbox& out) { a.on_award(m, sim_, wall_, out); }
+  void deliver(AgentCore& a, const msg::AwardReply& m, Outbox& out) { a.on_reply(m, sim_, wall_, out); }
+
+  void tick_all() {
+    for (auto& a : agents_) {
+      if (dead_.contains(a->id())) continue;
+      Outbox out;
+      a->tick(sim_, wall_, out);
+      collect(*a, out);
+    }
+  }
+  void collect(AgentCore& from, Outbox& out) {
+    if (muted.contains(from.id())) return;
+    for (auto& m : out.calls) {
+      calls.push_back(m);
+      queue_.push_back({from.id(), m});
+    }
+    for (auto& m : out.bids) queue_.push_back({from.id(), m});
+    for (auto& m : out.awards) {
+      awards.push_back(m);
+      queue_.push_back({from.id(), m});
+    }
+    for (auto& m : out.replies) queue_.push_back({from.id(), m});
+    events.insert(events.end(), out.events.begin(), out.events.end());
+  }
+
+  const Fleet& fleet_;
+  const Map& map_;
+  std::mt19937_64 rng_;
+  std::vector<std::unique_ptr<AgentCore>> agents_;
+  std::deque<std::pair<RobotId, Message>> queue_;
+  std::set<RobotId> dead_;
+  Millis sim_ = 0, wall_ = 0;
+};
+
+class AgentCoreTest : public ::testing::Test {
+ protected:
+  Fleet fleet = Fleet::load(std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json");
+  Map map = Map::load(std::string(HMR_DATA_DIR) + "/maps/hospital.map");
+
+  // A fleet of 2 robots per class: ids R<c>_0 and R<c>_1 (the fleet file lists 20 per class; the
+  // others are simply never alive, as if switched off).
+  std::vector<RobotId> eight() {
+    std::vector<RobotId> ids;
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 2; ++r) ids.push_back({c, r});
+    return ids;
+  }
+  msg::ServiceRequest wire(const ServiceRequest& r) { return to_message(r, fleet, map.distances()); }
+  std::vector<ServiceRequest> stream(std::size_t n, std::uint64_t seed, DeadlineConfig dd = DeadlineConfig::mixed) {
+    ScenarioParams p;
+    p.requests = n;
+    p.seed = seed;
+    p.deadlines = dd;
+    auto requests = generate_scenario(p, fleet, map.distances()).requests;
+    for (auto& r : requests) {  // all arrive at once: every auction overlaps every other
+      r.deadline += 1000000 - r.arrival;
+      r.earliest = 0;
+      r.arrival = 0;
+    }
+    return requests;
+  }
+};
+
+// Every request ends assigned to exactly one robot, which holds it, or rejected; never both,
+// never two robots (eq. 8).
+void expect_settled(Fleetlet& f, const std::vector<ServiceRequest>& requests) {
+  std::map<RequestId, std::set<std::string>> assigned, holders;
+  std::set<RequestId> rejected;
+  for (const auto& a : f.awards) {
+    if (a.state == msg::AwardState::ASSIGNED) assigned[a.request_id].insert(a.robot);
+    if (a.state == msg::AwardState::REJECTED) rejected.insert(a.request_id);
+  }
+  for (auto& a : f.agents())
+    for (const auto& e : a->execution().srl()) holders[e.request.id].insert(a->id().str());
+  for (const auto& r : requests) {
+    const bool is_assigned = assigned.contains(r.id);
+    EXPECT_NE(is_assigned, rejected.contains(r.id)) << "request " << r.id << " assigned and rejected, or neither";
+    if (!is_assigned) continue;
+    EXPECT_EQ(assigned[r.id].size(), 1u) << "request " << r.id << " assigned to several robots";
+    EXPECT_EQ(holders[r.id], assigned[r.id]) << "request " << r.id << " held by other robots than assigned";
+  }
+}
+
+TEST_F(AgentCoreTest, TheDesignatedAuctioneerAwardsTheBestBid) {
+  Fleetlet f(fleet, map, eight(), 1);
+  const auto requests = stream(1, 4, DeadlineConfig::five_to_ten_e);
+  f.post(wire(requests[0]));
+  f.settle();
+  // j = 1: class 1 mod 4 = 1, robot ⌊1/4⌋ mod 20 = 0 → R1_0 runs the auction.
+  ASSERT_EQ(f.calls.size(), 1u);
+  EXPECT_EQ(f.calls[0].auctioneer, "R1_0");
+  ASSERT_FALSE(f.awards.empty());
+  const msg::Award& last = f.awards.back();
+  EXPECT_EQ(last.state, msg::AwardState::ASSIGNED);
+  expect_settled(f, requests);
+}
+
+TEST_F(AgentCoreTest, ConcurrentAuctionsNeverOverCommitNorDoubleAssign) {
+  int rebid_rounds = 0;
+  for (std::uint64_t seed = 1; seed <= 12; ++seed) {
+    Fleetlet f(fleet, map, eight(), seed);
+    const auto requests = stream(40, seed);
+    for (const auto& r : requests) f.post(wire(r));  // before any message is delivered
+    f.settle();
+    f.run_timers(600, 30);
+    expect_settled(f, requests);
+    for (auto& a : f.agents()) {
+      const auto view = a->execution().planning_view(0);
+      const Timeline t = a->execution().planner().evaluate(view.state, view.srl, view.sequence);
+      EXPECT_TRUE(t.feasible()) << a->id().str() << " over-committed: " << to_string(t.status) << " seed " << seed;
+    }
+    std::set<std::string> auctioneers;
+    for (const auto& c : f.calls) auctioneers.insert(c.auctioneer);
+    EXPECT_GT(auctioneers.size(), 4u);  // really concurrent: many robots auctioning at once
+    for (const auto& c : f.calls) rebid_rounds += c.round > 0;
+  }
+  // Winners whose plan changed between bid and offer declined, and the request went round again.
+  EXPECT_GT(rebid_rounds, 10);
+}
+
+TEST_F(AgentCoreTest, SuccessorTakesOverWhenTheDesignatedAuctioneerIsGone) {
+  Fleetlet f(fleet, map, eight(), 2);
+  f.kill({1, 0});  // the designated auctioneer of j = 1
+  const auto requests = stream(1, 4, DeadlineConfig::five_to_ten_e);
+  f.post(wire(requests[0]));
+  f.settle();
+  ASSERT_EQ(f.calls.size(), 1u);
+  EXPECT_EQ(f.calls[0].auctioneer, "R1_1");  // next in algorithm 2's order
+  EXPECT_EQ(f.awards.back().state, msg::AwardState::ASSIGNED);
+  EXPECT_NE(f.awards.back().robot, "R1_0");
+}
+
+TEST_F(AgentCoreTest, AnAuctionDoesNotWaitForeverForASilentRobot) {
+  Fleetlet f(fleet, map, eight(), 3);
+  f.muted.insert({2, 1});  // alive as far as anyone knows, but its bids are lost
+  const auto requests = stream(1, 5, DeadlineConfig::five_to_ten_e);
+  f.post(wire(requests[0]));
+  f.settle();
+  EXPECT_TRUE(f.awards.empty());  // still waiting for R2_1
+  f.run_timers(600, 3);           // the bid window closes
+  ASSERT_FALSE(f.awards.empty());
+  expect_settled(f, requests);
+}
+
+TEST_F(AgentCoreTest, ImpossibleRequestsAreRejectedWithAReason) {
+  Fleetlet f(fleet, map, eight(), 4);
+  auto requests = stream(1, 6);
+  requests[0].constraint = TimeConstraint::hard;
+  requests[0].deadline = 1;  // due before anyone can get there
+  f.post(wire(requests[0]));
+  f.settle();
+  ASSERT_EQ(f.awards.size(), 1u);
+  EXPECT_EQ(f.awards[0].state, msg::AwardState::REJECTED);
+  EXPECT_EQ(f.awards[0].reason, msg::Infeasibility::DEADLINE);
+}
+
+TEST_F(AgentCoreTest, WinnersDriveTheirSchedulesAndReportEvents) {
+  Fleetlet f(fleet, map, eight(), 5);
+  const auto requests = stream(10, 7, DeadlineConfig::five_to_ten_e);
+  for (const auto& r : requests) f.post(wire(r));
+  f.settle();
+  f.run_timers(600, 10);
+  f.advance_sim(3600000);  // an hour of plan time: everything delivered
+  std::map<RequestId, int> delivered;
+  for (const auto& e : f.events)
+    if (e.kind == msg::TaskEventKind::DELIVERED) ++delivered[e.request_id];
+  int assigned = 0;
+  for (const auto& a : f.awards)
+    if (a.state == msg::AwardState::ASSIGNED) {
+      ++assigned;
+      EXPECT_EQ(delivered[a.request_id], 1) << "request " << a.request_id;
+    }
+  EXPECT_GT(assigned, 5);
+  // Each robot numbers its events 1, 2, 3, ...
+  std::map<std::string, std::uint64_t> last;
+  for (const auto& e : f.events) {
+    EXPECT_EQ(e.sequence, last[e.robot] + 1);
+    last[e.robot] = e.sequence;
+  }
+}
+
+}  // namespace
+}  // namespace hmr::agent
