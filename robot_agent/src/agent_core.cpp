@@ -146,7 +146,7 @@ void AgentCore::close_auction(RequestId id, Millis sim, Millis wall, Outbox& out
   }
   const RobotId chosen = bids[*winner].robot;
   if (chosen == config_.self) {
-    if (take_offer(known, sim, out)) {
+    if (take_offer(known, config_.self.str(), sim, out)) {
       accept(id, chosen, sim, out);
     } else {
       auction.declined.insert(chosen);
@@ -160,14 +160,22 @@ void AgentCore::close_auction(RequestId id, Millis sim, Millis wall, Outbox& out
                         msg::Infeasibility::FEASIBLE, sim});
 }
 
-bool AgentCore::take_offer(const KnownRequest& known, Millis sim, Outbox& out) {
+bool AgentCore::take_offer(const KnownRequest& known, const std::string& auctioneer, Millis sim, Outbox& out) {
   // The plan may have changed since the bid (another auction won meanwhile): bid again on the
   // plan as it is now, and take the request only if it still fits.
   const Bid fresh = execution_.bid(sim, known.request);
   if (!fresh.feasible()) return false;
   execution_.assign(sim, known.request, fresh);
+  held_from_[known.request.id] = auctioneer;
   command_body(out);
   return true;
+}
+
+std::size_t AgentCore::rank(RequestId id, const std::string& auctioneer) const {
+  const auto order = auctioneer_succession(id, fleet_);
+  for (std::size_t i = 0; i < order.size(); ++i)
+    if (order[i].str() == auctioneer) return i;
+  return order.size();
 }
 
 void AgentCore::accept(RequestId id, const RobotId& robot, Millis sim, Outbox& out) {
@@ -191,13 +199,25 @@ void AgentCore::on_award(const msg::Award& award, Millis sim, Millis wall, Outbo
   switch (award.state) {
     case msg::AwardState::OFFERED:
       if (award.robot == config_.self.str() && known.resolution == Resolution::open)
-        out.replies.push_back({award.request_id, award.round, config_.self.str(), take_offer(known, sim, out)});
+        out.replies.push_back(
+            {award.request_id, award.round, config_.self.str(), take_offer(known, award.auctioneer, sim, out)});
       break;
-    case msg::AwardState::ASSIGNED:
+    case msg::AwardState::ASSIGNED: {
+      // Two auctioneers may have raced when views of liveness differed for a moment: the one
+      // earlier in algorithm 2's order wins, and a robot holding the request from the other
+      // lets it go (unless already on board, when the other robot's award is the stale one).
+      const auto held = held_from_.find(award.request_id);
+      if (award.robot != config_.self.str() && held != held_from_.end() &&
+          rank(award.request_id, award.auctioneer) < rank(award.request_id, held->second) &&
+          execution_.cancel(sim, award.request_id)) {
+        held_from_.erase(held);
+        command_body(out);
+      }
       known.resolution = Resolution::assigned;
       known.robot = award.robot;
       auctions_.erase(award.request_id);  // someone else settled it (a take-over raced ours)
       break;
+    }
     case msg::AwardState::REJECTED:
       known.resolution = Resolution::rejected;
       auctions_.erase(award.request_id);

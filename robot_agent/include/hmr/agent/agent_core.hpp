@@ -96,7 +96,8 @@ class AgentCore {
   bool responsible_for(RequestId id) const;
   void open_auction(RequestId id, Millis sim, Millis wall, Outbox& out);
   void close_auction(RequestId id, Millis sim, Millis wall, Outbox& out);
-  bool take_offer(const KnownRequest& known, Millis sim, Outbox& out);
+  bool take_offer(const KnownRequest& known, const std::string& auctioneer, Millis sim, Outbox& out);
+  std::size_t rank(RequestId id, const std::string& auctioneer) const;
   void accept(RequestId id, const RobotId& robot, Millis sim, Outbox& out);
   void take_over_orphans(Millis sim, Millis wall, Outbox& out);
   void publish_events(const std::vector<ExecutionEvent>& events, Outbox& out);
@@ -112,6 +113,7 @@ class AgentCore {
   std::set<RobotId> alive_;
   std::map<RequestId, KnownRequest> requests_;
   std::map<RequestId, Auction> auctions_;  // the ones this robot runs
+  std::map<RequestId, std::string> held_from_;  // who offered this robot the requests it holds
   std::uint64_t event_sequence_ = 0;
   std::uint32_t command_id_ = 0;
   std::optional<Segment> commanded_;       // the segment the body was last told to drive
