@@ -28,6 +28,7 @@ hmr_add_test(test_scenario scenario_test.cpp)
 hmr_add_test(test_fleet_simulator fleet_simulator_test.cpp)
 
 # Robot agent
+hmr_add_test(test_fleet_clock fleet_clock_test.cpp)
 hmr_add_test(test_agent_core agent_core_test.cpp)
 target_link_libraries(test_agent_core PRIVATE hmr_agent)
 
