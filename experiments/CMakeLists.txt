@@ -7,3 +7,9 @@ hmr_warnings(hmr_map)
 add_executable(hmr_sim hmr_sim.cpp)
 target_link_libraries(hmr_sim PRIVATE hmr::common)
 hmr_warnings(hmr_sim)
+
+# Plays a scenario against a running request server over HTTP, as handheld devices would.
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+add_executable(hmr_load hmr_load.cpp)
+target_link_libraries(hmr_load PRIVATE hmr::common PkgConfig::HTTPLIB)
+hmr_warnings(hmr_load)

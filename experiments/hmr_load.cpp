@@ -1,0 +1,167 @@
+// hmr_load: plays a scenario against a running request server over HTTP, as handheld devices
+// would: each request is POSTed when the fleet's clock reaches its arrival time. Shows progress,
+// waits until every request is resolved, and prints the outcome.
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <map>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "hmr/command_line.hpp"
+#include "hmr/map.hpp"
+#include "hmr/scenario.hpp"
+#include "hmr/validation.hpp"
+
+// After Eigen (through map.hpp): httplib pulls in <resolv.h>, whose `_res` macro breaks Eigen.
+#include <httplib.h>
+
+namespace {
+
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+struct Options {
+  std::string server = "http://127.0.0.1:8080";
+  std::string scenario;
+  std::string fleet = std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json";
+  std::string map = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
+  std::uint64_t requests = 120, seed = 1;
+  std::string deadlines = "E-10E";
+  double timeout_s = 600;
+};
+
+struct Fleet {
+  double time_s = 0;
+  double real_time_factor = 1;
+};
+
+// The server's view of the fleet's clock (GET /healthz).
+Fleet fleet_clock(httplib::Client& http) {
+  const auto res = http.Get("/healthz");
+  if (!res || res->status != 200) throw std::runtime_error("the request server does not answer /healthz");
+  const json body = json::parse(res->body);
+  return {body.value("sim_time_s", 0.0), body.value("real_time_factor", 1.0)};
+}
+
+struct Outcome {
+  std::map<std::string, int> by_status;
+  double total_penalty_s = 0;
+  int resolved = 0;
+};
+
+Outcome poll(httplib::Client& http, const std::vector<std::int64_t>& ids) {
+  Outcome o;
+  for (std::int64_t id : ids) {
+    const auto res = http.Get("/api/v1/requests/" + std::to_string(id));
+    if (!res || res->status != 200) {
+      ++o.by_status["unknown"];
+      continue;
+    }
+    const json r = json::parse(res->body);
+    const std::string status = r.value("status", "unknown");
+    ++o.by_status[status];
+    if (status == "completed" || status == "rejected" || status == "cancelled") ++o.resolved;
+    if (status == "completed" && r.contains("penalty_s") && r["penalty_s"].is_number())
+      o.total_penalty_s += r["penalty_s"].get<double>();
+  }
+  return o;
+}
+
+void progress(std::size_t posted, std::size_t total, const Outcome& o, double elapsed_s) {
+  auto count = [&](const char* s) { return o.by_status.contains(s) ? o.by_status.at(s) : 0; };
+  std::printf("\r  %6.1f s  posted %zu/%zu  pending %d  in progress %d  completed %d  rejected %d   ", elapsed_s, posted,
+              total, count("pending"), count("in_progress"), count("completed"), count("rejected"));
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  hmr::CommandLine cli("hmr_load",
+                       "Plays a scenario against a running request server over HTTP at the fleet's clock, then\n"
+                       "waits for every request to be resolved and prints the outcome.");
+  cli.option("server", "URL", "Request server", o.server);
+  cli.option("scenario", "FILE", "Scenario file to play (docs/scenario.md); else requests are generated", o.scenario);
+  cli.option("fleet", "FILE", "Fleet file, to generate or check the scenario", o.fleet);
+  cli.option("map", "FILE", "Map file, to generate or check the scenario", o.map);
+  cli.option("requests", "N", "Generated requests", o.requests);
+  cli.option("seed", "N", "Seed of the generated requests", o.seed);
+  cli.choice("deadlines", {"E", "2E", "5E-10E", "E-10E"}, "Deadline configuration of generated requests", o.deadlines);
+  cli.option("timeout", "S", "Give up waiting for outcomes after this many wall seconds", o.timeout_s);
+  cli.parse_or_exit(argc, argv);
+
+  try {
+    const hmr::Map map = hmr::Map::load(o.map);
+    const hmr::Fleet fleet = hmr::Fleet::load(o.fleet);
+    hmr::Scenario scenario;
+    if (!o.scenario.empty()) {
+      scenario = hmr::load_scenario(o.scenario, fleet, map.distances());
+    } else {
+      hmr::ScenarioParams p;
+      p.requests = o.requests;
+      p.seed = o.seed;
+      p.deadlines = *hmr::parse_deadline_config(o.deadlines);
+      scenario = hmr::generate_scenario(p, fleet, map.distances());
+    }
+    const json requests = hmr::scenario_to_json(scenario, fleet, map.distances())["requests"];
+
+    httplib::Client http(o.server);
+    http.set_keep_alive(true);
+    http.set_tcp_nodelay(true);
+    http.set_connection_timeout(5);
+    const Fleet start = fleet_clock(http);
+    std::printf("playing %s: %zu requests against %s (fleet clock %.1f s, x%.0f)\n", scenario.name.c_str(),
+                scenario.requests.size(), o.server.c_str(), start.time_s, start.real_time_factor);
+
+    // The scenario's times are relative to its start; the fleet's clock is already running.
+    const auto wall_start = Clock::now();
+    std::vector<std::int64_t> ids;
+    Outcome last;
+    auto last_poll = Clock::now();
+    for (json body : requests) {
+      const double arrival = body["arrival_time"].get<double>();
+      body.erase("arrival_time");
+      body["earliest_time"] = body["earliest_time"].get<double>() + start.time_s;
+      body["deadline"] = body["deadline"].get<double>() + start.time_s;
+      std::this_thread::sleep_until(wall_start + std::chrono::duration<double>(arrival / start.real_time_factor));
+      const auto res = http.Post("/api/v1/requests", body.dump(), "application/json");
+      if (!res) throw std::runtime_error("POST failed: " + httplib::to_string(res.error()));
+      if (res->status != 201) {
+        std::fprintf(stderr, "\nrequest refused (%d): %s\n", res->status, res->body.c_str());
+        continue;
+      }
+      ids.push_back(json::parse(res->body)["id"].get<std::int64_t>());
+      if (Clock::now() - last_poll > std::chrono::seconds(1)) {
+        last = poll(http, ids);
+        last_poll = Clock::now();
+        progress(ids.size(), requests.size(), last, std::chrono::duration<double>(Clock::now() - wall_start).count());
+      }
+    }
+    const auto give_up = Clock::now() + std::chrono::duration<double>(o.timeout_s);
+    while (true) {
+      last = poll(http, ids);
+      progress(ids.size(), requests.size(), last, std::chrono::duration<double>(Clock::now() - wall_start).count());
+      if (last.resolved == static_cast<int>(ids.size()) || Clock::now() > give_up) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    }
+    std::printf("\n");
+    const int completed = last.by_status["completed"];
+    std::printf("\n  %-9s %10s %9s %10s %14s %13s\n", "requests", "completed", "rejected", "unresolved", "total penalty",
+                "mean penalty");
+    std::printf("  %-9zu %10d %9d %10d %12.1f s %11.2f s\n", requests.size(), completed, last.by_status["rejected"],
+                static_cast<int>(ids.size()) - last.resolved, last.total_penalty_s,
+                completed ? last.total_penalty_s / completed : 0.0);
+    if (last.resolved != static_cast<int>(ids.size())) {
+      std::fprintf(stderr, "hmr_load: %zu requests still unresolved after %.0f s\n", ids.size() - last.resolved,
+                   o.timeout_s);
+      return 1;
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "\nhmr_load: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
