@@ -13,3 +13,8 @@ pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 add_executable(hmr_load hmr_load.cpp)
 target_link_libraries(hmr_load PRIVATE hmr::common PkgConfig::HTTPLIB)
 hmr_warnings(hmr_load)
+
+# The whole fleet on this machine, each part its own process (README command 1).
+add_executable(hmr_fleet hmr_fleet.cpp)
+target_link_libraries(hmr_fleet PRIVATE hmr::common)
+hmr_warnings(hmr_fleet)

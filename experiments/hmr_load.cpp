@@ -30,6 +30,7 @@ struct Options {
   std::uint64_t requests = 120, seed = 1;
   std::string deadlines = "E-10E";
   double timeout_s = 600;
+  std::uint64_t wait_robots = 0;
 };
 
 struct Fleet {
@@ -91,6 +92,7 @@ int main(int argc, char** argv) {
   cli.option("seed", "N", "Seed of the generated requests", o.seed);
   cli.choice("deadlines", {"E", "2E", "5E-10E", "E-10E"}, "Deadline configuration of generated requests", o.deadlines);
   cli.option("timeout", "S", "Give up waiting for outcomes after this many wall seconds", o.timeout_s);
+  cli.option("wait-robots", "N", "Before playing, wait until the server sees this many robots", o.wait_robots);
   cli.parse_or_exit(argc, argv);
 
   try {
@@ -112,6 +114,20 @@ int main(int argc, char** argv) {
     http.set_keep_alive(true);
     http.set_tcp_nodelay(true);
     http.set_connection_timeout(5);
+    // The server and the robots start alongside: wait for them, with a deadline.
+    const auto ready_by = Clock::now() + std::chrono::seconds(120);
+    while (true) {
+      const auto health = http.Get("/healthz");
+      const auto robots = health && health->status == 200 ? http.Get("/api/v1/robots") : httplib::Result();
+      const std::size_t seen = robots && robots->status == 200 ? json::parse(robots->body).size() : 0;
+      if (health && health->status == 200 && seen >= o.wait_robots) break;
+      if (Clock::now() > ready_by)
+        throw std::runtime_error("the fleet is not up after 120 s (" + std::to_string(seen) + " of " +
+                                 std::to_string(o.wait_robots) + " robots seen)");
+      std::printf("\r  waiting for the fleet: %zu of %llu robots", seen, static_cast<unsigned long long>(o.wait_robots));
+      std::fflush(stdout);
+      std::this_thread::sleep_for(std::chrono::milliseconds(250));
+    }
     const Fleet start = fleet_clock(http);
     std::printf("playing %s: %zu requests against %s (fleet clock %.1f s, x%.0f)\n", scenario.name.c_str(),
                 scenario.requests.size(), o.server.c_str(), start.time_s, start.real_time_factor);
