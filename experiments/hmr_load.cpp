@@ -118,9 +118,12 @@ int main(int argc, char** argv) {
     const auto ready_by = Clock::now() + std::chrono::seconds(120);
     while (true) {
       const auto health = http.Get("/healthz");
-      const auto robots = health && health->status == 200 ? http.Get("/api/v1/robots") : httplib::Result();
-      const std::size_t seen = robots && robots->status == 200 ? json::parse(robots->body).size() : 0;
-      if (health && health->status == 200 && seen >= o.wait_robots) break;
+      std::size_t seen = 0;
+      if (health && health->status == 200) {
+        const auto robots = http.Get("/api/v1/robots");
+        if (robots && robots->status == 200) seen = json::parse(robots->body).size();
+        if (seen >= o.wait_robots) break;
+      }
       if (Clock::now() > ready_by)
         throw std::runtime_error("the fleet is not up after 120 s (" + std::to_string(seen) + " of " +
                                  std::to_string(o.wait_robots) + " robots seen)");
