@@ -3,8 +3,6 @@
 // by a factor of the process's own. Pure: the caller passes the wall time.
 #pragma once
 
-#include <optional>
-
 #include "hmr/messages.hpp"
 #include "hmr/time.hpp"
 
@@ -18,18 +16,18 @@ class FleetClock {
   void on_clock(const msg::Clock& clock, Millis wall) {
     // Never step backwards: a late clock message must not undo time already used in a plan.
     const Millis extrapolated = now(wall);
-    last_ = clock;
+    world_ = true;
+    last_time_ = clock.time_ms;
+    last_factor_ = clock.real_time_factor;
     last_wall_ = wall;
-    if (clock.time_ms < extrapolated) offset_ = extrapolated - clock.time_ms;
-    else offset_ = 0;
+    offset_ = clock.time_ms < extrapolated ? extrapolated - clock.time_ms : 0;
   }
   Millis now(Millis wall) const {
-    if (!last_) return static_cast<Millis>(static_cast<double>(wall - wall_start_) * factor_);
-    return last_->time_ms + offset_ +
-           static_cast<Millis>(static_cast<double>(wall - last_wall_) * last_->real_time_factor);
+    if (!world_) return static_cast<Millis>(static_cast<double>(wall - wall_start_) * factor_);
+    return last_time_ + offset_ + static_cast<Millis>(static_cast<double>(wall - last_wall_) * last_factor_);
   }
-  bool world_present() const { return last_.has_value(); }
-  double real_time_factor() const { return last_ ? last_->real_time_factor : factor_; }
+  bool world_present() const { return world_; }
+  double real_time_factor() const { return world_ ? last_factor_ : factor_; }
   // Wall time until sim time reaches `sim` (for sleeping until a planned moment).
   Millis wall_until(Millis sim, Millis wall) const {
     const double factor = real_time_factor();
@@ -40,7 +38,9 @@ class FleetClock {
  private:
   Millis wall_start_;
   double factor_;
-  std::optional<msg::Clock> last_;
+  bool world_ = false;  // a world's clock message has arrived
+  Millis last_time_ = 0;
+  double last_factor_ = 1.0;
   Millis last_wall_ = 0;
   Millis offset_ = 0;
 };
