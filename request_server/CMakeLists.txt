@@ -1,0 +1,26 @@
+# The request server: users' HTTP interface, durable global queue (SQLite), request lifecycle
+# and trace. Talks to the robots only through hmr::server::FleetLink (docs/http_api.md).
+find_package(SQLite3 REQUIRED)
+# A prefix of our own: another directory may import cpp-httplib under the plain name.
+pkg_check_modules(HMR_SERVER_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+find_package(Threads REQUIRED)
+
+add_library(hmr_server STATIC
+  src/lifecycle.cpp
+  src/request_store.cpp
+  src/trace_file.cpp
+  src/fleet_link.cpp
+  src/request_service.cpp
+  src/http_server.cpp
+)
+target_include_directories(hmr_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# cpp-httplib is public: its compile definitions (OpenSSL, zlib, brotli) change class layouts,
+# so every user of the header must see the same ones; tests use its client.
+target_link_libraries(hmr_server
+  PUBLIC hmr::common PkgConfig::HMR_SERVER_HTTPLIB Threads::Threads
+  PRIVATE SQLite::SQLite3)
+hmr_warnings(hmr_server)
+
+add_executable(request_server main.cpp)
+target_link_libraries(request_server PRIVATE hmr_server)
+hmr_warnings(request_server)

@@ -1,0 +1,67 @@
+// The versioned HTTP API of docs/http_api.md over cpp-httplib, in front of a RequestService.
+//
+// cpp-httplib serves one connection per pool thread for as long as it is kept alive, so the
+// pool size is the number of handheld devices served at once; an idle kept-alive connection
+// holds its thread until keep_alive_timeout. Defaults and why: docs/http_api.md, "Concurrency".
+#pragma once
+
+#include <chrono>
+#include <cstddef>
+#include <functional>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <thread>
+
+#include "hmr/server/request_service.hpp"
+
+namespace httplib {
+class Server;
+}
+
+namespace hmr::server {
+
+struct HttpOptions {
+  std::string bind = "127.0.0.1";
+  int port = 8080;                              // 0: any free port (read it back with port())
+  std::size_t threads = 64;                     // connections served at once
+  std::size_t keep_alive_max_count = 1000;      // requests per connection before it is closed
+  std::chrono::seconds keep_alive_timeout{5};   // idle time before a kept-alive connection is closed
+  std::chrono::seconds read_timeout{5};         // a client stalling mid-request
+  std::size_t max_body_bytes = 64 * 1024;       // larger bodies get 413
+  std::function<void(const std::string&)> log;  // errors (5xx), optional
+};
+
+class HttpError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+class HttpServer {
+ public:
+  HttpServer(RequestService& service, HttpOptions options);
+  ~HttpServer();  // stops and joins
+  HttpServer(const HttpServer&) = delete;
+  HttpServer& operator=(const HttpServer&) = delete;
+
+  // Binds and listens (connections queue from here on), then accepts on a background thread.
+  // Throws HttpError when the address cannot be bound. Returns the port.
+  int start();
+  // True once the accept loop runs; false if it did not within `timeout`.
+  bool wait_until_ready(std::chrono::milliseconds timeout) const;
+  // Stops accepting, lets requests in flight finish, joins. Idempotent.
+  void stop();
+  int port() const { return port_; }
+
+ private:
+  void install_routes();
+
+  RequestService& service_;
+  HttpOptions options_;
+  std::unique_ptr<httplib::Server> http_;
+  std::thread thread_;
+  int port_ = 0;
+  int listen_fd_ = -1;
+};
+
+}  // namespace hmr::server

@@ -1,0 +1,113 @@
+// The request server's core, below HTTP and above the fleet link: accepts users' requests into
+// the durable queue, offers them to the fleet, records what the fleet reports and keeps the
+// trace. It is never the auctioneer: robots auction among themselves and tell it the outcome.
+//
+// Threads: any number of HTTP threads and the link's receiving threads call in at once. Changes
+// are serialised by one lock held across "read the fleet clock, commit, write the trace line,
+// tell the link", so ids follow arrival times, trace lines follow commits, and the link sees
+// requests and cancels in commit order. Reads only take the store's lock.
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "hmr/fleet.hpp"
+#include "hmr/map.hpp"
+#include "hmr/server/fleet_link.hpp"
+#include "hmr/server/lifecycle.hpp"
+#include "hmr/server/request_store.hpp"
+#include "hmr/server/trace_file.hpp"
+
+namespace hmr::server {
+
+struct ServiceOptions {
+  std::filesystem::path trace_file;  // JSON Lines copy of the trace; empty for none
+  // Diagnostics (ignored fleet messages, trace file trouble); silent when empty.
+  std::function<void(const std::string&)> log;
+};
+
+// A request as the API shows it: the body a user sent, plus id, arrival_time, status, robot,
+// awarded_time, picked_up_time, delivered_time, cancelled_time, penalty_s, reason and link.
+// Times in seconds, as users speak them.
+nlohmann::json to_json(const StoredRequest& request);
+std::string request_link(RequestId id);  // "/api/v1/requests/<id>"
+
+class RequestService {
+ public:
+  // Everything passed must outlive the service. Throws std::runtime_error when the trace file
+  // cannot be written.
+  RequestService(const Fleet& fleet, const Map& map, RequestStore& store, FleetLink& link, ServiceOptions options = {});
+
+  // Offers every pending and in-progress request to the fleet again; call once on startup.
+  // Returns how many. Throws StoreError when one no longer fits the map or fleet.
+  std::size_t republish_unresolved();
+
+  // ---- users (the HTTP API) ----
+
+  // Validates with hmr::parse_request at the fleet's current time, commits with the next id,
+  // then publishes. Throws ValidationError naming every failing field.
+  StoredRequest submit(const nlohmann::json& body);
+  std::optional<StoredRequest> find(RequestId id) const;
+  std::vector<StoredRequest> list(std::optional<RequestStatus> status, std::size_t limit, std::size_t offset) const;
+  StatusCounts counts() const;
+
+  struct CancelResult {
+    enum class Outcome { unknown_request, cancelled, refused } outcome = Outcome::unknown_request;
+    std::optional<StoredRequest> request;
+    std::string refusal;  // refused: e.g. "already picked up by R1_0 at 12.000 s"
+  };
+  CancelResult cancel(RequestId id);
+
+  std::vector<TraceEntry> trace(std::int64_t since, std::size_t limit) const;
+  std::int64_t last_seq() const;
+  // Robot id -> its last reported state (the JSON the link passed in).
+  nlohmann::json robots() const;
+  std::size_t robots_reporting() const;
+  Millis now() const { return link_.now(); }
+
+  const Fleet& fleet() const { return fleet_; }
+  const Map& map() const { return map_; }
+
+  // ---- the fleet (called by the link when its messages arrive) ----
+  // Each returns true when it changed something, false when it was repeated, late, about an
+  // unknown request or robot, or contradicts what is known (logged).
+
+  // hmr_msg::Award, state ASSIGNED.
+  bool on_awarded(RequestId id, RobotId robot, Millis t);
+  // hmr_msg::Award, state REJECTED; `reason` as to_string(Infeasibility), e.g. "hard deadline missed".
+  bool on_rejected(RequestId id, const std::string& reason, Millis t);
+  // hmr_msg::TaskEvent: picked_up, delivered and dropped change the request (a dropped one is
+  // published again); charge_start, charge_end and robot_failed are traced only.
+  bool on_task_event(const TaskEvent& event);
+  // hmr_msg::RobotState as JSON, at least {"robot": "R0_3", ...}; a "time_ms" older than the
+  // one held is ignored (states may arrive out of order).
+  bool on_robot_state(const nlohmann::json& state);
+
+ private:
+  // Applies a fleet-side change to one request under the change lock; true when applied.
+  bool change(RequestId id, const char* what, const RequestStore::Change& rule);
+  void append_trace(const TraceEntry& entry);
+  void resolved(const StoredRequest& request);
+  void log(const std::string& message) const;
+
+  const Fleet& fleet_;
+  const Map& map_;
+  RequestStore& store_;
+  FleetLink& link_;
+  ServiceOptions options_;
+  TraceFile trace_file_;
+
+  std::mutex change_mutex_;
+  mutable std::mutex robots_mutex_;
+  std::map<std::string, nlohmann::json> robots_;
+};
+
+}  // namespace hmr::server

@@ -1,0 +1,121 @@
+// request_server: the users' interface to the fleet (handheld devices over HTTP). Validates
+// requests, keeps the global queue durably in SQLite, offers requests to the robots through a
+// FleetLink and records each request's outcome. API: docs/http_api.md.
+#include <pthread.h>
+#include <signal.h>
+
+#include <cstdint>
+#include <exception>
+#include <iostream>
+#include <mutex>
+#include <optional>
+#include <string>
+
+#include "hmr/command_line.hpp"
+#include "hmr/fleet.hpp"
+#include "hmr/map.hpp"
+#include "hmr/server/fleet_link.hpp"
+#include "hmr/server/http_server.hpp"
+#include "hmr/server/request_service.hpp"
+#include "hmr/server/request_store.hpp"
+
+namespace {
+
+struct Options {
+  std::uint64_t port = 8080;
+  std::string bind = "127.0.0.1";
+  std::string db = "hmr-requests.db";
+  std::string fleet = std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json";
+  std::string map = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
+  std::string trace;
+  std::uint64_t http_threads = 64;
+  std::uint64_t keep_alive_s = 5;
+};
+
+std::mutex log_mutex;
+void log_line(const std::string& message) {
+  const std::lock_guard lock(log_mutex);
+  std::cerr << "request_server: " << message << std::endl;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  hmr::CommandLine cli(
+      "request_server",
+      "The users' HTTP interface to the robot fleet: validates service requests, keeps the global queue\n"
+      "durably in an SQLite file, serves their status, the fleet state, the map and the lifecycle trace.\n"
+      "For now it runs without robots, until the DDS link lands: requests are stored and served but\n"
+      "published to no one, and the fleet clock is a steady clock continuing from the last time in the\n"
+      "database.\n"
+      "API: docs/http_api.md. Stops cleanly on SIGTERM or SIGINT.");
+  cli.option("port", "N", "TCP port to listen on (0: any free port, printed at start)", o.port);
+  cli.option("bind", "ADDRESS", "Address to listen on (0.0.0.0 for every interface)", o.bind);
+  cli.option("db", "FILE", "SQLite database of the request queue, created if missing", o.db);
+  cli.option("fleet", "FILE", "Fleet file (robot classes, request types)", o.fleet);
+  cli.option("map", "FILE", "Map: our .map text format or a ROS map_server .yaml", o.map);
+  cli.option("trace", "FILE", "Also append the lifecycle trace to this JSON Lines file (docs/trace.md)", o.trace);
+  cli.option("http-threads", "N", "HTTP worker threads: connections served at once (kept-alive ones hold one)",
+             o.http_threads);
+  cli.option("keep-alive", "SECONDS", "Idle time before a kept-alive connection is closed", o.keep_alive_s);
+  cli.parse_or_exit(argc, argv);
+  if (o.port > 65535) {
+    std::cerr << "request_server: --port must be from 0 to 65535\nTry 'request_server --help'.\n";
+    return 2;
+  }
+  if (o.http_threads < 1 || o.http_threads > 4096) {
+    std::cerr << "request_server: --http-threads must be from 1 to 4096\nTry 'request_server --help'.\n";
+    return 2;
+  }
+  if (o.keep_alive_s < 1 || o.keep_alive_s > 3600) {
+    std::cerr << "request_server: --keep-alive must be from 1 to 3600 seconds\nTry 'request_server --help'.\n";
+    return 2;
+  }
+
+  // SIGTERM and SIGINT are taken by sigwait below: blocked before any thread exists, so every
+  // thread inherits the mask and none is interrupted by them.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGTERM);
+  sigaddset(&stop_signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+
+  try {
+    const hmr::Map map = hmr::Map::load(o.map);
+    const hmr::Fleet fleet = hmr::Fleet::load(o.fleet);
+    fleet.check_against(map.distances(), o.fleet);
+
+    hmr::server::RequestStore store(o.db, fleet, map.distances());
+    hmr::server::StandaloneLink link(store.last_time());
+    hmr::server::ServiceOptions service_options;
+    service_options.trace_file = o.trace;
+    service_options.log = log_line;
+    hmr::server::RequestService service(fleet, map, store, link, service_options);
+    const std::size_t republished = service.republish_unresolved();
+
+    hmr::server::HttpOptions http;
+    http.bind = o.bind;
+    http.port = static_cast<int>(o.port);
+    http.threads = o.http_threads;
+    http.keep_alive_timeout = std::chrono::seconds(o.keep_alive_s);
+    http.log = log_line;
+    hmr::server::HttpServer server(service, http);
+    const int port = server.start();
+    if (!server.wait_until_ready(std::chrono::seconds(10))) throw std::runtime_error("the HTTP server did not start");
+
+    const auto counts = store.counts();
+    log_line("listening on http://" + o.bind + ":" + std::to_string(port) + " (db " + o.db + ": " +
+             std::to_string(counts.total()) + " requests, " + std::to_string(republished) +
+             " unresolved re-published; no robots until the DDS link lands)");
+
+    int signal = 0;
+    sigwait(&stop_signals, &signal);
+    log_line(std::string("stopping on ") + (signal == SIGTERM ? "SIGTERM" : "SIGINT"));
+    server.stop();
+    return 0;
+  } catch (const std::exception& e) {  // a bad fleet, map or database, or a port in use
+    log_line(e.what());
+  }
+  return 1;
+}

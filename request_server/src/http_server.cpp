@@ -1,0 +1,398 @@
+#include "hmr/server/http_server.hpp"
+
+#include <httplib.h>
+#include <sys/socket.h>
+
+#include <atomic>
+#include <cctype>
+#include <cerrno>
+#include <charconv>
+#include <csignal>
+#include <cstring>
+#include <initializer_list>
+#include <limits>
+#include <map>
+#include <set>
+#include <utility>
+#include <vector>
+
+#include "hmr/validation.hpp"
+
+namespace hmr::server {
+
+using nlohmann::json;
+
+namespace {
+
+using Handler = std::function<void(const httplib::Request&, httplib::Response&)>;
+
+void reply(httplib::Response& res, int status, const json& body) {
+  res.status = status;
+  // Replace, not throw: an error message may quote a client's bytes that are not UTF-8.
+  res.set_content(body.dump(-1, ' ', false, json::error_handler_t::replace), "application/json");
+}
+
+json field_errors(const std::vector<FieldError>& errors) {
+  json fields = json::array();
+  for (const auto& e : errors) fields.push_back({{"field", e.field}, {"reason", e.reason}});
+  return fields;
+}
+
+void bad_request(httplib::Response& res, const std::string& error, const std::vector<FieldError>& errors) {
+  reply(res, 400, {{"error", error}, {"fields", field_errors(errors)}});
+}
+
+const char* status_text(int status) {
+  switch (status) {
+    case 400: return "bad request";
+    case 404: return "not found";
+    case 405: return "method not allowed";
+    case 408: return "request timeout";
+    case 413: return "request body too large";
+    case 414: return "request URI too long";
+    case 415: return "unsupported media type";
+    case 416: return "range not satisfiable";
+    case 500: return "internal error";
+    default: return status >= 500 ? "server error" : "error";
+  }
+}
+
+// Whole-string decimal integer; no sign tricks, no trailing bytes.
+std::optional<std::int64_t> parse_integer(const std::string& text) {
+  std::int64_t value = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (text.empty() || ec != std::errc{} || end != text.data() + text.size()) return std::nullopt;
+  return value;
+}
+
+// Query parameters: only the listed ones, each at most once, integers within bounds.
+class Query {
+ public:
+  Query(const httplib::Request& req, std::initializer_list<const char*> known) : req_(req) {
+    std::set<std::string> seen;
+    for (const auto& [key, value] : req.params) {
+      if (!seen.insert(key).second) continue;
+      bool ok = false;
+      for (const char* k : known) ok = ok || key == k;
+      if (!ok)
+        errors.push_back({key, "is not a parameter of this endpoint"});
+      else if (req.get_param_value_count(key.c_str()) > 1)
+        errors.push_back({key, "is given more than once"});
+    }
+  }
+  std::optional<std::string> text(const char* key) const {
+    if (!req_.has_param(key)) return std::nullopt;
+    return req_.get_param_value(key);
+  }
+  std::int64_t integer(const char* key, std::int64_t fallback, std::int64_t low, std::int64_t high) {
+    const auto value = text(key);
+    if (!value) return fallback;
+    const auto n = parse_integer(*value);
+    if (!n || *n < low || *n > high) {
+      errors.push_back({key, "must be a whole number from " + std::to_string(low) + " to " + std::to_string(high)});
+      return fallback;
+    }
+    return *n;
+  }
+  std::vector<FieldError> errors;
+
+ private:
+  const httplib::Request& req_;
+};
+
+std::string media_type(const std::string& content_type) {
+  std::string m = content_type.substr(0, content_type.find(';'));
+  while (!m.empty() && std::isspace(static_cast<unsigned char>(m.back()))) m.pop_back();
+  std::size_t first = 0;
+  while (first < m.size() && std::isspace(static_cast<unsigned char>(m[first]))) ++first;
+  m.erase(0, first);
+  for (char& c : m) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return m;
+}
+
+// Endpoints without parameters refuse any, as bodies refuse unknown fields: a typo must not
+// be silently ignored. Answers 400 itself and returns false.
+bool no_query(const httplib::Request& req, httplib::Response& res) {
+  Query q(req, {});
+  if (q.errors.empty()) return true;
+  bad_request(res, "invalid query", q.errors);
+  return false;
+}
+
+// The id of /api/v1/requests/{id}; answers 400 itself when it is not an integer.
+std::optional<RequestId> path_id(const httplib::Request& req, httplib::Response& res) {
+  const std::string text = req.matches.size() > 1 ? std::string(req.matches[1]) : std::string();
+  const auto id = parse_integer(text);
+  if (!id) {
+    bad_request(res, "invalid request id", {{"id", "'" + text + "' is not an integer"}});
+    return std::nullopt;
+  }
+  if (!no_query(req, res)) return std::nullopt;
+  return id;
+}
+
+void not_found(httplib::Response& res, RequestId id) {
+  reply(res, 404, {{"error", "no request " + std::to_string(id)}, {"id", id}});
+}
+
+json map_json(const Map& map) {
+  json locations = json::array();
+  for (const NamedLocation& l : map.locations())
+    locations.push_back({{"name", l.name},
+                         {"kind", l.kind == LocationKind::dock ? "dock" : "service"},
+                         {"x", l.position.x()},
+                         {"y", l.position.y()}});
+  const OccupancyGrid& g = map.grid();
+  return {{"name", map.name()},
+          {"resolution_m", g.resolution()},
+          {"origin", {g.origin().x(), g.origin().y()}},
+          {"width_m", g.width() * g.resolution()},
+          {"height_m", g.height() * g.resolution()},
+          {"locations", locations}};
+}
+
+}  // namespace
+
+HttpServer::HttpServer(RequestService& service, HttpOptions options)
+    : service_(service), options_(std::move(options)), http_(std::make_unique<httplib::Server>()) {
+  // A client hanging up mid-response must cost an error return, not the process: this
+  // cpp-httplib build sends without MSG_NOSIGNAL.
+  std::signal(SIGPIPE, SIG_IGN);
+
+  const std::size_t threads = options_.threads;
+  http_->new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
+  // Small JSON answers on kept-alive connections: without TCP_NODELAY, Nagle's algorithm and
+  // delayed ACKs hold a response back by up to 40 ms.
+  http_->set_tcp_nodelay(true);
+  http_->set_keep_alive_max_count(options_.keep_alive_max_count);
+  http_->set_keep_alive_timeout(options_.keep_alive_timeout.count());
+  http_->set_read_timeout(options_.read_timeout.count());
+  http_->set_write_timeout(options_.read_timeout.count());
+  http_->set_payload_max_length(options_.max_body_bytes);
+  // SO_REUSEADDR only: a restarted server rebinds past TIME_WAIT, but a second server on the
+  // same port fails instead of sharing it (the library's default also sets SO_REUSEPORT).
+  http_->set_socket_options([this](int sock) {
+    int yes = 1;
+    ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+    listen_fd_ = sock;
+  });
+  install_routes();
+}
+
+HttpServer::~HttpServer() { stop(); }
+
+void HttpServer::install_routes() {
+  auto log = [this](const std::string& m) {
+    if (options_.log) options_.log(m);
+  };
+
+  // Any status >= 400 without a body (the library's own 400, 404, 413, ...) gets a JSON one.
+  http_->set_error_handler(httplib::Server::HandlerWithResponse([this](const httplib::Request& req,
+                                                                        httplib::Response& res) {
+    if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
+    json body = {{"error", status_text(res.status)}};
+    if (res.status == 404) body["path"] = req.path;
+    if (res.status == 413) body["limit_bytes"] = options_.max_body_bytes;
+    reply(res, res.status, body);
+    return httplib::Server::HandlerResponse::Handled;
+  }));
+  http_->set_exception_handler([log](const httplib::Request& req, httplib::Response& res, std::exception_ptr ep) {
+    std::string what = "unknown exception";
+    try {
+      if (ep) std::rethrow_exception(ep);
+    } catch (const std::exception& e) {
+      what = e.what();
+    } catch (...) {
+    }
+    log("internal error on " + req.method + " " + req.path + ": " + what);
+    reply(res, 500, {{"error", "internal error"}});
+  });
+
+  // One dispatcher per path for every method, so a known path with the wrong method is a 405
+  // with Allow (cpp-httplib alone would say 404), after the body has been read: the kept-alive
+  // connection stays in step.
+  auto route = [this, log](const std::string& pattern, std::vector<std::pair<std::string, Handler>> methods) {
+    std::string allow;
+    for (const auto& m : methods) allow += (allow.empty() ? "" : ", ") + m.first;
+    allow += ", OPTIONS";
+    Handler dispatch = [methods, allow, log](const httplib::Request& req, httplib::Response& res) {
+      try {
+        const std::string method = req.method == "HEAD" ? "GET" : req.method;
+        for (const auto& [name, handler] : methods)
+          if (name == method) return handler(req, res);
+        res.set_header("Allow", allow);
+        if (req.method == "OPTIONS") {
+          res.status = 204;
+          return;
+        }
+        reply(res, 405, {{"error", "method not allowed"}, {"method", req.method}, {"allowed", allow}});
+      } catch (const std::exception& e) {
+        // Bad input never gets here (handlers answer 4xx); this is a real fault, e.g. the disk.
+        log("internal error on " + req.method + " " + req.path + ": " + e.what());
+        reply(res, 500, {{"error", "internal error"}});
+      }
+    };
+    http_->Get(pattern, dispatch);
+    http_->Post(pattern, dispatch);
+    http_->Put(pattern, dispatch);
+    http_->Patch(pattern, dispatch);
+    http_->Delete(pattern, dispatch);
+    http_->Options(pattern, dispatch);
+  };
+
+  RequestService& svc = service_;
+
+  route("/healthz", {{"GET", [&svc](const httplib::Request& req, httplib::Response& res) {
+                        if (!no_query(req, res)) return;
+                        const StatusCounts counts = svc.counts();
+                        json requests = {{"total", counts.total()}};
+                        for (const RequestStatus s : kStatuses) requests[to_string(s)] = counts.of(s);
+                        reply(res, 200,
+                              {{"status", "ok"},
+                               {"requests", requests},
+                               {"robots_reporting", svc.robots_reporting()},
+                               {"trace_records", svc.last_seq()},
+                               {"time_s", millis_to_seconds(svc.now())}});
+                      }}});
+
+  route("/api/v1/requests",
+        {{"GET",
+          [&svc](const httplib::Request& req, httplib::Response& res) {
+            Query q(req, {"status", "limit", "offset"});
+            std::optional<RequestStatus> status;
+            if (const auto text = q.text("status")) {
+              status = parse_status(*text);
+              if (!status)
+                q.errors.push_back({"status", "'" + *text + "' is not one of pending, in_progress, completed, "
+                                                            "rejected, cancelled"});
+            }
+            const auto limit = q.integer("limit", 100, 1, 1000);
+            const auto offset = q.integer("offset", 0, 0, std::numeric_limits<std::int64_t>::max());
+            if (!q.errors.empty()) return bad_request(res, "invalid query", q.errors);
+            json list = json::array();
+            for (const auto& r : svc.list(status, static_cast<std::size_t>(limit), static_cast<std::size_t>(offset)))
+              list.push_back(to_json(r));
+            const StatusCounts counts = svc.counts();
+            reply(res, 200,
+                  {{"requests", list},
+                   {"total", status ? counts.of(*status) : counts.total()},
+                   {"limit", limit},
+                   {"offset", offset}});
+          }},
+         {"POST", [&svc](const httplib::Request& req, httplib::Response& res) {
+            const std::string content_type = req.get_header_value("Content-Type");
+            if (media_type(content_type) != "application/json")
+              return reply(res, 415,
+                           {{"error", "unsupported media type"},
+                            {"expected", "application/json"},
+                            {"got", content_type.empty() ? json(nullptr) : json(content_type)}});
+            json body;
+            try {
+              body = json::parse(req.body);
+            } catch (const json::parse_error& e) {
+              std::string what = e.what();  // "[json.exception.parse_error.101] parse error at ..."
+              if (const auto cut = what.find("] "); cut != std::string::npos) what.erase(0, cut + 2);
+              return bad_request(res, "invalid JSON", {{"(body)", "is not valid JSON: " + what}});
+            }
+            StoredRequest stored;
+            try {
+              stored = svc.submit(body);
+            } catch (const ValidationError& e) {
+              return bad_request(res, "invalid request", e.errors());
+            }
+            const std::string link = request_link(stored.request.id);
+            res.set_header("Location", link);
+            reply(res, 201,
+                  {{"id", stored.request.id},
+                   {"status", to_string(stored.state.status)},
+                   {"arrival_time", millis_to_seconds(stored.request.arrival)},
+                   {"link", link}});
+          }}});
+
+  route(R"(/api/v1/requests/([^/]*))",
+        {{"GET",
+          [&svc](const httplib::Request& req, httplib::Response& res) {
+            const auto id = path_id(req, res);
+            if (!id) return;
+            if (const auto r = svc.find(*id)) return reply(res, 200, to_json(*r));
+            not_found(res, *id);
+          }},
+         {"DELETE", [&svc](const httplib::Request& req, httplib::Response& res) {
+            const auto id = path_id(req, res);
+            if (!id) return;
+            const auto result = svc.cancel(*id);
+            switch (result.outcome) {
+              case RequestService::CancelResult::Outcome::unknown_request: return not_found(res, *id);
+              case RequestService::CancelResult::Outcome::cancelled: return reply(res, 200, to_json(*result.request));
+              case RequestService::CancelResult::Outcome::refused:
+                return reply(res, 409,
+                             {{"error", "request " + std::to_string(*id) + " cannot be cancelled: " + result.refusal},
+                              {"id", *id},
+                              {"status", to_string(result.request->state.status)},
+                              {"reason", result.refusal}});
+            }
+          }}});
+
+  route("/api/v1/robots", {{"GET", [&svc](const httplib::Request& req, httplib::Response& res) {
+                              if (!no_query(req, res)) return;
+                              reply(res, 200, svc.robots());
+                            }}});
+
+  const auto map_body = std::make_shared<const std::string>(map_json(service_.map()).dump());
+  route("/api/v1/map", {{"GET", [map_body](const httplib::Request& req, httplib::Response& res) {
+                           if (!no_query(req, res)) return;
+                           res.status = 200;
+                           res.set_content(*map_body, "application/json");
+                         }}});
+
+  route("/api/v1/trace", {{"GET", [&svc](const httplib::Request& req, httplib::Response& res) {
+                             Query q(req, {"since", "limit"});
+                             const auto since = q.integer("since", 0, 0, std::numeric_limits<std::int64_t>::max());
+                             const auto limit = q.integer("limit", 10000, 1, 100000);
+                             if (!q.errors.empty()) return bad_request(res, "invalid query", q.errors);
+                             std::string lines;
+                             for (const TraceEntry& e : svc.trace(since, static_cast<std::size_t>(limit)))
+                               lines += to_json(e).dump(-1, ' ', false, json::error_handler_t::replace) + "\n";
+                             res.status = 200;
+                             res.set_content(lines, "application/x-ndjson");
+                           }}});
+}
+
+int HttpServer::start() {
+  if (thread_.joinable()) return port_;
+  errno = 0;
+  if (options_.port == 0) {
+    port_ = http_->bind_to_any_port(options_.bind);
+  } else {
+    port_ = http_->bind_to_port(options_.bind, options_.port) ? options_.port : -1;
+  }
+  if (port_ < 0) {
+    const int err = errno;
+    throw HttpError("cannot listen on " + options_.bind + ":" + std::to_string(options_.port) +
+                    (err ? std::string(": ") + std::strerror(err) : std::string(": not an address of this machine")));
+  }
+  // The library listens with a backlog of 5: a burst of devices connecting at once would see
+  // dropped SYNs and one-second retransmits. Listening again only raises the backlog.
+  if (listen_fd_ >= 0) ::listen(listen_fd_, SOMAXCONN);
+  thread_ = std::thread([this] { http_->listen_after_bind(); });
+  return port_;
+}
+
+bool HttpServer::wait_until_ready(std::chrono::milliseconds timeout) const {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!http_->is_running()) {
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return true;
+}
+
+void HttpServer::stop() {
+  if (!thread_.joinable()) return;
+  // stop() before the accept loop started would be lost and the loop would never end.
+  wait_until_ready(std::chrono::seconds(10));
+  http_->stop();
+  thread_.join();
+}
+
+}  // namespace hmr::server

@@ -1,0 +1,473 @@
+#include "hmr/server/request_store.hpp"
+
+#include <fcntl.h>
+#include <sqlite3.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <functional>
+#include <numeric>
+
+namespace hmr::server {
+
+std::size_t StatusCounts::total() const {
+  return std::accumulate(std::begin(by_status), std::end(by_status), std::size_t{0});
+}
+
+namespace {
+
+constexpr int kSchemaVersion = 1;
+
+// Schema 1. Times are simulation milliseconds, as everywhere in the code; the API converts.
+constexpr const char* kSchema = R"sql(
+CREATE TABLE requests (
+  id              INTEGER PRIMARY KEY AUTOINCREMENT,
+  pickup          TEXT    NOT NULL,
+  dropoff         TEXT    NOT NULL,
+  type            TEXT    NOT NULL,
+  demand_kg       REAL    NOT NULL,
+  arrival_ms      INTEGER NOT NULL,
+  earliest_ms     INTEGER NOT NULL,
+  deadline_ms     INTEGER NOT NULL,
+  time_constraint TEXT    NOT NULL CHECK (time_constraint IN ('hard', 'soft')),
+  status          TEXT    NOT NULL
+                  CHECK (status IN ('pending', 'in_progress', 'completed', 'rejected', 'cancelled')),
+  robot           TEXT,
+  awarded_ms      INTEGER,
+  picked_up_ms    INTEGER,
+  delivered_ms    INTEGER,
+  cancelled_ms    INTEGER,
+  penalty_ms      INTEGER,
+  reason          TEXT,
+  fleet_ms        INTEGER NOT NULL DEFAULT 0
+);
+CREATE INDEX requests_by_status ON requests (status, id);
+CREATE TABLE events (
+  seq        INTEGER PRIMARY KEY AUTOINCREMENT,
+  t_ms       INTEGER NOT NULL,
+  event      TEXT    NOT NULL,
+  request    INTEGER,
+  robot      TEXT,
+  location   TEXT,
+  energy_j   REAL,
+  load_kg    REAL,
+  penalty_ms INTEGER,
+  reason     TEXT
+);
+-- A message replayed by the fleet (or after a restart) must not be traced twice. NULLs are
+-- distinct in a UNIQUE index, hence the IFNULLs.
+CREATE UNIQUE INDEX events_once ON events (event, IFNULL(request, -1), IFNULL(robot, ''), t_ms);
+)sql";
+
+constexpr const char* kRequestColumns =
+    "id, pickup, dropoff, type, demand_kg, arrival_ms, earliest_ms, deadline_ms, time_constraint, status, robot, "
+    "awarded_ms, picked_up_ms, delivered_ms, cancelled_ms, penalty_ms, reason, fleet_ms";
+constexpr const char* kEventColumns = "seq, t_ms, event, request, robot, location, energy_j, load_kg, penalty_ms, reason";
+
+}  // namespace
+
+// A prepared statement, reset after every use so it holds no read transaction open.
+class RequestStore::Statement {
+ public:
+  Statement(sqlite3* db, const std::string& sql, const std::filesystem::path& file) : db_(db), file_(file) {
+    if (sqlite3_prepare_v3(db, sql.c_str(), -1, SQLITE_PREPARE_PERSISTENT, &stmt_, nullptr) != SQLITE_OK)
+      throw StoreError(file.string() + ": cannot prepare '" + sql + "': " + sqlite3_errmsg(db));
+  }
+  ~Statement() { sqlite3_finalize(stmt_); }
+  Statement(const Statement&) = delete;
+  Statement& operator=(const Statement&) = delete;
+
+  // Binds in order from 1 and resets on destruction.
+  class Use {
+   public:
+    explicit Use(Statement& s) : s_(s) {}
+    ~Use() {
+      sqlite3_reset(s_.stmt_);
+      sqlite3_clear_bindings(s_.stmt_);
+    }
+    Use(const Use&) = delete;
+    Use& operator=(const Use&) = delete;
+
+    Use& bind(std::int64_t v) { return check(sqlite3_bind_int64(s_.stmt_, ++next_, v)); }
+    Use& bind(double v) { return check(sqlite3_bind_double(s_.stmt_, ++next_, v)); }
+    Use& bind(const std::string& v) {
+      return check(sqlite3_bind_text(s_.stmt_, ++next_, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT));
+    }
+    Use& bind(const char* v) { return bind(std::string(v)); }
+    template <typename T>
+    Use& bind(const std::optional<T>& v) {
+      if (v) return bind(*v);
+      return check(sqlite3_bind_null(s_.stmt_, ++next_));
+    }
+    Use& bind(const std::optional<RobotId>& v) { return bind(v ? std::optional<std::string>(v->str()) : std::nullopt); }
+
+    // True while rows come; throws on error.
+    bool step(const char* what) {
+      const int rc = sqlite3_step(s_.stmt_);
+      if (rc == SQLITE_ROW) return true;
+      if (rc == SQLITE_DONE) return false;
+      throw StoreError(s_.file_.string() + ": " + what + ": " + sqlite3_errmsg(s_.db_));
+    }
+    sqlite3_stmt* row() const { return s_.stmt_; }
+
+   private:
+    Use& check(int rc) {
+      if (rc != SQLITE_OK) throw StoreError(s_.file_.string() + ": cannot bind a value: " + sqlite3_errmsg(s_.db_));
+      return *this;
+    }
+    Statement& s_;
+    int next_ = 0;
+  };
+
+ private:
+  sqlite3* db_;
+  const std::filesystem::path& file_;  // the store's, which outlives its statements
+  sqlite3_stmt* stmt_ = nullptr;
+};
+
+struct RequestStore::Statements {
+  Statements(sqlite3* db, const std::filesystem::path& f)
+      : begin(db, "BEGIN IMMEDIATE", f),
+        commit(db, "COMMIT", f),
+        insert_request(db,
+                       "INSERT INTO requests (pickup, dropoff, type, demand_kg, arrival_ms, earliest_ms, deadline_ms, "
+                       "time_constraint, status) VALUES (?, ?, ?, ?, ?, ?, ?, ?, 'pending')",
+                       f),
+        select_request(db, std::string("SELECT ") + kRequestColumns + " FROM requests WHERE id = ?", f),
+        list_all(db, std::string("SELECT ") + kRequestColumns + " FROM requests ORDER BY id LIMIT ? OFFSET ?", f),
+        list_status(db,
+                    std::string("SELECT ") + kRequestColumns +
+                        " FROM requests WHERE status = ? ORDER BY id LIMIT ? OFFSET ?",
+                    f),
+        list_unresolved(db,
+                        std::string("SELECT ") + kRequestColumns +
+                            " FROM requests WHERE status IN ('pending', 'in_progress') ORDER BY id",
+                        f),
+        update_state(db,
+                     "UPDATE requests SET status = ?, robot = ?, awarded_ms = ?, picked_up_ms = ?, delivered_ms = ?, "
+                     "cancelled_ms = ?, penalty_ms = ?, reason = ?, fleet_ms = ? WHERE id = ?",
+                     f),
+        count_by_status(db, "SELECT status, COUNT(*) FROM requests GROUP BY status", f),
+        insert_event(db,
+                     "INSERT OR IGNORE INTO events (t_ms, event, request, robot, location, energy_j, load_kg, "
+                     "penalty_ms, reason) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                     f),
+        select_events(db, std::string("SELECT ") + kEventColumns + " FROM events WHERE seq > ? ORDER BY seq LIMIT ?",
+                      f),
+        last_seq(db, "SELECT IFNULL(MAX(seq), 0) FROM events", f),
+        last_time(db, "SELECT IFNULL(MAX(t_ms), 0) FROM events", f) {}
+
+  Statement begin, commit;
+  Statement insert_request, select_request, list_all, list_status, list_unresolved, update_state, count_by_status;
+  Statement insert_event, select_events, last_seq, last_time;
+};
+
+namespace {
+
+std::optional<std::int64_t> opt_int(sqlite3_stmt* s, int col) {
+  if (sqlite3_column_type(s, col) == SQLITE_NULL) return std::nullopt;
+  return sqlite3_column_int64(s, col);
+}
+std::optional<double> opt_real(sqlite3_stmt* s, int col) {
+  if (sqlite3_column_type(s, col) == SQLITE_NULL) return std::nullopt;
+  return sqlite3_column_double(s, col);
+}
+std::optional<std::string> opt_text(sqlite3_stmt* s, int col) {
+  const unsigned char* text = sqlite3_column_text(s, col);
+  if (!text) return std::nullopt;
+  return std::string(reinterpret_cast<const char*>(text), static_cast<std::size_t>(sqlite3_column_bytes(s, col)));
+}
+std::string text(sqlite3_stmt* s, int col) { return opt_text(s, col).value_or(std::string()); }
+
+TraceEntry read_event(sqlite3_stmt* s) {
+  TraceEntry e;
+  e.seq = sqlite3_column_int64(s, 0);
+  TraceRecord& r = e.record;
+  r.t = sqlite3_column_int64(s, 1);
+  r.event = text(s, 2);
+  r.request = opt_int(s, 3);
+  if (const auto robot = opt_text(s, 4)) r.robot = RobotId::parse(*robot);
+  r.location = opt_text(s, 5);
+  r.energy_j = opt_real(s, 6);
+  r.load_kg = opt_real(s, 7);
+  r.penalty = opt_int(s, 8);
+  r.reason = opt_text(s, 9);
+  return e;
+}
+
+// Rolls back unless committed: an exception anywhere in a transaction leaves the file as it was.
+class Transaction {
+ public:
+  Transaction(sqlite3* db, const std::function<void()>& begin, std::function<void()> commit)
+      : db_(db), commit_(std::move(commit)) {
+    begin();
+  }
+  ~Transaction() {
+    if (!done_) sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+  }
+  Transaction(const Transaction&) = delete;
+  Transaction& operator=(const Transaction&) = delete;
+  void commit() {
+    commit_();
+    done_ = true;
+  }
+
+ private:
+  sqlite3* db_;
+  std::function<void()> commit_;
+  bool done_ = false;
+};
+
+}  // namespace
+
+RequestStore::RequestStore(const std::filesystem::path& file, const Fleet& fleet, const DistanceTable& map)
+    : file_(file), fleet_(fleet), map_(map) {
+  const std::string name = file.string();
+  // An advisory lock of our own (flock, independent of SQLite's POSIX locks): two servers on
+  // one queue would both hand out ids and publish to the fleet. Released by the kernel if the
+  // process dies, so a crash never leaves a stale lock behind.
+  lock_fd_ = ::open(name.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (lock_fd_ < 0) throw StoreError("cannot open database " + name + ": " + std::strerror(errno));
+  if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    ::close(lock_fd_);
+    lock_fd_ = -1;
+    throw StoreError("database " + name + " is in use by another process" +
+                     (err == EWOULDBLOCK ? std::string(" (is another request_server running on it?)")
+                                         : std::string(": ") + std::strerror(err)));
+  }
+  try {
+    if (sqlite3_open_v2(name.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX,
+                        nullptr) != SQLITE_OK)
+      throw StoreError("cannot open database " + name + ": " + (db_ ? sqlite3_errmsg(db_) : "out of memory"));
+    sqlite3_extended_result_codes(db_, 1);
+    // Another reader (the sqlite3 shell) may briefly hold a lock; wait rather than fail.
+    sqlite3_busy_timeout(db_, 5000);
+    exec("PRAGMA journal_mode = WAL", "switching to WAL");
+    exec("PRAGMA synchronous = FULL", "setting synchronous");
+    migrate();
+    st_ = std::make_unique<Statements>(db_, file_);
+  } catch (...) {
+    st_.reset();
+    if (db_) sqlite3_close_v2(db_);
+    ::close(lock_fd_);
+    throw;
+  }
+}
+
+RequestStore::~RequestStore() {
+  st_.reset();  // statements first: sqlite3_close refuses while they live
+  if (db_) sqlite3_close_v2(db_);
+  // After the connection: closing any descriptor of the file drops SQLite's POSIX locks.
+  if (lock_fd_ >= 0) ::close(lock_fd_);
+}
+
+void RequestStore::exec(const char* sql, const char* what) {
+  char* error = nullptr;
+  if (sqlite3_exec(db_, sql, nullptr, nullptr, &error) != SQLITE_OK) {
+    const std::string message = error ? error : sqlite3_errmsg(db_);
+    sqlite3_free(error);
+    throw StoreError(file_.string() + ": " + what + ": " + message);
+  }
+}
+
+void RequestStore::migrate() {
+  int version = -1;
+  sqlite3_stmt* s = nullptr;
+  if (sqlite3_prepare_v2(db_, "PRAGMA user_version", -1, &s, nullptr) != SQLITE_OK)
+    throw StoreError(file_.string() + ": reading the schema version: " + sqlite3_errmsg(db_));
+  if (sqlite3_step(s) == SQLITE_ROW) version = sqlite3_column_int(s, 0);
+  sqlite3_finalize(s);
+  if (version == kSchemaVersion) return;
+  if (version != 0)
+    throw StoreError(file_.string() + ": schema version " + std::to_string(version) + ", this server reads version " +
+                     std::to_string(kSchemaVersion));
+  // Version 0 is a new file, unless someone else's database happens to have tables.
+  exec("BEGIN IMMEDIATE", "creating the schema");
+  try {
+    sqlite3_stmt* t = nullptr;
+    sqlite3_prepare_v2(db_, "SELECT COUNT(*) FROM sqlite_schema", -1, &t, nullptr);
+    const bool empty = t && sqlite3_step(t) == SQLITE_ROW && sqlite3_column_int(t, 0) == 0;
+    sqlite3_finalize(t);
+    if (!empty) throw StoreError(file_.string() + ": not a request_server database (it has other tables)");
+    exec(kSchema, "creating the schema");
+    exec(("PRAGMA user_version = " + std::to_string(kSchemaVersion)).c_str(), "setting the schema version");
+    exec("COMMIT", "creating the schema");
+  } catch (...) {
+    sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+    throw;
+  }
+}
+
+StoredRequest RequestStore::read_request(sqlite3_stmt* s) const {
+  StoredRequest out;
+  ServiceRequest& r = out.request;
+  r.id = sqlite3_column_int64(s, 0);
+  out.pickup = text(s, 1);
+  out.dropoff = text(s, 2);
+  out.type = text(s, 3);
+  r.pickup = map_.find(out.pickup);
+  r.dropoff = map_.find(out.dropoff);
+  // An unknown type keeps an id no fleet has; unresolved() refuses such rows.
+  r.type = fleet_.find_type(out.type).value_or(static_cast<TypeId>(kMaxRequestTypes));
+  r.demand_kg = sqlite3_column_double(s, 4);
+  r.arrival = sqlite3_column_int64(s, 5);
+  r.earliest = sqlite3_column_int64(s, 6);
+  r.deadline = sqlite3_column_int64(s, 7);
+  r.constraint = text(s, 8) == "hard" ? TimeConstraint::hard : TimeConstraint::soft;
+  RequestState& st = out.state;
+  st.status = parse_status(text(s, 9)).value_or(RequestStatus::pending);  // the CHECK allows no other
+  if (const auto robot = opt_text(s, 10)) st.robot = RobotId::parse(*robot);
+  st.awarded = opt_int(s, 11);
+  st.picked_up = opt_int(s, 12);
+  st.delivered = opt_int(s, 13);
+  st.cancelled = opt_int(s, 14);
+  st.penalty = opt_int(s, 15);
+  st.reason = opt_text(s, 16);
+  st.fleet_time = sqlite3_column_int64(s, 17);
+  return out;
+}
+
+std::optional<TraceEntry> RequestStore::insert_event(const TraceRecord& r) {
+  Statement::Use use(st_->insert_event);
+  use.bind(r.t).bind(r.event).bind(r.request).bind(r.robot).bind(r.location).bind(r.energy_j).bind(r.load_kg);
+  use.bind(r.penalty).bind(r.reason);
+  use.step("recording a trace line");
+  if (sqlite3_changes(db_) == 0) return std::nullopt;  // the unique index: already traced
+  return TraceEntry{sqlite3_last_insert_rowid(db_), r};
+}
+
+RequestStore::Added RequestStore::add(const ServiceRequest& request) {
+  const std::lock_guard lock(mutex_);
+  Transaction tx(
+      db_, [this] { Statement::Use(st_->begin).step("starting a transaction"); },
+      [this] { Statement::Use(st_->commit).step("committing a new request"); });
+  StoredRequest stored;
+  stored.request = request;
+  stored.pickup = map_.name(request.pickup);
+  stored.dropoff = map_.name(request.dropoff);
+  stored.type = fleet_.types.at(request.type).name;
+  {
+    Statement::Use use(st_->insert_request);
+    use.bind(stored.pickup).bind(stored.dropoff).bind(stored.type).bind(request.demand_kg).bind(request.arrival);
+    use.bind(request.earliest).bind(request.deadline).bind(to_string(request.constraint));
+    use.step("storing a request");
+  }
+  stored.request.id = sqlite3_last_insert_rowid(db_);
+  const auto received =
+      insert_event({request.arrival, "received", stored.request.id, {}, stored.pickup, {}, {}, {}, {}});
+  if (!received) throw StoreError(file_.string() + ": request " + std::to_string(stored.request.id) + " traced twice");
+  tx.commit();
+  return {std::move(stored), *received};
+}
+
+std::optional<StoredRequest> RequestStore::get(RequestId id) const {
+  const std::lock_guard lock(mutex_);
+  Statement::Use use(st_->select_request);
+  use.bind(id);
+  if (!use.step("reading a request")) return std::nullopt;
+  return read_request(use.row());
+}
+
+std::vector<StoredRequest> RequestStore::list(std::optional<RequestStatus> status, std::size_t limit,
+                                              std::size_t offset) const {
+  const std::lock_guard lock(mutex_);
+  Statement::Use use(status ? st_->list_status : st_->list_all);
+  if (status) use.bind(to_string(*status));
+  use.bind(static_cast<std::int64_t>(limit)).bind(static_cast<std::int64_t>(offset));
+  std::vector<StoredRequest> out;
+  while (use.step("listing requests")) out.push_back(read_request(use.row()));
+  return out;
+}
+
+std::vector<StoredRequest> RequestStore::unresolved() const {
+  const std::lock_guard lock(mutex_);
+  Statement::Use use(st_->list_unresolved);
+  std::vector<StoredRequest> out;
+  while (use.step("listing unresolved requests")) {
+    StoredRequest r = read_request(use.row());
+    auto missing = [&](const char* field, const std::string& value) {
+      return StoreError(file_.string() + ": request " + std::to_string(r.request.id) + " is still " +
+                        to_string(r.state.status) + " but its " + field + " '" + value +
+                        "' is not in the current map or fleet; was the database written with another one?");
+    };
+    if (r.request.pickup == kNoLocation) throw missing("pickup", r.pickup);
+    if (r.request.dropoff == kNoLocation) throw missing("dropoff", r.dropoff);
+    if (r.request.type >= fleet_.types.size()) throw missing("type", r.type);
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+StatusCounts RequestStore::counts() const {
+  const std::lock_guard lock(mutex_);
+  Statement::Use use(st_->count_by_status);
+  StatusCounts out;
+  while (use.step("counting requests"))
+    if (const auto s = parse_status(text(use.row(), 0)))
+      out.by_status[static_cast<std::size_t>(*s)] = static_cast<std::size_t>(sqlite3_column_int64(use.row(), 1));
+  return out;
+}
+
+RequestStore::UpdateResult RequestStore::update(RequestId id, const Change& change) {
+  const std::lock_guard lock(mutex_);
+  Transaction tx(
+      db_, [this] { Statement::Use(st_->begin).step("starting a transaction"); },
+      [this] { Statement::Use(st_->commit).step("committing a state change"); });
+  UpdateResult result;
+  {
+    Statement::Use use(st_->select_request);
+    use.bind(id);
+    if (!use.step("reading a request")) return result;
+    result.request = read_request(use.row());
+  }
+  const std::optional<Transition> t = change(*result.request);
+  result.outcome = Outcome::unchanged;
+  if (!t) return result;
+  const auto entry = insert_event(t->record);
+  if (!entry) return result;
+  {
+    const RequestState& s = t->next;
+    Statement::Use use(st_->update_state);
+    use.bind(to_string(s.status)).bind(s.robot).bind(s.awarded).bind(s.picked_up).bind(s.delivered);
+    use.bind(s.cancelled).bind(s.penalty).bind(s.reason).bind(s.fleet_time).bind(id);
+    use.step("updating a request");
+  }
+  tx.commit();
+  result.outcome = Outcome::applied;
+  result.request->state = t->next;
+  result.entry = entry;
+  return result;
+}
+
+std::optional<TraceEntry> RequestStore::record(const TraceRecord& record) {
+  const std::lock_guard lock(mutex_);
+  return insert_event(record);  // one statement: its own transaction
+}
+
+std::vector<TraceEntry> RequestStore::trace(std::int64_t since, std::size_t limit) const {
+  const std::lock_guard lock(mutex_);
+  Statement::Use use(st_->select_events);
+  use.bind(since).bind(static_cast<std::int64_t>(limit));
+  std::vector<TraceEntry> out;
+  while (use.step("reading the trace")) out.push_back(read_event(use.row()));
+  return out;
+}
+
+std::int64_t RequestStore::last_seq() const {
+  const std::lock_guard lock(mutex_);
+  Statement::Use use(st_->last_seq);
+  use.step("reading the trace");
+  return sqlite3_column_int64(use.row(), 0);
+}
+
+Millis RequestStore::last_time() const {
+  const std::lock_guard lock(mutex_);
+  Statement::Use use(st_->last_time);
+  use.step("reading the trace");
+  return sqlite3_column_int64(use.row(), 0);
+}
+
+}  // namespace hmr::server

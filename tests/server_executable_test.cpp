@@ -1,0 +1,201 @@
+// The real request_server executable, as an operator runs it: options, exit codes, a request
+// surviving SIGTERM and a restart on the same database.
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <fstream>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "server_support.hpp"  // before httplib.h: see there
+#include <httplib.h>
+
+extern char** environ;
+
+namespace hmr::server {
+namespace {
+
+using nlohmann::json;
+using test::TempDir;
+
+// A child process with stdout and stderr in one file; killed if still running at the end.
+class Process {
+ public:
+  Process(std::vector<std::string> args, const std::filesystem::path& output) : output_(output) {
+    args.insert(args.begin(), REQUEST_SERVER_EXE);
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, 1, output.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_adddup2(&actions, 1, 2);
+    EXPECT_EQ(posix_spawn(&pid_, argv[0], &actions, nullptr, argv.data(), environ), 0);
+    posix_spawn_file_actions_destroy(&actions);
+  }
+  ~Process() {
+    if (pid_ > 0 && !status_) {
+      ::kill(pid_, SIGKILL);
+      ::waitpid(pid_, nullptr, 0);
+    }
+  }
+  Process(const Process&) = delete;
+  Process& operator=(const Process&) = delete;
+
+  void signal(int sig) const { ::kill(pid_, sig); }
+  // The exit code, or nullopt if it is still running after `timeout` (or died by a signal: -sig).
+  std::optional<int> wait(std::chrono::milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (!status_) {
+      int status = 0;
+      const pid_t r = ::waitpid(pid_, &status, WNOHANG);
+      if (r == pid_) {
+        status_ = WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
+        break;
+      }
+      if (std::chrono::steady_clock::now() >= deadline) return std::nullopt;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return status_;
+  }
+  std::string output() const {
+    std::ifstream in(output_);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  }
+
+ private:
+  std::filesystem::path output_;
+  pid_t pid_ = -1;
+  std::optional<int> status_;
+};
+
+// Polls /healthz until it answers (or the process exits, or the deadline passes).
+bool wait_healthy(Process& p, int port, std::chrono::seconds timeout = std::chrono::seconds(20)) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  httplib::Client c("127.0.0.1", port);
+  c.set_connection_timeout(0, 200000);
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (const auto r = c.Get("/healthz"); r && r->status == 200) return true;
+    if (p.wait(std::chrono::milliseconds(0))) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return false;
+}
+
+// Each test of this file on its own port (18100..18199 are the server tests').
+constexpr int kRestartPort = 18150;
+
+TEST(ServerExecutable, KeepsARequestAcrossSigtermAndRestart) {
+  TempDir dir;
+  const std::vector<std::string> args = {"--port", std::to_string(kRestartPort), "--db", (dir / "q.db").string(),
+                                         "--trace", (dir / "t.jsonl").string()};
+  std::string link;
+  {
+    Process server(args, dir / "run1.log");
+    ASSERT_TRUE(wait_healthy(server, kRestartPort)) << server.output();
+    httplib::Client c("127.0.0.1", kRestartPort);
+    const auto r = c.Post("/api/v1/requests", test::good_request().dump(), "application/json");
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 201) << r->body;
+    link = r->get_header_value("Location");
+    EXPECT_EQ(link, "/api/v1/requests/1");
+    const auto g = c.Get(link.c_str());
+    ASSERT_TRUE(g);
+    EXPECT_EQ(json::parse(g->body)["status"], "pending");
+    server.signal(SIGTERM);
+    EXPECT_EQ(server.wait(std::chrono::seconds(20)), 0) << server.output();
+    EXPECT_NE(server.output().find("stopping on SIGTERM"), std::string::npos) << server.output();
+  }
+  Process server(args, dir / "run2.log");
+  ASSERT_TRUE(wait_healthy(server, kRestartPort)) << server.output();
+  EXPECT_NE(server.output().find("1 unresolved re-published"), std::string::npos) << server.output();
+  httplib::Client c("127.0.0.1", kRestartPort);
+  const auto g = c.Get(link.c_str());
+  ASSERT_TRUE(g);
+  EXPECT_EQ(g->status, 200);
+  EXPECT_EQ(json::parse(g->body)["pickup"], "Pharmacy");
+  const auto again = c.Post("/api/v1/requests", test::good_request().dump(), "application/json");
+  ASSERT_TRUE(again);
+  EXPECT_EQ(json::parse(again->body)["id"], 2);
+  // Simulation time continued from where the first run stopped.
+  EXPECT_GE(json::parse(again->body)["arrival_time"].get<double>(), json::parse(g->body)["arrival_time"].get<double>());
+  server.signal(SIGTERM);
+  EXPECT_EQ(server.wait(std::chrono::seconds(20)), 0) << server.output();
+  std::ifstream trace(dir / "t.jsonl");
+  int lines = 0;
+  for (std::string line; std::getline(trace, line);) ++lines;
+  EXPECT_EQ(lines, 2);  // received 1, received 2
+}
+
+TEST(ServerExecutable, HelpSaysItRunsWithoutRobotsForNow) {
+  TempDir dir;
+  Process p({"--help"}, dir / "out.log");
+  EXPECT_EQ(p.wait(std::chrono::seconds(20)), 0);
+  const std::string out = p.output();
+  EXPECT_NE(out.find("until the DDS link lands"), std::string::npos) << out;
+  for (const char* option : {"--port", "--bind", "--db", "--fleet", "--map", "--trace", "--http-threads"})
+    EXPECT_NE(out.find(option), std::string::npos) << option;
+}
+
+TEST(ServerExecutable, MisuseExitsTwo) {
+  TempDir dir;
+  for (const std::vector<std::string>& args : std::vector<std::vector<std::string>>{
+           {"--port", "http"}, {"--port", "70000"}, {"--http-threads", "0"}, {"--colour"}}) {
+    Process p(args, dir / "out.log");
+    EXPECT_EQ(p.wait(std::chrono::seconds(20)), 2) << args[0] << ": " << p.output();
+    EXPECT_NE(p.output().find("request_server"), std::string::npos);
+  }
+}
+
+TEST(ServerExecutable, BadFilesExitOneWithTheReason) {
+  TempDir dir;
+  {
+    std::ofstream(dir / "junk.db") << "not a database, only text, but long enough to look like a file header......\n";
+  }
+  struct Case {
+    std::vector<std::string> args;
+    std::string says;
+  };
+  const std::vector<Case> cases = {
+      {{"--fleet", (dir / "missing.json").string()}, "cannot be opened"},
+      {{"--map", (dir / "missing.map").string()}, "missing.map"},
+      {{"--db", (dir / "no" / "such" / "dir.db").string()}, "cannot open database"},
+      {{"--db", (dir / "junk.db").string()}, "not a database"},
+  };
+  for (const Case& c : cases) {
+    std::vector<std::string> args = c.args;
+    if (c.args[0] != "--db") args.insert(args.end(), {"--db", (dir / "q.db").string()});
+    args.insert(args.end(), {"--port", "0"});
+    Process p(args, dir / "out.log");
+    EXPECT_EQ(p.wait(std::chrono::seconds(20)), 1) << c.args[1] << ": " << p.output();
+    EXPECT_NE(p.output().find(c.says), std::string::npos) << p.output();
+  }
+}
+
+TEST(ServerExecutable, ASecondServerOnTheSameDatabaseIsRefused) {
+  TempDir dir;
+  constexpr int kPort = 18151;
+  Process first({"--port", std::to_string(kPort), "--db", (dir / "q.db").string()}, dir / "first.log");
+  ASSERT_TRUE(wait_healthy(first, kPort)) << first.output();
+  Process second({"--port", "0", "--db", (dir / "q.db").string()}, dir / "second.log");
+  EXPECT_EQ(second.wait(std::chrono::seconds(20)), 1);
+  EXPECT_NE(second.output().find("in use by another process"), std::string::npos) << second.output();
+  // And a second one on the same port, with a database of its own.
+  Process third({"--port", std::to_string(kPort), "--db", (dir / "other.db").string()}, dir / "third.log");
+  EXPECT_EQ(third.wait(std::chrono::seconds(20)), 1);
+  EXPECT_NE(third.output().find("cannot listen on 127.0.0.1:18151"), std::string::npos) << third.output();
+  first.signal(SIGTERM);
+  EXPECT_EQ(first.wait(std::chrono::seconds(20)), 0) << first.output();
+}
+
+}  // namespace
+}  // namespace hmr::server
