@@ -21,6 +21,7 @@ find_package(octomap REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(YAMLCPP REQUIRED IMPORTED_TARGET yaml-cpp)
+find_package(CycloneDDS REQUIRED)  # also brings idlc_generate (idl/)
 
 # Shipped configs and maps; executables fall back to this folder when not given paths.
 set(HMR_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/deploy" CACHE PATH "Folder holding config/ and maps/")
@@ -33,7 +34,9 @@ function(hmr_warnings target)
   endif()
 endfunction()
 
+add_subdirectory(idl)
 add_subdirectory(common)
+add_subdirectory(request_server)
 add_subdirectory(robot_agent)
 add_subdirectory(experiments)
 

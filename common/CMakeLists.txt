@@ -24,11 +24,18 @@ set(HMR_CORE_SOURCES
   src/trace.cpp
   src/request_messages.cpp
 )
-add_library(hmr_common STATIC ${HMR_MAP_SOURCES} ${HMR_CORE_SOURCES})
+# The DDS layer: RAII owners over Cyclone DDS, the hmr::msg conversions, topic names and QoS.
+# Cyclone and the idlc-generated types stay private: the headers are pure C++.
+set(HMR_DDS_SOURCES
+  src/dds_messages.cpp
+  src/dds.cpp
+  src/topics.cpp
+)
+add_library(hmr_common STATIC ${HMR_MAP_SOURCES} ${HMR_CORE_SOURCES} ${HMR_DDS_SOURCES})
 add_library(hmr::common ALIAS hmr_common)
 target_include_directories(hmr_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_definitions(hmr_common PUBLIC HMR_DATA_DIR="${HMR_DATA_DIR}")
 target_link_libraries(hmr_common
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json octomap octomath
-  PRIVATE PkgConfig::YAMLCPP)
+  PRIVATE PkgConfig::YAMLCPP hmr_idl CycloneDDS::ddsc)
 hmr_warnings(hmr_common)

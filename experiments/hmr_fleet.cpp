@@ -119,7 +119,7 @@ int main(int argc, char** argv) {
 
     children.push_back(spawn("sim_world",
                              {(bin / "sim_world").string(), "--fleet", fleet_file, "--map", map_file, "--domain", dom,
-                              "--rtf", std::to_string(rtf)},
+                              "--rtf", std::to_string(rtf), "--robots-per-class", std::to_string(robots_per_class)},
                              fs::path(run_dir) / "sim_world.log", group));
     children.push_back(spawn("request_server",
                              {(bin / "request_server").string(), "--fleet", fleet_file, "--map", map_file, "--domain",

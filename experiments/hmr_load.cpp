@@ -1,6 +1,8 @@
 // hmr_load: plays a scenario against a running request server over HTTP, as handheld devices
 // would: each request is POSTed when the fleet's clock reaches its arrival time. Shows progress,
 // waits until every request is resolved, and prints the outcome.
+#include <unistd.h>
+
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -43,7 +45,7 @@ Fleet fleet_clock(httplib::Client& http) {
   const auto res = http.Get("/healthz");
   if (!res || res->status != 200) throw std::runtime_error("the request server does not answer /healthz");
   const json body = json::parse(res->body);
-  return {body.value("sim_time_s", 0.0), body.value("real_time_factor", 1.0)};
+  return {body.value("time_s", 0.0), body.value("real_time_factor", 1.0)};
 }
 
 struct Outcome {
@@ -70,10 +72,16 @@ Outcome poll(httplib::Client& http, const std::vector<std::int64_t>& ids) {
   return o;
 }
 
+// On a terminal one line redrawn in place; into a file or pipe, a line every 10 s.
 void progress(std::size_t posted, std::size_t total, const Outcome& o, double elapsed_s) {
+  static const bool terminal = isatty(STDOUT_FILENO);
+  static double last_line = -1e9;
+  if (!terminal && elapsed_s - last_line < 10.0) return;
+  last_line = elapsed_s;
   auto count = [&](const char* s) { return o.by_status.contains(s) ? o.by_status.at(s) : 0; };
-  std::printf("\r  %6.1f s  posted %zu/%zu  pending %d  in progress %d  completed %d  rejected %d   ", elapsed_s, posted,
-              total, count("pending"), count("in_progress"), count("completed"), count("rejected"));
+  std::printf("%s  %6.1f s  posted %zu/%zu  pending %d  in progress %d  completed %d  rejected %d   %s",
+              terminal ? "\r" : "", elapsed_s, posted, total, count("pending"), count("in_progress"), count("completed"),
+              count("rejected"), terminal ? "" : "\n");
   std::fflush(stdout);
 }
 
@@ -127,8 +135,10 @@ int main(int argc, char** argv) {
       if (Clock::now() > ready_by)
         throw std::runtime_error("the fleet is not up after 120 s (" + std::to_string(seen) + " of " +
                                  std::to_string(o.wait_robots) + " robots seen)");
-      std::printf("\r  waiting for the fleet: %zu of %llu robots", seen, static_cast<unsigned long long>(o.wait_robots));
-      std::fflush(stdout);
+      if (isatty(STDOUT_FILENO)) {
+        std::printf("\r  waiting for the fleet: %zu of %llu robots", seen, static_cast<unsigned long long>(o.wait_robots));
+        std::fflush(stdout);
+      }
       std::this_thread::sleep_for(std::chrono::milliseconds(250));
     }
     const Fleet start = fleet_clock(http);

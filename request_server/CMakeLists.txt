@@ -12,6 +12,7 @@ add_library(hmr_server STATIC
   src/fleet_link.cpp
   src/request_service.cpp
   src/http_server.cpp
+  src/dds_fleet_link.cpp
 )
 target_include_directories(hmr_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # cpp-httplib is public: its compile definitions (OpenSSL, zlib, brotli) change class layouts,

@@ -14,6 +14,7 @@
 #include "hmr/command_line.hpp"
 #include "hmr/fleet.hpp"
 #include "hmr/map.hpp"
+#include "hmr/server/dds_fleet_link.hpp"
 #include "hmr/server/fleet_link.hpp"
 #include "hmr/server/http_server.hpp"
 #include "hmr/server/request_service.hpp"
@@ -30,6 +31,8 @@ struct Options {
   std::string trace;
   std::uint64_t http_threads = 64;
   std::uint64_t keep_alive_s = 5;
+  std::uint64_t domain = 0;
+  bool standalone = false;
 };
 
 std::mutex log_mutex;
@@ -46,9 +49,9 @@ int main(int argc, char** argv) {
       "request_server",
       "The users' HTTP interface to the robot fleet: validates service requests, keeps the global queue\n"
       "durably in an SQLite file, serves their status, the fleet state, the map and the lifecycle trace.\n"
-      "For now it runs without robots, until the DDS link lands: requests are stored and served but\n"
-      "published to no one, and the fleet clock is a steady clock continuing from the last time in the\n"
-      "database.\n"
+      "Publishes requests to the robots over DDS and records their outcome from the fleet's messages;\n"
+      "the fleet clock is sim_world's (continuing from the last time in the database until heard).\n"
+      "--standalone runs without DDS (no robots: requests are stored and served, published to no one).\n"
       "API: docs/http_api.md. Stops cleanly on SIGTERM or SIGINT.");
   cli.option("port", "N", "TCP port to listen on (0: any free port, printed at start)", o.port);
   cli.option("bind", "ADDRESS", "Address to listen on (0.0.0.0 for every interface)", o.bind);
@@ -59,6 +62,8 @@ int main(int argc, char** argv) {
   cli.option("http-threads", "N", "HTTP worker threads: connections served at once (kept-alive ones hold one)",
              o.http_threads);
   cli.option("keep-alive", "SECONDS", "Idle time before a kept-alive connection is closed", o.keep_alive_s);
+  cli.option("domain", "N", "DDS domain id of the fleet (CYCLONEDDS_URI selects the discovery config)", o.domain);
+  cli.flag("standalone", "Run without DDS: no robots", o.standalone);
   cli.parse_or_exit(argc, argv);
   if (o.port > 65535) {
     std::cerr << "request_server: --port must be from 0 to 65535\nTry 'request_server --help'.\n";
@@ -87,11 +92,21 @@ int main(int argc, char** argv) {
     fleet.check_against(map.distances(), o.fleet);
 
     hmr::server::RequestStore store(o.db, fleet, map.distances());
-    hmr::server::StandaloneLink link(store.last_time());
+    std::unique_ptr<hmr::server::FleetLink> link;
+    hmr::server::DdsFleetLink* dds_link = nullptr;
+    if (o.standalone) {
+      link = std::make_unique<hmr::server::StandaloneLink>(store.last_time());
+    } else {
+      auto fleet_link = std::make_unique<hmr::server::DdsFleetLink>(static_cast<std::uint32_t>(o.domain), fleet,
+                                                                    map.distances(), store.last_time());
+      dds_link = fleet_link.get();
+      link = std::move(fleet_link);
+    }
     hmr::server::ServiceOptions service_options;
     service_options.trace_file = o.trace;
     service_options.log = log_line;
-    hmr::server::RequestService service(fleet, map, store, link, service_options);
+    hmr::server::RequestService service(fleet, map, store, *link, service_options);
+    if (dds_link) dds_link->attach(service);
     const std::size_t republished = service.republish_unresolved();
 
     hmr::server::HttpOptions http;
@@ -107,7 +122,8 @@ int main(int argc, char** argv) {
     const auto counts = store.counts();
     log_line("listening on http://" + o.bind + ":" + std::to_string(port) + " (db " + o.db + ": " +
              std::to_string(counts.total()) + " requests, " + std::to_string(republished) +
-             " unresolved re-published; no robots until the DDS link lands)");
+             " unresolved re-published; " +
+             (o.standalone ? std::string("standalone, no robots)") : "fleet on DDS domain " + std::to_string(o.domain) + ")"));
 
     int signal = 0;
     sigwait(&stop_signals, &signal);

@@ -3,3 +3,7 @@ add_library(hmr_agent STATIC src/agent_core.cpp)
 target_include_directories(hmr_agent PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(hmr_agent PUBLIC hmr::common)
 hmr_warnings(hmr_agent)
+
+add_executable(robot_agent main.cpp)
+target_link_libraries(robot_agent PRIVATE hmr_agent)
+hmr_warnings(robot_agent)

@@ -32,6 +32,29 @@ hmr_add_test(test_fleet_clock fleet_clock_test.cpp)
 hmr_add_test(test_agent_core agent_core_test.cpp)
 target_link_libraries(test_agent_core PRIVATE hmr_agent)
 
+# Request server
+find_package(SQLite3 REQUIRED)  # the store tests look into the database file themselves
+foreach(suite lifecycle store service http)
+  hmr_add_test(test_server_${suite} server_${suite}_test.cpp)
+  target_link_libraries(test_server_${suite} PRIVATE hmr_server)
+endforeach()
+target_link_libraries(test_server_store PRIVATE SQLite::SQLite3)
+# Starts the real executable, so it must be built first and its path compiled in.
+hmr_add_test(test_server_executable server_executable_test.cpp)
+target_link_libraries(test_server_executable PRIVATE hmr_server)
+target_compile_definitions(test_server_executable PRIVATE REQUEST_SERVER_EXE="$<TARGET_FILE:request_server>")
+add_dependencies(test_server_executable request_server)
+
+# DDS
+hmr_add_test(test_dds dds_test.cpp)
+# A process of the multi-process tests: joins a domain, waits to have seen its peers.
+add_executable(dds_peer dds_peer.cpp)
+target_link_libraries(dds_peer PRIVATE hmr::common)
+hmr_warnings(dds_peer)
+hmr_add_test(test_dds_multiprocess dds_multiprocess_test.cpp)
+target_compile_definitions(test_dds_multiprocess PRIVATE HMR_DDS_PEER="$<TARGET_FILE:dds_peer>")
+add_dependencies(test_dds_multiprocess dds_peer)
+
 # Tools
 hmr_add_test(test_command_line command_line_test.cpp)
 

@@ -55,6 +55,14 @@ class Fleetlet {
       collect(*a, out);
     }
   }
+  void broadcast(const msg::TaskEvent& e) {
+    for (auto& a : agents_) {
+      if (dead_.contains(a->id())) continue;
+      Outbox out;
+      a->on_task_event(e, sim_, wall_, out);
+      collect(*a, out);
+    }
+  }
   void kill(RobotId id) {
     dead_.insert(id);
     for (auto& a : agents_) {
@@ -257,6 +265,31 @@ TEST_F(AgentCoreTest, ImpossibleRequestsAreRejectedWithAReason) {
   ASSERT_EQ(f.awards.size(), 1u);
   EXPECT_EQ(f.awards[0].state, msg::AwardState::REJECTED);
   EXPECT_EQ(f.awards[0].reason, msg::Infeasibility::DEADLINE);
+}
+
+TEST_F(AgentCoreTest, ADroppedRequestIsAuctionedAgain) {
+  Fleetlet f(fleet, map, eight(), 6);
+  const auto requests = stream(1, 4, DeadlineConfig::five_to_ten_e);
+  f.post(wire(requests[0]));
+  f.settle();
+  ASSERT_EQ(f.awards.back().state, msg::AwardState::ASSIGNED);
+  const std::string first = f.awards.back().robot;
+  // Its robot lets it go (and says so); the auctioneer offers it again, in a new round.
+  AgentCore& holder = f.agent(*RobotId::parse(first));
+  Outbox out;
+  ASSERT_TRUE(holder.drop(requests[0].id, 0, out));
+  ASSERT_TRUE(holder.execution().srl().empty());
+  ASSERT_EQ(out.events.size(), 1u);
+  EXPECT_EQ(out.events[0].kind, msg::TaskEventKind::DROPPED);
+  const std::size_t awards_before = f.awards.size();
+  f.broadcast(out.events[0]);
+  f.settle();
+  ASSERT_GT(f.awards.size(), awards_before);
+  EXPECT_EQ(f.awards.back().state, msg::AwardState::ASSIGNED);
+  EXPECT_GE(f.awards.back().round, 1u);
+  std::size_t holders = 0;
+  for (auto& a : f.agents()) holders += a->execution().srl().size();
+  EXPECT_EQ(holders, 1u);
 }
 
 TEST_F(AgentCoreTest, WinnersDriveTheirSchedulesAndReportEvents) {

@@ -25,7 +25,7 @@ TEST(InsertionBounds, NeverExceedTheReference) {
     cls.type_mask = 1;
     if (seed % 3 == 0) cls.initial_energy_j = 4000;  // charges often
     const EnergyModel energy{EnergyParams{}};
-    const RobotPlanner planner(cls, 0.5, map, energy);
+    const RobotPlanner planner(cls, 0.5, map, energy, {CapacityRule::whole_list, seed % 4 == 0 ? 0.1 : 0.0});
     const RobotPlanState state{static_cast<LocationId>(rc.index(map.size())), 0,
                                cls.initial_energy_j * rc.uniform(0.3, 1.0)};
     std::vector<ScheduledRequest> srl;

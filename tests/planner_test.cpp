@@ -107,6 +107,23 @@ TEST_F(PlannerTest, KeepsTheMinimumEnergyToReachADockAtEveryStop) {
   EXPECT_EQ(t.stops[0].arrival, 330000);
 }
 
+TEST_F(PlannerTest, AnEnergyReserveIsKeptBeyondTheMinimumEnergy) {
+  // From Dock1 with 1000 J of a 2000 J battery, B (30 m) costs 400 J and leaves 600 J, where ME
+  // at B is 400 J (30 m back to Dock1). A reserve of 15 % (300 J) more is not there: the robot
+  // charges first.
+  const std::vector<ScheduledRequest> srl = {{request(1, b, b, 0, 0, 1000), false}};
+  const RobotClass small = test::simple_class(2000);
+  const RobotPlanner plain(small, 1.0, map, energy);
+  const Timeline direct = both(plain, {dock1, 0, 1000}, srl, stops_in_list_order(srl));
+  ASSERT_TRUE(direct.feasible());
+  EXPECT_EQ(direct.stops[0].charge_dock, kNoLocation);
+  const RobotPlanner careful(small, 1.0, map, energy, {CapacityRule::whole_list, 0.15});
+  const Timeline charged = both(careful, {dock1, 0, 1000}, srl, stops_in_list_order(srl));
+  ASSERT_TRUE(charged.feasible());
+  EXPECT_EQ(charged.stops[0].charge_dock, dock1);
+  EXPECT_THROW(RobotPlanner(small, 1.0, map, energy, {CapacityRule::whole_list, 1.0}), std::invalid_argument);
+}
+
 TEST_F(PlannerTest, OnBoardLoadCountsFromTheStart) {
   const RobotPlanner planner(cls, 1.0, map, energy);
   std::vector<ScheduledRequest> srl = {{request(1, a, b, 10, 0, 100), true}};  // already picked up

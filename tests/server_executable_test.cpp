@@ -30,8 +30,11 @@ using test::TempDir;
 // A child process with stdout and stderr in one file; killed if still running at the end.
 class Process {
  public:
+  // Without DDS (--standalone): these tests are about HTTP and the database, and must not meet
+  // the fleets of tests running beside them.
   Process(std::vector<std::string> args, const std::filesystem::path& output) : output_(output) {
     args.insert(args.begin(), REQUEST_SERVER_EXE);
+    args.push_back("--standalone");
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
@@ -136,13 +139,13 @@ TEST(ServerExecutable, KeepsARequestAcrossSigtermAndRestart) {
   EXPECT_EQ(lines, 2);  // received 1, received 2
 }
 
-TEST(ServerExecutable, HelpSaysItRunsWithoutRobotsForNow) {
+TEST(ServerExecutable, HelpListsEveryOption) {
   TempDir dir;
   Process p({"--help"}, dir / "out.log");
   EXPECT_EQ(p.wait(std::chrono::seconds(20)), 0);
   const std::string out = p.output();
-  EXPECT_NE(out.find("until the DDS link lands"), std::string::npos) << out;
-  for (const char* option : {"--port", "--bind", "--db", "--fleet", "--map", "--trace", "--http-threads"})
+  for (const char* option : {"--port", "--bind", "--db", "--fleet", "--map", "--trace", "--http-threads", "--domain",
+                             "--standalone"})
     EXPECT_NE(out.find(option), std::string::npos) << option;
 }
 

@@ -288,7 +288,7 @@ TEST_F(ServerHttp, CancelPendingIsAllowedPickedUpIsAConflict) {
 
 TEST_F(ServerHttp, RobotsMapHealthAndTrace) {
   EXPECT_EQ(body_of(client->Get("/api/v1/robots")), json::object());
-  stack->service.on_robot_state({{"robot", "R2_4"}, {"time_ms", 100}, {"x", 3.5}, {"status", "FREE"}});
+  stack->service.on_robot_state({{"robot", "R2_4"}, {"time_s", 0.1}, {"x", 3.5}, {"status", "FREE"}});
   const json robots = body_of(client->Get("/api/v1/robots"));
   EXPECT_EQ(robots["R2_4"]["x"], 3.5);
 

@@ -248,9 +248,9 @@ TEST(ServerService, RobotStatesKeepTheLatest) {
   TempDir dir;
   RecordingLink link;
   Core core(dir / "q.db", link);
-  EXPECT_TRUE(core.service.on_robot_state({{"robot", "R0_1"}, {"time_ms", 2000}, {"energy_j", 3000}}));
-  EXPECT_FALSE(core.service.on_robot_state({{"robot", "R0_1"}, {"time_ms", 1000}, {"energy_j", 3500}}));
-  EXPECT_TRUE(core.service.on_robot_state({{"robot", "R3_19"}, {"time_ms", 1000}}));
+  EXPECT_TRUE(core.service.on_robot_state({{"robot", "R0_1"}, {"time_s", 2.0}, {"energy_j", 3000}}));
+  EXPECT_FALSE(core.service.on_robot_state({{"robot", "R0_1"}, {"time_s", 1.0}, {"energy_j", 3500}}));
+  EXPECT_TRUE(core.service.on_robot_state({{"robot", "R3_19"}, {"time_s", 1.0}}));
   EXPECT_FALSE(core.service.on_robot_state({{"robot", "R7_0"}}));  // not in the fleet
   EXPECT_FALSE(core.service.on_robot_state({{"energy_j", 1}}));
   const json robots = core.service.robots();

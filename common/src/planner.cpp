@@ -1,6 +1,7 @@
 #include "hmr/planner.hpp"
 
 #include <algorithm>
+#include <stdexcept>
 
 #include "hmr/stn.hpp"
 
@@ -9,7 +10,10 @@ namespace hmr {
 RobotPlanner::RobotPlanner(const RobotClass& robot_class, double efficiency, const DistanceTable& map,
                            const EnergyModel& energy, PlanningOptions options)
     : cls_(robot_class), efficiency_(efficiency), map_(map), energy_(energy), options_(options),
-      charging_ms_(energy.charging_time()) {
+      charging_ms_(energy.charging_time()),
+      reserve_j_(options.energy_reserve * robot_class.initial_energy_j) {
+  if (!(options.energy_reserve >= 0.0 && options.energy_reserve < 1.0))
+    throw std::invalid_argument("energy reserve must be a share of the battery in [0, 1)");
   const std::size_t n = map.size();
   energy_per_kg_.resize(n * n);
   travel_ms_.resize(n * n);

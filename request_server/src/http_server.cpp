@@ -252,7 +252,8 @@ void HttpServer::install_routes() {
                                {"requests", requests},
                                {"robots_reporting", svc.robots_reporting()},
                                {"trace_records", svc.last_seq()},
-                               {"time_s", millis_to_seconds(svc.now())}});
+                               {"time_s", millis_to_seconds(svc.now())},
+                               {"real_time_factor", svc.real_time_factor()}});
                       }}});
 
   route("/api/v1/requests",

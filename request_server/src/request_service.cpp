@@ -192,14 +192,16 @@ bool RequestService::on_robot_state(const json& state) {
   const std::lock_guard lock(robots_mutex_);
   auto& held = robots_[name];
   auto time_of = [](const json& j) {
-    const auto it = j.find("time_ms");
+    const auto it = j.find("time_s");
     return it != j.end() && it->is_number() ? std::optional<double>(it->get<double>()) : std::nullopt;
   };
   if (!held.is_null()) {
     const auto before = time_of(held), after = time_of(state);
     if (before && after && *after < *before) return false;
   }
-  held = state;
+  // Merged, so that "alive": false (its process gone) keeps the robot's last known state.
+  if (held.is_null()) held = state;
+  else held.update(state);
   return true;
 }
 

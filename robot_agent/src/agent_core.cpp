@@ -180,6 +180,8 @@ std::size_t AgentCore::rank(RequestId id, const std::string& auctioneer) const {
 
 void AgentCore::accept(RequestId id, const RobotId& robot, Millis sim, Outbox& out) {
   const Auction& auction = auctions_.at(id);
+  out.notes.push_back("request " + std::to_string(id) + " assigned to " + robot.str() + " in round " +
+                      std::to_string(auction.round));
   out.awards.push_back({id, auction.round, config_.self.str(), robot.str(), msg::AwardState::ASSIGNED,
                         msg::Infeasibility::FEASIBLE, sim});
   KnownRequest& known = requests_.at(id);
@@ -198,9 +200,15 @@ void AgentCore::on_award(const msg::Award& award, Millis sim, Millis wall, Outbo
   if (award.auctioneer == config_.self.str()) return;  // our own decision, already applied
   switch (award.state) {
     case msg::AwardState::OFFERED:
-      if (award.robot == config_.self.str() && known.resolution == Resolution::open)
-        out.replies.push_back(
-            {award.request_id, award.round, config_.self.str(), take_offer(known, award.auctioneer, sim, out)});
+      if (award.robot == config_.self.str() && known.resolution == Resolution::open) {
+        const bool accepted = take_offer(known, award.auctioneer, sim, out);
+        out.notes.push_back("offer of request " + std::to_string(award.request_id) + " round " +
+                            std::to_string(award.round) + " from " + award.auctioneer +
+                            (accepted ? ": accepted" : ": declined"));
+        out.replies.push_back({award.request_id, award.round, config_.self.str(), accepted});
+      } else if (award.robot == config_.self.str()) {
+        out.notes.push_back("offer of request " + std::to_string(award.request_id) + " ignored: already resolved");
+      }
       break;
     case msg::AwardState::ASSIGNED: {
       // Two auctioneers may have raced when views of liveness differed for a moment: the one
@@ -245,6 +253,27 @@ void AgentCore::on_cancel(const msg::RequestCancel& cancel, Millis sim, Outbox& 
   if (it != requests_.end()) it->second.resolution = Resolution::cancelled;
   auctions_.erase(cancel.id);
   if (execution_.cancel(sim, cancel.id)) command_body(out);
+}
+
+bool AgentCore::drop(RequestId id, Millis sim, Outbox& out) {
+  if (!execution_.cancel(sim, id)) return false;
+  publish_events({{ExecutionEvent::Kind::dropped, sim, id, execution_.location(), execution_.energy_j(),
+                   execution_.load_kg(), 0}},
+                 out);
+  command_body(out);
+  return true;
+}
+
+void AgentCore::on_task_event(const msg::TaskEvent& event, Millis sim, Millis wall, Outbox& out) {
+  if (event.kind != msg::TaskEventKind::DROPPED) return;
+  const auto it = requests_.find(event.request_id);
+  if (it == requests_.end()) return;
+  const bool own = event.robot == config_.self.str();  // already reopened when we dropped it
+  if (!own && (it->second.resolution != Resolution::assigned || it->second.robot != event.robot)) return;
+  it->second.resolution = Resolution::open;
+  it->second.robot.clear();
+  if (discovered_ && responsible_for(event.request_id) && !auctions_.contains(event.request_id))
+    open_auction(event.request_id, sim, wall, out);
 }
 
 void AgentCore::on_peer(RobotId robot, bool alive, Millis sim, Millis wall, Outbox& out) {
@@ -326,10 +355,18 @@ Millis AgentCore::next_timer(Millis wall) const {
 }
 
 void AgentCore::publish_events(const std::vector<ExecutionEvent>& events, Outbox& out) {
-  for (const ExecutionEvent& e : events)
+  for (const ExecutionEvent& e : events) {
+    if (e.kind == ExecutionEvent::Kind::dropped) {  // ours to auction again like anyone's
+      held_from_.erase(e.request);
+      if (const auto it = requests_.find(e.request); it != requests_.end()) {
+        it->second.resolution = Resolution::open;
+        it->second.robot.clear();
+      }
+    }
     out.events.push_back({config_.self.str(), ++event_sequence_, to_msg(e.kind), e.request, e.time,
                           e.location == kNoLocation ? "" : map_.distances().name(e.location), e.energy_j, e.load_kg,
                           e.penalty});
+  }
 }
 
 void AgentCore::command_body(Outbox& out) {

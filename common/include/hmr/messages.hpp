@@ -1,6 +1,7 @@
 // The DDS messages of idl/hmr_fleet.idl as plain C++ values: one struct per IDL type, same field
 // names, so the rest of the code never sees the C types idlc generates (common/src only).
 // What each field means is documented in the IDL; topics and QoS in docs/protocol.md.
+// Every member has a default initializer, so designated initializers may leave any out.
 #pragma once
 
 #include <cstdint>
@@ -13,9 +14,9 @@ enum class TimeConstraint { HARD, SOFT };
 
 struct ServiceRequest {
   std::int64_t id = 0;  // key
-  std::string pickup;
-  std::string dropoff;
-  std::string type;
+  std::string pickup{};
+  std::string dropoff{};
+  std::string type{};
   double demand_kg = 0;
   std::int64_t arrival_ms = 0;
   std::int64_t earliest_ms = 0;
@@ -35,7 +36,7 @@ struct RequestCancel {
 struct AuctionCall {
   std::int64_t request_id = 0;  // key
   std::uint32_t round = 0;      // key
-  std::string auctioneer;
+  std::string auctioneer{};
   std::int64_t closes_ms = 0;
 
   bool operator==(const AuctionCall&) const = default;
@@ -46,7 +47,7 @@ enum class Infeasibility { FEASIBLE, TYPE_NOT_SERVED, CAPACITY, ENERGY, DEADLINE
 struct Bid {
   std::int64_t request_id = 0;  // key
   std::uint32_t round = 0;      // key
-  std::string robot;            // key
+  std::string robot{};          // key
   Infeasibility status = Infeasibility::FEASIBLE;
   std::int64_t penalty_ms = 0;
   std::int64_t marginal_penalty_ms = 0;
@@ -64,8 +65,8 @@ enum class AwardState { OFFERED, ASSIGNED, REJECTED };
 struct Award {
   std::int64_t request_id = 0;  // key
   std::uint32_t round = 0;
-  std::string auctioneer;
-  std::string robot;
+  std::string auctioneer{};
+  std::string robot{};
   AwardState state = AwardState::OFFERED;
   Infeasibility reason = Infeasibility::FEASIBLE;
   std::int64_t time_ms = 0;
@@ -76,7 +77,7 @@ struct Award {
 struct AwardReply {
   std::int64_t request_id = 0;  // key
   std::uint32_t round = 0;      // key
-  std::string robot;
+  std::string robot{};
   bool accepted = false;
 
   bool operator==(const AwardReply&) const = default;
@@ -85,12 +86,12 @@ struct AwardReply {
 enum class TaskEventKind { PICKED_UP, DELIVERED, CHARGE_START, CHARGE_END, DROPPED, ROBOT_FAILED };
 
 struct TaskEvent {
-  std::string robot;  // key
+  std::string robot{};  // key
   std::uint64_t sequence = 0;
   TaskEventKind kind = TaskEventKind::PICKED_UP;
   std::int64_t request_id = -1;
   std::int64_t time_ms = 0;
-  std::string location;
+  std::string location{};
   double energy_j = 0;
   double load_kg = 0;
   std::int64_t penalty_ms = 0;
@@ -101,7 +102,7 @@ struct TaskEvent {
 enum class RobotStatus { FREE, BUSY, CHARGING, FAILED };
 
 struct RobotState {
-  std::string robot;  // key
+  std::string robot{};  // key
   std::int64_t time_ms = 0;
   double x = 0;
   double y = 0;
@@ -109,8 +110,8 @@ struct RobotState {
   double energy_j = 0;
   double load_kg = 0;
   RobotStatus status = RobotStatus::FREE;
-  std::string location;
-  std::vector<std::int64_t> srl;
+  std::string location{};
+  std::vector<std::int64_t> srl{};
   std::uint32_t plan_version = 0;
 
   bool operator==(const RobotState&) const = default;
@@ -126,10 +127,10 @@ struct Waypoint {
 enum class MotionGoal { HOLD, FOLLOW, CHARGE };
 
 struct MotionCommand {
-  std::string robot;  // key
+  std::string robot{};  // key
   std::uint32_t command_id = 0;
   MotionGoal goal = MotionGoal::HOLD;
-  std::vector<Waypoint> path;
+  std::vector<Waypoint> path{};
   double max_speed_mps = 0;
   double load_kg = 0;
   std::int64_t charge_ms = 0;
@@ -138,7 +139,7 @@ struct MotionCommand {
 };
 
 struct WorldRobot {
-  std::string robot;  // key
+  std::string robot{};  // key
   std::int64_t time_ms = 0;
   double x = 0;
   double y = 0;

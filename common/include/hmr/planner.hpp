@@ -71,8 +71,8 @@ class RobotPlanner {
   double leg_energy(LocationId from, LocationId to, double load_kg) const {
     return (cls_.weight_kg + load_kg) * energy_per_kg_[from * map_.size() + to];
   }
-  double reserve_energy(LocationId at, double load_kg) const {  // ME (eq. 4)
-    return (cls_.weight_kg + load_kg) * reserve_per_kg_[at];
+  double reserve_energy(LocationId at, double load_kg) const {  // ME (eq. 4), plus the reserve kept
+    return (cls_.weight_kg + load_kg) * reserve_per_kg_[at] + reserve_j_;
   }
   Millis leg_time(LocationId from, LocationId to) const { return travel_ms_[from * map_.size() + to]; }
   Millis charging_time() const { return charging_ms_; }
@@ -88,6 +88,7 @@ class RobotPlanner {
   std::vector<Millis> travel_ms_;
   std::vector<LocationId> detour_docks_;  // per leg, every dock, quickest detour first
   Millis charging_ms_;
+  double reserve_j_;  // PlanningOptions::energy_reserve in joules
 };
 
 }  // namespace hmr

@@ -41,6 +41,9 @@ enum class CapacityRule : std::uint8_t { whole_list, on_board };
 
 struct PlanningOptions {
   CapacityRule capacity = CapacityRule::whole_list;
+  // Energy kept in hand beyond ME at every stop, as a share of a full battery. The paper plans
+  // to ME exactly (0); a real robot, whose motion costs more than any estimate, keeps a reserve.
+  double energy_reserve = 0.0;
 };
 
 // Why a schedule or a bid is infeasible; `none` when it is feasible. Ordered: when every

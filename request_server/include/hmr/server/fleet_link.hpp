@@ -27,6 +27,8 @@ class FleetLink {
   virtual void retract(RequestId id) = 0;
   // The fleet's current simulation time: arrival times are stamped with it.
   virtual Millis now() const = 0;
+  // Simulated seconds per wall second (clients pace themselves by it).
+  virtual double real_time_factor() const { return 1.0; }
 };
 
 // The link the executable uses until the DDS link lands: no robots, so publishing goes nowhere,

@@ -72,6 +72,7 @@ class RequestService {
   nlohmann::json robots() const;
   std::size_t robots_reporting() const;
   Millis now() const { return link_.now(); }
+  double real_time_factor() const { return link_.real_time_factor(); }
 
   const Fleet& fleet() const { return fleet_; }
   const Map& map() const { return map_; }

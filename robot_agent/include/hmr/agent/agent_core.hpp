@@ -44,6 +44,7 @@ struct Outbox {
   std::vector<msg::TaskEvent> events;
   std::optional<msg::RobotState> state;
   std::optional<msg::MotionCommand> motion;
+  std::vector<std::string> notes;  // what happened, for the process's log
 };
 
 class AgentCore {
@@ -61,6 +62,11 @@ class AgentCore {
   void on_bid(const msg::Bid& bid, Millis sim, Millis wall, Outbox& out);
   void on_award(const msg::Award& award, Millis sim, Millis wall, Outbox& out);
   void on_reply(const msg::AwardReply& reply, Millis sim, Millis wall, Outbox& out);
+  // This robot lets a request go that it has not picked up (it can no longer do it): it says
+  // so (DROPPED) and the fleet auctions it again. False if it does not hold it or has it on board.
+  bool drop(RequestId id, Millis sim, Outbox& out);
+  // A robot let a request go (DROPPED): it is auctioned again.
+  void on_task_event(const msg::TaskEvent& event, Millis sim, Millis wall, Outbox& out);
   // Another robot appeared or its state writer lost liveliness (process gone).
   void on_peer(RobotId robot, bool alive, Millis sim, Millis wall, Outbox& out);
   // This robot's body: pose, battery, and whether the commanded motion is done.

@@ -1,0 +1,237 @@
+// Small RAII owners of Cyclone DDS entities, in the spirit of Cyclone's own C++ binding: every
+// owner deletes its entity on destruction (never throwing), is movable and not copyable, and
+// every failure is an hmr::dds::Error carrying Cyclone's own text. No Cyclone header is included
+// here: entities are held as their 32-bit handles and every message is an hmr::msg value; the
+// generated C types and the conversions stay in common/src.
+//
+// Lifetimes follow Cyclone's: deleting a Participant deletes everything created on it (owners
+// left behind become inert: their destructors do nothing harmful, their calls throw Error). A
+// Topic may be destroyed as soon as its readers and writers exist.
+//
+// Topic names and QoS of the fleet's topics: hmr/topics.hpp (make_reader/make_writer).
+#pragma once
+
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "hmr/messages.hpp"
+
+namespace hmr::dds {
+
+// A Cyclone call failed: what() names the call and gives dds_strretcode's text.
+class Error : public std::runtime_error {
+ public:
+  Error(const std::string& what, int code) : std::runtime_error(what), code_(code) {}
+  int code() const noexcept { return code_; }  // the DDS_RETCODE_* value, negative
+
+ private:
+  int code_;
+};
+
+// QoS as a value, turned into a dds_qos_t only when an entity is created. Every policy below is
+// always set explicitly, so Cyclone's differing reader and writer defaults never apply. Starting
+// point: reliable (100 ms max blocking), volatile, keep-last 1, automatic liveliness with an
+// infinite lease, no deadline, unlimited resources, writers do not dispose what they unregister.
+class Qos {
+ public:
+  enum class Reliability { reliable, best_effort };
+  enum class Durability { volatile_, transient_local };
+  enum class History { keep_last, keep_all };
+  struct ResourceLimits {
+    std::int32_t max_samples = -1;  // -1: unlimited
+    std::int32_t max_instances = -1;
+    std::int32_t max_samples_per_instance = -1;
+    bool operator==(const ResourceLimits&) const = default;
+  };
+
+  // max_blocking: how long a reliable write may wait for room in the writer's buffers.
+  Qos& reliable(std::chrono::milliseconds max_blocking = std::chrono::milliseconds(100));
+  Qos& best_effort();
+  Qos& volatile_();
+  Qos& transient_local();  // the writer keeps its history (as deep as keep_last) for readers that join later
+  Qos& keep_last(std::int32_t depth);  // per instance
+  Qos& keep_all();
+  // The writer asserts liveliness implicitly (Cyclone's participant heartbeat); a reader whose
+  // writer misses the lease sees its instances become InstanceState::no_writers.
+  Qos& liveliness_automatic(std::chrono::milliseconds lease);
+  Qos& deadline(std::chrono::milliseconds period);
+  Qos& resource_limits(ResourceLimits limits);
+  // true: unregistering an instance (also implicitly, by deleting the writer) disposes it.
+  Qos& autodispose_unregistered(bool on);
+
+  Reliability reliability() const noexcept { return reliability_; }
+  std::chrono::milliseconds max_blocking() const noexcept { return max_blocking_; }
+  Durability durability() const noexcept { return durability_; }
+  History history() const noexcept { return history_; }
+  std::int32_t history_depth() const noexcept { return depth_; }  // keep_last only
+  std::optional<std::chrono::milliseconds> liveliness_lease() const noexcept { return lease_; }  // none: infinite
+  std::optional<std::chrono::milliseconds> deadline() const noexcept { return deadline_; }
+  ResourceLimits resource_limits() const noexcept { return limits_; }
+  bool autodispose_unregistered() const noexcept { return autodispose_; }
+
+  bool operator==(const Qos&) const = default;
+
+ private:
+  Reliability reliability_ = Reliability::reliable;
+  std::chrono::milliseconds max_blocking_{100};
+  Durability durability_ = Durability::volatile_;
+  History history_ = History::keep_last;
+  std::int32_t depth_ = 1;
+  std::optional<std::chrono::milliseconds> lease_;
+  std::optional<std::chrono::milliseconds> deadline_;
+  ResourceLimits limits_;
+  bool autodispose_ = false;
+};
+
+namespace detail {
+
+struct Access;  // common/src: reads the handles
+
+// Owns one Cyclone entity handle (a dds_entity_t); 0 means none.
+class Entity {
+ public:
+  Entity(const Entity&) = delete;
+  Entity& operator=(const Entity&) = delete;
+  Entity(Entity&& other) noexcept : handle_(other.handle_) { other.handle_ = 0; }
+  Entity& operator=(Entity&& other) noexcept;
+  ~Entity();
+
+ protected:
+  Entity() = default;
+  explicit Entity(std::int32_t handle) noexcept : handle_(handle) {}
+
+ private:
+  friend struct Access;
+  std::int32_t handle_ = 0;
+};
+
+}  // namespace detail
+
+// One domain participant. Cyclone configures the domain from CYCLONEDDS_URI (deploy/cyclonedds/,
+// docs/protocol.md) when the first participant on it is created in the process.
+class Participant : public detail::Entity {
+ public:
+  explicit Participant(std::uint32_t domain_id);  // Error names the domain; Cyclone logs why on stderr
+  std::uint32_t domain_id() const noexcept { return domain_id_; }
+
+ private:
+  std::uint32_t domain_id_;
+};
+
+// A topic of message type M (any hmr::msg type with a topic, see hmr/topics.hpp). Creating the
+// same topic again on a participant is allowed and cheap.
+template <class M>
+class Topic : public detail::Entity {
+ public:
+  Topic(Participant& participant, std::string name);
+  const std::string& name() const noexcept { return name_; }
+
+ private:
+  std::string name_;
+};
+
+template <class M>
+class Writer : public detail::Entity {
+ public:
+  Writer(Participant& participant, Topic<M>& topic, const Qos& qos);
+
+  void write(const M& message);
+  void dispose(const M& message);     // the instance of message's key: readers see disposed
+  void unregister(const M& message);  // this writer stops updating the instance (no_writers once no writer is left)
+  std::size_t matched_readers() const;
+  // Blocks until every matched reliable reader has acknowledged everything written, e.g. before
+  // a process exits; false when the timeout passed first.
+  bool wait_for_acks(std::chrono::milliseconds timeout);
+};
+
+enum class InstanceState { alive, disposed, no_writers };
+
+template <class M>
+struct Sample {
+  M data;                  // when !valid_data only the key fields are set
+  bool valid_data = true;  // false: the sample only reports a change of instance_state
+  InstanceState instance_state = InstanceState::alive;
+  std::chrono::system_clock::time_point source_timestamp;  // the writer's clock
+};
+
+// The part of a reader a WaitSet needs: its "unread data" condition.
+class ReaderBase : public detail::Entity {
+ public:
+  ReaderBase(ReaderBase&& other) noexcept = default;
+  ReaderBase& operator=(ReaderBase&& other) noexcept = default;
+  std::size_t matched_writers() const;
+
+ protected:
+  ReaderBase(std::int32_t participant, std::int32_t topic, const Qos& qos);
+  ~ReaderBase() = default;  // the condition is a child of the reader: deleted with it
+
+ private:
+  friend struct detail::Access;
+  std::int32_t unread_condition_ = 0;
+};
+
+template <class M>
+class Reader : public ReaderBase {
+ public:
+  Reader(Participant& participant, Topic<M>& topic, const Qos& qos);
+
+  std::vector<M> take();                   // removes everything; returns the valid samples
+  std::vector<Sample<M>> take_samples();   // removes everything; also the instance state changes
+  std::vector<M> read();                   // the valid samples in the cache, left there (marked read)
+  std::vector<Sample<M>> read_samples();
+};
+
+// Triggered by hand, from any thread: wakes a WaitSet for shutdown, timers, ... Not from a
+// signal handler (Cyclone takes locks there, maybe the very ones the interrupted thread holds):
+// block the signals and call trigger() from a thread that sigwait()s for them.
+class GuardCondition : public detail::Entity {
+ public:
+  explicit GuardCondition(Participant& participant);
+  void trigger();
+  void reset();
+  bool triggered() const;
+  bool take();  // triggered(), then reset(), atomically
+};
+
+// Waits for readers with unread data and triggered guard conditions. attach() returns an id
+// (0, 1, 2, ... in attach order) and wait() the ids of the ready ones. Attach from the waiting
+// thread, before waiting; only GuardCondition::trigger is meant for other threads. Readers and
+// conditions deleted while attached simply drop out.
+class WaitSet : public detail::Entity {
+ public:
+  using Id = std::size_t;
+
+  explicit WaitSet(Participant& participant);
+  Id attach(const ReaderBase& reader);  // ready while it holds samples not yet read or taken
+  Id attach(const GuardCondition& guard);  // ready while triggered
+  // The ids ready now, or as soon as one is, in increasing order; empty when timeout passed first.
+  std::vector<Id> wait(std::chrono::milliseconds timeout);
+
+ private:
+  Id attached_ = 0;
+};
+
+// Every topic type: defined once in common/src/dds.cpp.
+#define HMR_DDS_EXTERN(M)                \
+  extern template class Topic<msg::M>;   \
+  extern template class Writer<msg::M>;  \
+  extern template class Reader<msg::M>;
+HMR_DDS_EXTERN(ServiceRequest)
+HMR_DDS_EXTERN(RequestCancel)
+HMR_DDS_EXTERN(AuctionCall)
+HMR_DDS_EXTERN(Bid)
+HMR_DDS_EXTERN(Award)
+HMR_DDS_EXTERN(AwardReply)
+HMR_DDS_EXTERN(TaskEvent)
+HMR_DDS_EXTERN(RobotState)
+HMR_DDS_EXTERN(MotionCommand)
+HMR_DDS_EXTERN(WorldRobot)
+HMR_DDS_EXTERN(Clock)
+#undef HMR_DDS_EXTERN
+
+}  // namespace hmr::dds

@@ -1,0 +1,44 @@
+// The one place where each message type gets its topic name and QoS; every writer and reader of
+// the fleet is made here, so both ends always agree. Why each choice: docs/protocol.md.
+#pragma once
+
+#include "hmr/dds.hpp"
+#include "hmr/messages.hpp"
+
+namespace hmr::dds {
+
+// Defined for every hmr::msg type that has a topic (all but Waypoint), in topics.cpp.
+template <class M>
+struct TopicSpec {
+  static const char* name();  // e.g. "hmr/requests"
+  static Qos reader_qos();
+  static Qos writer_qos();
+};
+
+// A writer or reader of M's topic with its QoS. The Topic entity is only needed while creating
+// it (Cyclone keeps the type alive for the writer), so none is held.
+template <class M>
+Writer<M> make_writer(Participant& participant) {
+  Topic<M> topic(participant, TopicSpec<M>::name());
+  return Writer<M>(participant, topic, TopicSpec<M>::writer_qos());
+}
+
+template <class M>
+Reader<M> make_reader(Participant& participant) {
+  Topic<M> topic(participant, TopicSpec<M>::name());
+  return Reader<M>(participant, topic, TopicSpec<M>::reader_qos());
+}
+
+extern template struct TopicSpec<msg::ServiceRequest>;
+extern template struct TopicSpec<msg::RequestCancel>;
+extern template struct TopicSpec<msg::AuctionCall>;
+extern template struct TopicSpec<msg::Bid>;
+extern template struct TopicSpec<msg::Award>;
+extern template struct TopicSpec<msg::AwardReply>;
+extern template struct TopicSpec<msg::TaskEvent>;
+extern template struct TopicSpec<msg::RobotState>;
+extern template struct TopicSpec<msg::MotionCommand>;
+extern template struct TopicSpec<msg::WorldRobot>;
+extern template struct TopicSpec<msg::Clock>;
+
+}  // namespace hmr::dds

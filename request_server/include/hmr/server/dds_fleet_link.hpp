@@ -1,0 +1,57 @@
+// The request server's link to the robots over Cyclone DDS: publishes requests and
+// cancellations, follows the world's clock, and feeds what the fleet reports (awards, task
+// events, robot states) into the RequestService from a thread of its own. Topics and QoS:
+// docs/protocol.md.
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+#include "hmr/dds.hpp"
+#include "hmr/fleet.hpp"
+#include "hmr/fleet_clock.hpp"
+#include "hmr/map.hpp"
+#include "hmr/server/fleet_link.hpp"
+
+namespace hmr::server {
+
+class RequestService;
+
+class DdsFleetLink : public FleetLink {
+ public:
+  // `start`: the fleet time to count from until the world's clock is heard (the latest time in
+  // the database, so arrival times never go backwards across a restart).
+  DdsFleetLink(std::uint32_t domain, const Fleet& fleet, const DistanceTable& map, Millis start);
+  ~DdsFleetLink() override;
+
+  // Starts delivering the fleet's messages to `service` (call once, after it exists).
+  void attach(RequestService& service);
+
+  void publish_request(const ServiceRequest& request) override;
+  void publish_cancel(RequestId id, Millis t) override;
+  void retract(RequestId id) override;
+  Millis now() const override;
+  double real_time_factor() const override;
+
+ private:
+  void receive(RequestService& service);
+
+  const Fleet& fleet_;
+  const DistanceTable& map_;
+  dds::Participant participant_;
+  dds::Writer<msg::ServiceRequest> requests_;
+  dds::Writer<msg::RequestCancel> cancels_;
+  dds::Reader<msg::Award> awards_;
+  dds::Reader<msg::TaskEvent> events_;
+  dds::Reader<msg::RobotState> states_;
+  dds::Reader<msg::Clock> clocks_;
+  dds::GuardCondition stop_;
+  mutable std::mutex clock_mutex_;
+  FleetClock clock_;
+  Millis start_;
+  std::thread receiver_;
+};
+
+}  // namespace hmr::server

@@ -1,0 +1,193 @@
+// robot_agent: one robot of the fleet as its own process. Joins the DDS domain, follows the
+// fleet's clock, runs the protocol core (hmr/agent/agent_core.hpp) on what arrives and writes
+// what it answers. Stops cleanly on SIGINT/SIGTERM (its writers are unregistered, so the others
+// see it leave at once rather than after the liveliness lease).
+#include <chrono>
+#include <pthread.h>
+
+#include <algorithm>
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+#include <thread>
+
+#include "hmr/agent/agent_core.hpp"
+#include "hmr/command_line.hpp"
+#include "hmr/dds.hpp"
+#include "hmr/fleet_clock.hpp"
+#include "hmr/topics.hpp"
+
+namespace {
+
+// SIGINT and SIGTERM are blocked in every thread and taken by one that waits for them, since
+// triggering a DDS guard condition takes locks and is not safe in a signal handler.
+sigset_t stop_signals() {
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGTERM);
+  return set;
+}
+
+hmr::Millis wall_ms() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string robot, fleet_file = std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json";
+  std::string map_file = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
+  std::string capacity = "whole-list", penalty = "total";
+  std::uint64_t domain = 0, bid_window = 500, reply_window = 1500, grace = 3000, state_period = 1000;
+  bool no_world = false;
+  double rtf = 1.0, energy_reserve = 0.1;
+  hmr::CommandLine cli("robot_agent",
+                       "One robot of the fleet: runs and joins auctions over DDS (HMR-ODTA algorithms 1-4),\n"
+                       "schedules what it wins with the STN and drives it (algorithm 5).");
+  cli.option("robot", "ID", "Robot id, R<class>_<index> (required)", robot);
+  cli.option("fleet", "FILE", "Fleet file", fleet_file);
+  cli.option("map", "FILE", "Map file", map_file);
+  cli.option("domain", "N", "DDS domain id (CYCLONEDDS_URI selects the discovery config)", domain);
+  cli.choice("capacity", {"whole-list", "on-board"}, "Eq. 7 as written (whole SRL) or load on board", capacity);
+  cli.choice("penalty", {"total", "marginal"}, "Winner rule compares total or added penalty", penalty);
+  cli.option("energy-reserve", "SHARE",
+             "Battery share kept beyond the minimum energy ME at every stop: the body's motion costs more than\n"
+             "      the plan's estimate (dodging, corners)", energy_reserve);
+  cli.option("bid-window-ms", "MS", "Wall time an auction waits for bids", bid_window);
+  cli.option("reply-window-ms", "MS", "Wall time an offer waits for the winner", reply_window);
+  cli.option("discovery-grace-ms", "MS", "Wall time before taking over auctions of robots not seen", grace);
+  cli.option("state-period-ms", "MS", "Wall time between state messages", state_period);
+  cli.flag("no-world", "Run without sim_world: the plan's times are the robot's (simulated on the spot)", no_world);
+  cli.option("rtf", "X", "With --no-world: real-time factor of the agent's own clock", rtf);
+  cli.parse_or_exit(argc, argv);
+  const sigset_t signals = stop_signals();
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);  // before any thread exists: all inherit it
+  const auto id = hmr::RobotId::parse(robot);
+  if (!id) {
+    std::cerr << "robot_agent: --robot needs an id like R0_3, not '" << robot << "'\nTry 'robot_agent --help'.\n";
+    return 2;
+  }
+
+  try {
+    const hmr::Fleet fleet = hmr::Fleet::load(fleet_file);
+    const hmr::Map map = hmr::Map::load(map_file);
+    fleet.check_against(map.distances(), fleet_file);
+    if (!fleet.contains(*id)) throw std::runtime_error("robot " + robot + " is not in the fleet " + fleet_file);
+
+    hmr::agent::AgentConfig config;
+    config.self = *id;
+    config.bid_window_ms = static_cast<hmr::Millis>(bid_window);
+    config.reply_window_ms = static_cast<hmr::Millis>(reply_window);
+    config.discovery_grace_ms = static_cast<hmr::Millis>(grace);
+    config.state_period_ms = static_cast<hmr::Millis>(state_period);
+    config.driven_by_body = !no_world;
+    config.planning.capacity = capacity == "on-board" ? hmr::CapacityRule::on_board : hmr::CapacityRule::whole_list;
+    config.planning.energy_reserve = energy_reserve;
+    config.winner.penalty = penalty == "marginal" ? hmr::PenaltyBasis::marginal : hmr::PenaltyBasis::total;
+
+    using namespace hmr;
+    dds::Participant participant(static_cast<std::uint32_t>(domain));
+    auto requests = dds::make_reader<msg::ServiceRequest>(participant);
+    auto cancels = dds::make_reader<msg::RequestCancel>(participant);
+    auto calls_in = dds::make_reader<msg::AuctionCall>(participant);
+    auto bids_in = dds::make_reader<msg::Bid>(participant);
+    auto awards_in = dds::make_reader<msg::Award>(participant);
+    auto replies_in = dds::make_reader<msg::AwardReply>(participant);
+    auto states_in = dds::make_reader<msg::RobotState>(participant);
+    auto bodies = dds::make_reader<msg::WorldRobot>(participant);
+    auto clocks = dds::make_reader<msg::Clock>(participant);
+    auto events_in = dds::make_reader<msg::TaskEvent>(participant);
+    auto calls_out = dds::make_writer<msg::AuctionCall>(participant);
+    auto bids_out = dds::make_writer<msg::Bid>(participant);
+    auto awards_out = dds::make_writer<msg::Award>(participant);
+    auto replies_out = dds::make_writer<msg::AwardReply>(participant);
+    auto events_out = dds::make_writer<msg::TaskEvent>(participant);
+    auto state_out = dds::make_writer<msg::RobotState>(participant);
+    auto motion_out = dds::make_writer<msg::MotionCommand>(participant);
+
+    dds::GuardCondition shutdown(participant);
+    std::thread signal_waiter([&shutdown] {
+      const sigset_t set = stop_signals();
+      int signal = 0;
+      sigwait(&set, &signal);
+      shutdown.trigger();
+    });
+    signal_waiter.detach();  // ends with the process; after shutdown nothing else waits on it
+    dds::WaitSet waitset(participant);
+    for (const dds::ReaderBase* r : std::initializer_list<const dds::ReaderBase*>{
+             &requests, &cancels, &calls_in, &bids_in, &awards_in, &replies_in, &states_in, &bodies, &clocks, &events_in})
+      waitset.attach(*r);
+    const dds::WaitSet::Id shutdown_id = waitset.attach(shutdown);
+
+    FleetClock clock(wall_ms(), rtf);
+    // Without a world the clock is the agent's own; with one, wait for its first tick so plans
+    // start at the fleet's time.
+    const Millis start_wall = wall_ms();
+    while (!no_world) {
+      for (const auto& c : clocks.take()) clock.on_clock(c, wall_ms());
+      if (clock.world_present()) break;
+      if (shutdown.triggered()) return 0;
+      if (wall_ms() - start_wall > 60000) throw std::runtime_error("no clock from sim_world after 60 s");
+      waitset.wait(std::chrono::milliseconds(200));
+    }
+    agent::AgentCore core(config, fleet, map, clock.now(wall_ms()));
+    std::fprintf(stderr, "%s: up on domain %llu (%s)\n", robot.c_str(), static_cast<unsigned long long>(domain),
+                 no_world ? "own clock" : "following sim_world");
+
+    std::map<std::string, bool> peers;  // robot -> alive, as last seen
+    while (true) {
+      const Millis wall = wall_ms();
+      const Millis timeout = std::clamp<Millis>(core.next_timer(wall) - wall, 1, 100);
+      const auto ready = waitset.wait(std::chrono::milliseconds(timeout));
+      if (std::find(ready.begin(), ready.end(), shutdown_id) != ready.end()) break;
+
+      agent::Outbox out;
+      auto now_wall = wall_ms();
+      for (const auto& c : clocks.take()) clock.on_clock(c, now_wall);
+      const Millis sim = clock.now(now_wall);
+      for (const auto& s : states_in.take_samples()) {
+        const bool alive = s.instance_state == dds::InstanceState::alive;
+        auto [it, fresh] = peers.try_emplace(s.data.robot, !alive);
+        if (fresh || it->second != alive) {
+          it->second = alive;
+          if (const auto peer = RobotId::parse(s.data.robot)) core.on_peer(*peer, alive, sim, now_wall, out);
+        }
+      }
+      for (const auto& m : requests.take()) core.on_request(m, sim, now_wall, out);
+      for (const auto& m : cancels.take()) core.on_cancel(m, sim, out);
+      for (const auto& m : awards_in.take()) core.on_award(m, sim, now_wall, out);
+      for (const auto& m : calls_in.take()) core.on_call(m, sim, now_wall, out);
+      for (const auto& m : bids_in.take()) core.on_bid(m, sim, now_wall, out);
+      for (const auto& m : replies_in.take()) core.on_reply(m, sim, now_wall, out);
+      for (const auto& m : events_in.take()) core.on_task_event(m, sim, now_wall, out);
+      for (const auto& m : bodies.take())
+        if (m.robot == robot) core.on_body(m, sim, out);
+      core.tick(sim, now_wall, out);
+
+      for (const auto& m : out.calls) calls_out.write(m);
+      for (const auto& m : out.bids) bids_out.write(m);
+      for (const auto& m : out.awards) awards_out.write(m);
+      for (const auto& m : out.replies) replies_out.write(m);
+      for (const auto& m : out.events) events_out.write(m);
+      if (out.motion) {
+        const auto& m = *out.motion;
+        std::fprintf(stderr, "%s: t=%.1f command %u %s (%zu waypoints)\n", robot.c_str(), millis_to_seconds(sim),
+                     m.command_id, m.goal == msg::MotionGoal::FOLLOW ? "follow" : m.goal == msg::MotionGoal::CHARGE ? "charge" : "hold",
+                     m.path.size());
+        motion_out.write(m);
+      }
+      for (const auto& note : out.notes) std::fprintf(stderr, "%s: t=%.1f %s\n", robot.c_str(), millis_to_seconds(sim), note.c_str());
+      for (const auto& e : out.events)
+        std::fprintf(stderr, "%s: t=%.1f event %d request %lld at %s\n", robot.c_str(), millis_to_seconds(e.time_ms),
+                     static_cast<int>(e.kind), static_cast<long long>(e.request_id), e.location.c_str());
+      if (out.state) state_out.write(*out.state);
+    }
+    std::fprintf(stderr, "%s: stopping\n", robot.c_str());
+  } catch (const std::exception& e) {
+    std::cerr << "robot_agent " << robot << ": " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,534 @@
+// The DDS layer within one process: every message type end to end, durability, history, instance
+// states, WaitSet, errors. Each test has its own domain id so the suites can run in parallel.
+#include <algorithm>
+#include <cstdlib>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "dds_test_support.hpp"
+#include "hmr/dds.hpp"
+#include "hmr/topics.hpp"
+
+namespace hmr {
+namespace {
+
+using namespace std::chrono_literals;
+using dds::InstanceState;
+using dds::Participant;
+using dds::Qos;
+
+// Participants here only talk within this process: loopback, no multicast, no peers. So a second
+// run of these tests on the same machine (another build dir) cannot leak samples into this one.
+// Set before main, before Cyclone starts any thread.
+const bool isolated = [] {
+  return setenv("CYCLONEDDS_URI",
+                "<General><Interfaces><NetworkInterface address=\"127.0.0.1\"/></Interfaces>"
+                "<AllowMulticast>false</AllowMulticast></General>"
+                "<Discovery><ParticipantIndex>none</ParticipantIndex></Discovery>",
+                1) == 0;
+}();
+
+// ---- Example messages: every field set to a value unlike its default, keys distinct.
+
+template <class M>
+std::vector<M> examples();
+
+const std::string kLong(5000, 'x');
+
+template <>
+std::vector<msg::ServiceRequest> examples() {
+  return {{.id = 42,
+           .pickup = "Pharmacy",
+           .dropoff = "GeneralWard1",
+           .type = "T3",
+           .demand_kg = 4.5,
+           .arrival_ms = 1000,
+           .earliest_ms = 2000,
+           .deadline_ms = 90000,
+           .constraint = msg::TimeConstraint::SOFT},
+          {.id = -7,
+           .pickup = "",
+           .dropoff = "Salle d'opération",
+           .type = kLong,
+           .constraint = msg::TimeConstraint::HARD}};
+}
+
+template <>
+std::vector<msg::RequestCancel> examples() {
+  return {{.id = 42, .time_ms = 123456}, {.id = 1ll << 40, .time_ms = -1}};
+}
+
+template <>
+std::vector<msg::AuctionCall> examples() {
+  return {{.request_id = 42, .round = 0, .auctioneer = "R1_3", .closes_ms = 5000},
+          {.request_id = 42, .round = 4'000'000'000u, .auctioneer = "", .closes_ms = 1}};
+}
+
+template <>
+std::vector<msg::Bid> examples() {
+  return {{.request_id = 42,
+           .round = 2,
+           .robot = "R2_1",
+           .status = msg::Infeasibility::ENERGY,
+           .penalty_ms = 300,
+           .marginal_penalty_ms = 120,
+           .completion_ms = 77000,
+           .efficiency = 0.25,
+           .used_energy_j = 1234.5,
+           .remaining_energy_j = 98765.25,
+           .plan_version = 9},
+          {.request_id = 42, .round = 2, .robot = "R2_2", .status = msg::Infeasibility::DEADLINE}};
+}
+
+template <>
+std::vector<msg::Award> examples() {
+  return {{.request_id = 42,
+           .round = 1,
+           .auctioneer = "R1_0",
+           .robot = "R3_4",
+           .state = msg::AwardState::ASSIGNED,
+           .reason = msg::Infeasibility::CAPACITY,
+           .time_ms = 4242},
+          {.request_id = 43, .round = 0, .auctioneer = "R1_0", .robot = "", .state = msg::AwardState::REJECTED}};
+}
+
+template <>
+std::vector<msg::AwardReply> examples() {
+  return {{.request_id = 42, .round = 3, .robot = "R3_4", .accepted = true},
+          {.request_id = 42, .round = 4, .robot = "R3_5", .accepted = false}};
+}
+
+template <>
+std::vector<msg::TaskEvent> examples() {
+  return {{.robot = "R1_0",
+           .sequence = 1ull << 50,
+           .kind = msg::TaskEventKind::ROBOT_FAILED,
+           .request_id = 42,
+           .time_ms = 5555,
+           .location = "Dock2",
+           .energy_j = 321.5,
+           .load_kg = 12.25,
+           .penalty_ms = 17},
+          {.robot = "R1_1", .sequence = 1, .kind = msg::TaskEventKind::CHARGE_END, .location = ""}};
+}
+
+template <>
+std::vector<msg::RobotState> examples() {
+  std::vector<std::int64_t> many(1000);
+  for (std::size_t i = 0; i < many.size(); ++i) many[i] = static_cast<std::int64_t>(i * i) - 7;
+  return {{.robot = "R2_0",
+           .time_ms = 8000,
+           .x = 1.5,
+           .y = -2.25,
+           .yaw = 3.0,
+           .energy_j = 5e5,
+           .load_kg = 3.5,
+           .status = msg::RobotStatus::CHARGING,
+           .location = "Dock1",
+           .srl = {42, -1, 7},
+           .plan_version = 12},
+          {.robot = "R2_1", .status = msg::RobotStatus::FAILED, .srl = many},
+          {.robot = "R2_2", .srl = {}}};
+}
+
+template <>
+std::vector<msg::MotionCommand> examples() {
+  std::vector<msg::Waypoint> long_path;
+  for (int i = 0; i < 2000; ++i) long_path.push_back({0.5 * i, -0.25 * i});
+  return {{.robot = "R1_0",
+           .command_id = 77,
+           .goal = msg::MotionGoal::CHARGE,
+           .path = {{1, 2}, {3.5, -4.25}},
+           .max_speed_mps = 1.2,
+           .load_kg = 8.5,
+           .charge_ms = 60000},
+          {.robot = "R1_1", .command_id = 1, .goal = msg::MotionGoal::FOLLOW, .path = long_path},
+          {.robot = "R1_2", .goal = msg::MotionGoal::HOLD, .path = {}}};
+}
+
+template <>
+std::vector<msg::WorldRobot> examples() {
+  return {{.robot = "R3_0",
+           .time_ms = 99,
+           .x = 10.5,
+           .y = 20.25,
+           .yaw = -1.5,
+           .speed_mps = 0.75,
+           .energy_j = 4321,
+           .charging = true,
+           .command_id = 5,
+           .command_done = true},
+          {.robot = "R3_1", .command_done = false}};
+}
+
+// Unkeyed and keep-last 1: one sample at a time.
+template <>
+std::vector<msg::Clock> examples() {
+  return {{.time_ms = 123456789, .real_time_factor = 8.5}};
+}
+
+// ---- Round trip of every type between two participants (serialized to CDR and back).
+
+template <class M>
+void expect_round_trip() {
+  ASSERT_TRUE(isolated);
+  Participant sender(11), receiver(11);
+  auto reader = dds::make_reader<M>(receiver);
+  auto writer = dds::make_writer<M>(sender);
+  ASSERT_TRUE(test::poll_until([&] { return writer.matched_readers() == 1 && reader.matched_writers() == 1; }));
+
+  const std::vector<M> sent = examples<M>();
+  for (const M& m : sent) writer.write(m);
+  EXPECT_TRUE(writer.wait_for_acks(10000ms));
+  const std::vector<M> got = test::take_at_least(receiver, reader, sent.size());
+  ASSERT_EQ(got.size(), sent.size());
+  EXPECT_TRUE(std::is_permutation(got.begin(), got.end(), sent.begin()));  // instances come in key order
+}
+
+TEST(DdsRoundTrip, ServiceRequest) { expect_round_trip<msg::ServiceRequest>(); }
+TEST(DdsRoundTrip, RequestCancel) { expect_round_trip<msg::RequestCancel>(); }
+TEST(DdsRoundTrip, AuctionCall) { expect_round_trip<msg::AuctionCall>(); }
+TEST(DdsRoundTrip, Bid) { expect_round_trip<msg::Bid>(); }
+TEST(DdsRoundTrip, Award) { expect_round_trip<msg::Award>(); }
+TEST(DdsRoundTrip, AwardReply) { expect_round_trip<msg::AwardReply>(); }
+TEST(DdsRoundTrip, TaskEvent) { expect_round_trip<msg::TaskEvent>(); }
+TEST(DdsRoundTrip, RobotState) { expect_round_trip<msg::RobotState>(); }
+TEST(DdsRoundTrip, MotionCommand) { expect_round_trip<msg::MotionCommand>(); }
+TEST(DdsRoundTrip, WorldRobot) { expect_round_trip<msg::WorldRobot>(); }
+TEST(DdsRoundTrip, Clock) { expect_round_trip<msg::Clock>(); }
+
+// ---- Topic table: the choices of docs/protocol.md.
+
+TEST(DdsTopics, NamesAndQosAreTheDocumentedOnes) {
+  using R = Qos::Reliability;
+  using D = Qos::Durability;
+  const auto expect = [](auto spec, const char* name, R reliability, D durability, int depth,
+                         std::optional<std::chrono::milliseconds> lease = std::nullopt) {
+    using Spec = decltype(spec);
+    SCOPED_TRACE(name);
+    EXPECT_STREQ(Spec::name(), name);
+    for (const Qos& q : {Spec::reader_qos(), Spec::writer_qos()}) {
+      EXPECT_EQ(q.reliability(), reliability);
+      EXPECT_EQ(q.durability(), durability);
+      EXPECT_EQ(q.history(), Qos::History::keep_last);
+      EXPECT_EQ(q.history_depth(), depth);
+      EXPECT_EQ(q.liveliness_lease(), lease);
+      EXPECT_FALSE(q.deadline());
+    }
+    EXPECT_FALSE(Spec::writer_qos().autodispose_unregistered());
+  };
+  expect(dds::TopicSpec<msg::ServiceRequest>{}, "hmr/requests", R::reliable, D::transient_local, 1);
+  expect(dds::TopicSpec<msg::RequestCancel>{}, "hmr/cancels", R::reliable, D::transient_local, 1);
+  expect(dds::TopicSpec<msg::AuctionCall>{}, "hmr/auction_calls", R::reliable, D::volatile_, 1);
+  expect(dds::TopicSpec<msg::Bid>{}, "hmr/bids", R::reliable, D::volatile_, 1);
+  expect(dds::TopicSpec<msg::Award>{}, "hmr/awards", R::reliable, D::transient_local, 1);
+  expect(dds::TopicSpec<msg::AwardReply>{}, "hmr/award_replies", R::reliable, D::volatile_, 1);
+  expect(dds::TopicSpec<msg::TaskEvent>{}, "hmr/task_events", R::reliable, D::transient_local, 256);
+  expect(dds::TopicSpec<msg::RobotState>{}, "hmr/robot_states", R::reliable, D::volatile_, 1, 3000ms);
+  expect(dds::TopicSpec<msg::MotionCommand>{}, "hmr/motion_commands", R::reliable, D::transient_local, 1);
+  expect(dds::TopicSpec<msg::WorldRobot>{}, "hmr/world_robots", R::best_effort, D::volatile_, 1);
+  expect(dds::TopicSpec<msg::Clock>{}, "hmr/clock", R::best_effort, D::volatile_, 1);
+}
+
+TEST(DdsQos, BuilderKeepsEverySetting) {
+  const Qos q = Qos{}
+                    .best_effort()
+                    .transient_local()
+                    .keep_all()
+                    .liveliness_automatic(1500ms)
+                    .deadline(250ms)
+                    .resource_limits({.max_samples = 10, .max_instances = 5, .max_samples_per_instance = 2})
+                    .autodispose_unregistered(true);
+  EXPECT_EQ(q.reliability(), Qos::Reliability::best_effort);
+  EXPECT_EQ(q.durability(), Qos::Durability::transient_local);
+  EXPECT_EQ(q.history(), Qos::History::keep_all);
+  EXPECT_EQ(q.liveliness_lease(), 1500ms);
+  EXPECT_EQ(q.deadline(), 250ms);
+  EXPECT_EQ(q.resource_limits().max_samples_per_instance, 2);
+  EXPECT_TRUE(q.autodispose_unregistered());
+  EXPECT_EQ(Qos{}.reliable(20ms).max_blocking(), 20ms);
+  EXPECT_THROW(Qos{}.keep_last(0), std::invalid_argument);
+}
+
+// Cyclone accepts a keep-all reader with limits and refuses inconsistent limits.
+TEST(DdsQos, CycloneChecksTheCombination) {
+  ASSERT_TRUE(isolated);
+  Participant p(11);
+  dds::Topic<msg::Bid> topic(p, "test/qos");
+  const auto limited = Qos{}.keep_all().resource_limits({.max_samples = 100, .max_instances = 10,
+                                                         .max_samples_per_instance = 10});
+  EXPECT_NO_THROW(dds::Reader<msg::Bid>(p, topic, limited));
+  const auto inconsistent = Qos{}.keep_last(5).resource_limits({.max_samples_per_instance = 2});
+  EXPECT_THROW(dds::Reader<msg::Bid>(p, topic, inconsistent), dds::Error);
+}
+
+// ---- Durability
+
+TEST(DdsDurability, TransientLocalLateJoinerGetsTheHistory) {
+  Participant server(12), agent(12);
+  auto writer = dds::make_writer<msg::ServiceRequest>(server);
+  const auto sent = examples<msg::ServiceRequest>();
+  for (const auto& m : sent) writer.write(m);
+
+  auto late = dds::make_reader<msg::ServiceRequest>(agent);  // joins after the writes
+  const auto got = test::take_at_least(agent, late, sent.size());
+  ASSERT_EQ(got.size(), sent.size());
+  EXPECT_TRUE(std::is_permutation(got.begin(), got.end(), sent.begin()));
+}
+
+TEST(DdsDurability, VolatileLateJoinerGetsOnlyWhatFollows) {
+  Participant auctioneer(13), robot(13);
+  auto writer = dds::make_writer<msg::AuctionCall>(auctioneer);
+  writer.write({.request_id = 1, .auctioneer = "R1_0"});
+
+  auto late = dds::make_reader<msg::AuctionCall>(robot);
+  ASSERT_TRUE(test::poll_until([&] { return writer.matched_readers() == 1; }));
+  writer.write({.request_id = 2, .auctioneer = "R1_0"});  // ordered after the first from the same writer
+  const auto got = test::take_at_least(robot, late, 1);
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0].request_id, 2);
+  EXPECT_TRUE(late.take().empty());
+}
+
+// ---- History
+
+TEST(DdsHistory, KeepLastOneKeepsTheLatestPerKey) {
+  Participant robots(14), server(14);
+  auto reader = dds::make_reader<msg::RobotState>(server);
+  auto writer = dds::make_writer<msg::RobotState>(robots);
+  ASSERT_TRUE(test::poll_until([&] { return writer.matched_readers() == 1; }));
+  for (int t = 1; t <= 3; ++t) writer.write({.robot = "A", .time_ms = t});
+  for (int t = 1; t <= 2; ++t) writer.write({.robot = "B", .time_ms = t});
+
+  // In order from one writer: once B's second is in, so is everything before it.
+  ASSERT_TRUE(test::poll_until([&] {
+    for (const auto& s : reader.read())
+      if (s.robot == "B" && s.time_ms == 2) return true;
+    return false;
+  }));
+  auto got = reader.take();
+  std::sort(got.begin(), got.end(), [](const auto& a, const auto& b) { return a.robot < b.robot; });
+  ASSERT_EQ(got.size(), 2u);
+  EXPECT_EQ(got[0].robot, "A");
+  EXPECT_EQ(got[0].time_ms, 3);
+  EXPECT_EQ(got[1].robot, "B");
+  EXPECT_EQ(got[1].time_ms, 2);
+}
+
+// A restarted server replays each robot's last 256 task events from the robots' writers.
+TEST(DdsHistory, TaskEventsKeep256PerRobotForLateJoiners) {
+  Participant robots(14), server(14);
+  auto writer = dds::make_writer<msg::TaskEvent>(robots);
+  for (std::uint64_t seq = 1; seq <= 300; ++seq) writer.write({.robot = "R1_0", .sequence = seq});
+  for (std::uint64_t seq = 1; seq <= 5; ++seq) writer.write({.robot = "R1_1", .sequence = seq});
+
+  auto late = dds::make_reader<msg::TaskEvent>(server);
+  // read() leaves the samples in place, so it must grow its buffer past the first 64.
+  ASSERT_TRUE(test::poll_until([&] { return late.read().size() == 256 + 5; }));
+  const auto got = late.take();
+  ASSERT_EQ(got.size(), 256u + 5u);
+  EXPECT_TRUE(late.take().empty());
+  std::vector<std::uint64_t> r0, r1;
+  for (const auto& e : got) (e.robot == "R1_0" ? r0 : r1).push_back(e.sequence);
+  ASSERT_EQ(r0.size(), 256u);
+  EXPECT_EQ(r0.front(), 300u - 256u + 1u);  // oldest kept, samples of an instance in write order
+  EXPECT_EQ(r0.back(), 300u);
+  EXPECT_TRUE(std::is_sorted(r0.begin(), r0.end()));
+  EXPECT_EQ(r1, (std::vector<std::uint64_t>{1, 2, 3, 4, 5}));
+}
+
+// ---- Instance states
+
+TEST(DdsInstances, DisposeIsSeenAsDisposedWithTheKey) {
+  Participant server(15), agent(15);
+  auto reader = dds::make_reader<msg::ServiceRequest>(agent);
+  auto writer = dds::make_writer<msg::ServiceRequest>(server);
+  const auto sent = examples<msg::ServiceRequest>();
+  for (const auto& m : sent) writer.write(m);
+  ASSERT_EQ(test::take_at_least(agent, reader, sent.size()).size(), sent.size());
+
+  writer.dispose(sent[0]);
+  const auto got = test::take_samples_until<msg::ServiceRequest>(agent, reader,
+                                                                 [](const auto& g) { return !g.empty(); });
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_FALSE(got[0].valid_data);
+  EXPECT_EQ(got[0].instance_state, InstanceState::disposed);
+  EXPECT_EQ(got[0].data.id, sent[0].id);  // the key is filled in, the rest is default
+  EXPECT_EQ(got[0].data.pickup, "");
+}
+
+// Disposing alone keeps the instance in the writer's history: a late joiner gets it as an invalid
+// "disposed" sample (take() skips it), and the history holds one such entry per retired request.
+TEST(DdsInstances, LateJoinerGetsADisposedRequestOnlyAsDisposed) {
+  Participant server(15), agent(15);
+  auto writer = dds::make_writer<msg::ServiceRequest>(server);
+  const auto sent = examples<msg::ServiceRequest>();
+  for (const auto& m : sent) writer.write(m);
+  writer.dispose(sent[0]);
+
+  auto late = dds::make_reader<msg::ServiceRequest>(agent);
+  const auto got = test::take_samples_until<msg::ServiceRequest>(agent, late,
+                                                                 [](const auto& g) { return g.size() >= 2; });
+  ASSERT_EQ(got.size(), 2u);
+  for (const auto& s : got) {
+    if (s.data.id == sent[0].id) {
+      EXPECT_FALSE(s.valid_data);
+      EXPECT_EQ(s.instance_state, InstanceState::disposed);
+    } else {
+      EXPECT_EQ(s.data, sent[1]);
+    }
+  }
+}
+
+// The request server's way to retire a request: dispose, then unregister so the writer's
+// history forgets it. A late joiner then gets only the live requests.
+TEST(DdsInstances, LateJoinerDoesNotGetADisposedAndUnregisteredRequest) {
+  Participant server(15), agent(15);
+  auto writer = dds::make_writer<msg::ServiceRequest>(server);
+  const auto sent = examples<msg::ServiceRequest>();
+  for (const auto& m : sent) writer.write(m);
+  writer.dispose(sent[0]);
+  writer.unregister(sent[0]);
+
+  auto late = dds::make_reader<msg::ServiceRequest>(agent);
+  const auto got = test::take_at_least(agent, late, 1);
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0], sent[1]);
+  for (const auto& s : late.take_samples()) EXPECT_NE(s.data.id, sent[0].id) << "a retired request came back";
+}
+
+TEST(DdsInstances, LostWriterParticipantLeavesNoWriters) {
+  std::optional<Participant> robot(std::in_place, 16);
+  Participant server(16);
+  auto reader = dds::make_reader<msg::RobotState>(server);
+  auto writer = dds::make_writer<msg::RobotState>(*robot);
+  const auto before = std::chrono::system_clock::now();
+  writer.write({.robot = "R1_0", .time_ms = 1});
+  writer.write({.robot = "R1_1", .time_ms = 1});
+  const auto after = std::chrono::system_clock::now();
+  const auto alive = test::take_samples_until<msg::RobotState>(server, reader,
+                                                               [](const auto& g) { return g.size() >= 2; });
+  ASSERT_EQ(alive.size(), 2u);
+  for (const auto& s : alive) {
+    EXPECT_TRUE(s.valid_data);
+    EXPECT_EQ(s.instance_state, InstanceState::alive);
+    EXPECT_GE(s.source_timestamp, before - 1ms);
+    EXPECT_LE(s.source_timestamp, after + 1ms);
+  }
+
+  const auto lost = test::Clock::now();
+  robot.reset();  // the writer goes with its participant, without disposing
+  const auto gone = test::take_samples_until<msg::RobotState>(server, reader,
+                                                              [](const auto& g) { return g.size() >= 2; }, 5000ms);
+  EXPECT_LT(test::Clock::now() - lost, 3000ms);  // within the liveliness lease
+  ASSERT_EQ(gone.size(), 2u);
+  std::vector<std::string> robots;
+  for (const auto& s : gone) {
+    EXPECT_FALSE(s.valid_data);
+    EXPECT_EQ(s.instance_state, InstanceState::no_writers);
+    robots.push_back(s.data.robot);
+  }
+  std::sort(robots.begin(), robots.end());
+  EXPECT_EQ(robots, (std::vector<std::string>{"R1_0", "R1_1"}));
+  EXPECT_THROW(writer.write({.robot = "R1_0"}), dds::Error);  // an inert owner now
+}
+
+// ---- WaitSet
+
+TEST(DdsWaitSet, WakesOnDataUntilTakenOrRead) {
+  Participant a(17), b(17);
+  auto reader = dds::make_reader<msg::Award>(b);
+  auto writer = dds::make_writer<msg::Award>(a);
+  dds::GuardCondition guard(b);
+  dds::WaitSet waitset(b);
+  const auto data = waitset.attach(reader);
+  const auto stop = waitset.attach(guard);
+  EXPECT_NE(data, stop);
+  EXPECT_TRUE(waitset.wait(0ms).empty());
+
+  writer.write({.request_id = 1});
+  EXPECT_EQ(waitset.wait(10000ms), (std::vector<dds::WaitSet::Id>{data}));
+  EXPECT_EQ(reader.read().size(), 1u);
+  EXPECT_TRUE(waitset.wait(0ms).empty()) << "read() marks the samples read";
+  EXPECT_EQ(reader.read().size(), 1u) << "and leaves them in place";
+  EXPECT_EQ(reader.take().size(), 1u);
+  EXPECT_TRUE(reader.take().empty());
+
+  writer.write({.request_id = 2});
+  guard.trigger();
+  EXPECT_EQ(waitset.wait(10000ms), (std::vector<dds::WaitSet::Id>{data, stop}));
+  EXPECT_EQ(reader.take().size(), 1u);
+  EXPECT_TRUE(guard.take());
+  EXPECT_FALSE(guard.triggered());
+  EXPECT_TRUE(waitset.wait(0ms).empty());
+}
+
+TEST(DdsWaitSet, WakesOnAGuardTriggeredFromAnotherThread) {
+  Participant p(17);
+  auto reader = dds::make_reader<msg::Award>(p);
+  dds::GuardCondition guard(p);
+  dds::WaitSet waitset(p);
+  waitset.attach(reader);
+  const auto stop = waitset.attach(guard);
+
+  const auto start = test::Clock::now();
+  std::thread other([&] { guard.trigger(); });
+  const auto ready = waitset.wait(10000ms);
+  other.join();
+  EXPECT_EQ(ready, (std::vector<dds::WaitSet::Id>{stop}));
+  EXPECT_LT(test::Clock::now() - start, 5000ms);
+  EXPECT_TRUE(guard.triggered()) << "stays triggered until reset";
+  guard.reset();
+  EXPECT_TRUE(waitset.wait(0ms).empty());
+}
+
+TEST(DdsWaitSet, TimesOutWhenNothingIsReady) {
+  Participant p(17);
+  dds::GuardCondition guard(p);
+  dds::WaitSet waitset(p);
+  waitset.attach(guard);
+  const auto start = test::Clock::now();
+  EXPECT_TRUE(waitset.wait(50ms).empty());
+  EXPECT_GE(test::Clock::now() - start, 45ms);
+}
+
+// ---- Errors and owners
+
+TEST(DdsErrors, CarryCyclonesText) {
+  Participant p(18);
+  try {
+    dds::Topic<msg::Bid> bad(p, "no spaces allowed");
+    FAIL() << "Cyclone accepted an invalid topic name";
+  } catch (const dds::Error& e) {
+    EXPECT_LT(e.code(), 0);
+    EXPECT_NE(std::string(e.what()).find("dds_create_topic: Bad Parameter"), std::string::npos) << e.what();
+  }
+}
+
+TEST(DdsOwners, MoveTransfersTheEntity) {
+  Participant p(18);
+  auto reader = dds::make_reader<msg::RequestCancel>(p);
+  std::vector<dds::Writer<msg::RequestCancel>> writers;
+  {
+    auto w = dds::make_writer<msg::RequestCancel>(p);
+    writers.push_back(std::move(w));
+  }  // the moved-from owner deletes nothing
+  writers.front().write({.id = 5});
+  dds::Reader<msg::RequestCancel> moved = std::move(reader);
+  const auto got = test::take_at_least(p, moved, 1);
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0].id, 5);
+
+  Participant other(18);
+  auto orphan = dds::make_writer<msg::RequestCancel>(other);
+  other = Participant(18);  // move-assignment deletes the old participant, and its writer
+  EXPECT_THROW(orphan.write({.id = 6}), dds::Error);
+  EXPECT_NO_THROW(dds::make_writer<msg::RequestCancel>(other).write({.id = 7}));
+}
+
+}  // namespace
+}  // namespace hmr
