@@ -8,6 +8,7 @@ set(HMR_MAP_SOURCES
 )
 set(HMR_CORE_SOURCES
   src/command_line.cpp
+  src/stop_signals.cpp
   src/validation.cpp
   src/fleet.cpp
   src/energy.cpp

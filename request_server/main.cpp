@@ -8,10 +8,12 @@
 #include <exception>
 #include <iostream>
 #include <mutex>
+#include <future>
 #include <optional>
 #include <string>
 
 #include "hmr/command_line.hpp"
+#include "hmr/stop_signals.hpp"
 #include "hmr/fleet.hpp"
 #include "hmr/map.hpp"
 #include "hmr/server/dds_fleet_link.hpp"
@@ -78,13 +80,7 @@ int main(int argc, char** argv) {
     return 2;
   }
 
-  // SIGTERM and SIGINT are taken by sigwait below: blocked before any thread exists, so every
-  // thread inherits the mask and none is interrupted by them.
-  sigset_t stop_signals;
-  sigemptyset(&stop_signals);
-  sigaddset(&stop_signals, SIGTERM);
-  sigaddset(&stop_signals, SIGINT);
-  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  hmr::block_stop_signals();  // before any thread exists, so every thread inherits the mask
 
   try {
     const hmr::Map map = hmr::Map::load(o.map);
@@ -125,9 +121,9 @@ int main(int argc, char** argv) {
              " unresolved re-published; " +
              (o.standalone ? std::string("standalone, no robots)") : "fleet on DDS domain " + std::to_string(o.domain) + ")"));
 
-    int signal = 0;
-    sigwait(&stop_signals, &signal);
-    log_line(std::string("stopping on ") + (signal == SIGTERM ? "SIGTERM" : "SIGINT"));
+    std::promise<std::string> stop;
+    hmr::on_stop_signal([&stop](const char* signal) { stop.set_value(signal); });
+    log_line("stopping on " + stop.get_future().get());
     server.stop();
     return 0;
   } catch (const std::exception& e) {  // a bad fleet, map or database, or a port in use

@@ -3,8 +3,6 @@
 // what it answers. Stops cleanly on SIGINT/SIGTERM (its writers are unregistered, so the others
 // see it leave at once rather than after the liveliness lease).
 #include <chrono>
-#include <pthread.h>
-
 #include <algorithm>
 #include <csignal>
 #include <cstdio>
@@ -13,21 +11,13 @@
 
 #include "hmr/agent/agent_core.hpp"
 #include "hmr/command_line.hpp"
+#include "hmr/stop_signals.hpp"
 #include "hmr/dds.hpp"
 #include "hmr/fleet_clock.hpp"
 #include "hmr/topics.hpp"
 
 namespace {
 
-// SIGINT and SIGTERM are blocked in every thread and taken by one that waits for them, since
-// triggering a DDS guard condition takes locks and is not safe in a signal handler.
-sigset_t stop_signals() {
-  sigset_t set;
-  sigemptyset(&set);
-  sigaddset(&set, SIGINT);
-  sigaddset(&set, SIGTERM);
-  return set;
-}
 
 hmr::Millis wall_ms() {
   return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now().time_since_epoch())
@@ -62,8 +52,7 @@ int main(int argc, char** argv) {
   cli.flag("no-world", "Run without sim_world: the plan's times are the robot's (simulated on the spot)", no_world);
   cli.option("rtf", "X", "With --no-world: real-time factor of the agent's own clock", rtf);
   cli.parse_or_exit(argc, argv);
-  const sigset_t signals = stop_signals();
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);  // before any thread exists: all inherit it
+  hmr::block_stop_signals();
   const auto id = hmr::RobotId::parse(robot);
   if (!id) {
     std::cerr << "robot_agent: --robot needs an id like R0_3, not '" << robot << "'\nTry 'robot_agent --help'.\n";
@@ -108,13 +97,7 @@ int main(int argc, char** argv) {
     auto motion_out = dds::make_writer<msg::MotionCommand>(participant);
 
     dds::GuardCondition shutdown(participant);
-    std::thread signal_waiter([&shutdown] {
-      const sigset_t set = stop_signals();
-      int signal = 0;
-      sigwait(&set, &signal);
-      shutdown.trigger();
-    });
-    signal_waiter.detach();  // ends with the process; after shutdown nothing else waits on it
+    on_stop_signal([&shutdown](const char*) { shutdown.trigger(); });
     dds::WaitSet waitset(participant);
     for (const dds::ReaderBase* r : std::initializer_list<const dds::ReaderBase*>{
              &requests, &cancels, &calls_in, &bids_in, &awards_in, &replies_in, &states_in, &bodies, &clocks, &events_in})
