@@ -12,9 +12,12 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <thread>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "hmr/command_line.hpp"
 #include "hmr/fleet.hpp"
@@ -109,9 +112,16 @@ int main(int argc, char** argv) {
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   try {
-    const hmr::Fleet fleet = hmr::Fleet::load(fleet_file);
+    hmr::Fleet fleet = hmr::Fleet::load(fleet_file);
     const fs::path bin = own_directory();
     fs::create_directories(run_dir);
+    if (robots_per_class > 0) {
+      // A smaller fleet of the same classes, as its own file: every process then agrees on who
+      // belongs to it (algorithm 2 counts robots per class).
+      for (auto& c : fleet.classes) c.robot_count = std::min<int>(c.robot_count, static_cast<int>(robots_per_class));
+      fleet_file = (fs::path(run_dir) / "fleet.json").string();
+      std::ofstream(fleet_file) << fleet.to_json().dump(2) << "\n";
+    }
     fs::remove(fs::path(run_dir) / "requests.db");
     const std::string uri = "file://" + std::string(HMR_DATA_DIR) + "/cyclonedds/" + discovery + ".xml";
     setenv("CYCLONEDDS_URI", uri.c_str(), 1);
@@ -119,7 +129,7 @@ int main(int argc, char** argv) {
 
     children.push_back(spawn("sim_world",
                              {(bin / "sim_world").string(), "--fleet", fleet_file, "--map", map_file, "--domain", dom,
-                              "--rtf", std::to_string(rtf), "--robots-per-class", std::to_string(robots_per_class)},
+                              "--rtf", std::to_string(rtf)},
                              fs::path(run_dir) / "sim_world.log", group));
     children.push_back(spawn("request_server",
                              {(bin / "request_server").string(), "--fleet", fleet_file, "--map", map_file, "--domain",
@@ -128,7 +138,6 @@ int main(int argc, char** argv) {
                              fs::path(run_dir) / "request_server.log", group));
     std::size_t agents = 0;
     for (const hmr::RobotId& id : fleet.robots()) {
-      if (robots_per_class > 0 && static_cast<std::uint64_t>(id.index) >= robots_per_class) continue;
       children.push_back(spawn(id.str(),
                                {(bin / "robot_agent").string(), "--robot", id.str(), "--fleet", fleet_file, "--map",
                                 map_file, "--domain", dom},

@@ -153,9 +153,13 @@ int main(int argc, char** argv) {
     for (json body : requests) {
       const double arrival = body["arrival_time"].get<double>();
       body.erase("arrival_time");
-      body["earliest_time"] = body["earliest_time"].get<double>() + start.time_s;
-      body["deadline"] = body["deadline"].get<double>() + start.time_s;
       std::this_thread::sleep_until(wall_start + std::chrono::duration<double>(arrival / start.real_time_factor));
+      // A request's window is kept relative to the moment it is sent, as a device states it, so a
+      // loader that falls behind the fleet's clock sends late requests, not impossible ones.
+      const double sent = start.time_s + std::chrono::duration<double>(Clock::now() - wall_start).count() *
+                                             start.real_time_factor;
+      body["earliest_time"] = sent + (body["earliest_time"].get<double>() - arrival);
+      body["deadline"] = sent + (body["deadline"].get<double>() - arrival);
       const auto res = http.Post("/api/v1/requests", body.dump(), "application/json");
       if (!res) throw std::runtime_error("POST failed: " + httplib::to_string(res.error()));
       if (res->status != 201) {
