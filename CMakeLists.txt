@@ -36,6 +36,7 @@ endfunction()
 
 add_subdirectory(idl)
 add_subdirectory(common)
+add_subdirectory(sim_world)
 add_subdirectory(request_server)
 add_subdirectory(robot_agent)
 add_subdirectory(experiments)

@@ -32,7 +32,7 @@ int main(int argc, char** argv) {
   std::string capacity = "whole-list", penalty = "total";
   std::uint64_t domain = 0, bid_window = 500, reply_window = 1500, grace = 3000, state_period = 1000;
   bool no_world = false;
-  double rtf = 1.0, energy_reserve = 0.1;
+  double rtf = 1.0, energy_reserve = 0.1, speed_factor = 0.8;
   hmr::CommandLine cli("robot_agent",
                        "One robot of the fleet: runs and joins auctions over DDS (HMR-ODTA algorithms 1-4),\n"
                        "schedules what it wins with the STN and drives it (algorithm 5).");
@@ -45,6 +45,9 @@ int main(int argc, char** argv) {
   cli.option("energy-reserve", "SHARE",
              "Battery share kept beyond the minimum energy ME at every stop: the body's motion costs more than\n"
              "      the plan's estimate (dodging, corners)", energy_reserve);
+  cli.option("speed-factor", "SHARE",
+             "Plan travel at this share of the class speed: a body turns, brakes for corners and gives way",
+             speed_factor);
   cli.option("bid-window-ms", "MS", "Wall time an auction waits for bids", bid_window);
   cli.option("reply-window-ms", "MS", "Wall time an offer waits for the winner", reply_window);
   cli.option("discovery-grace-ms", "MS", "Wall time before taking over auctions of robots not seen", grace);
@@ -74,6 +77,7 @@ int main(int argc, char** argv) {
     config.driven_by_body = !no_world;
     config.planning.capacity = capacity == "on-board" ? hmr::CapacityRule::on_board : hmr::CapacityRule::whole_list;
     config.planning.energy_reserve = energy_reserve;
+    config.planning.speed_factor = speed_factor;
     config.winner.penalty = penalty == "marginal" ? hmr::PenaltyBasis::marginal : hmr::PenaltyBasis::total;
 
     using namespace hmr;

@@ -55,6 +55,12 @@ hmr_add_test(test_dds_multiprocess dds_multiprocess_test.cpp)
 target_compile_definitions(test_dds_multiprocess PRIVATE HMR_DDS_PEER="$<TARGET_FILE:dds_peer>")
 add_dependencies(test_dds_multiprocess dds_peer)
 
+# World
+foreach(suite body orca motion traffic)
+  hmr_add_test(test_world_${suite} world_${suite}_test.cpp)
+  target_link_libraries(test_world_${suite} PRIVATE hmr_world)
+endforeach()
+
 # Tools
 hmr_add_test(test_command_line command_line_test.cpp)
 
@@ -68,3 +74,11 @@ add_test(NAME hmr_sim.reports_a_bad_fleet COMMAND hmr_sim --fleet ${CMAKE_CURREN
 set_tests_properties(hmr_sim.reports_a_bad_fleet PROPERTIES PASS_REGULAR_EXPRESSION "is not valid JSON")
 add_test(NAME hmr_map.summarises_the_hospital COMMAND hmr_map ${HMR_DATA_DIR}/maps/hospital.map)
 set_tests_properties(hmr_map.summarises_the_hospital PROPERTIES PASS_REGULAR_EXPRESSION "21 service locations, 3 docks")
+
+# The whole fleet: the real executables over DDS and HTTP.
+pkg_check_modules(TEST_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+hmr_add_test(test_fleet_integration fleet_integration_test.cpp)
+target_link_libraries(test_fleet_integration PRIVATE PkgConfig::TEST_HTTPLIB)
+target_compile_definitions(test_fleet_integration PRIVATE HMR_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+                                                          HMR_TEST_RUN_DIR="${CMAKE_CURRENT_BINARY_DIR}/runs")
+add_dependencies(test_fleet_integration sim_world request_server robot_agent)

@@ -81,7 +81,8 @@ TEST(Bid, FastPathAgreesWithFloydWarshallOnRandomCases) {
     EnergyParams params;
     const EnergyModel energy(params);
     const PlanningOptions options{rc.chance(0.5) ? CapacityRule::whole_list : CapacityRule::on_board,
-                                  rc.chance(0.3) ? rc.uniform(0.0, 0.2) : 0.0};
+                                  rc.chance(0.3) ? rc.uniform(0.0, 0.2) : 0.0,
+                                  rc.chance(0.3) ? rc.uniform(0.5, 1.0) : 1.0};
     const RobotPlanner planner(cls, 0.5, map, energy, options);
     const Millis now = seconds_to_millis(rc.uniform(0, 100));
     const RobotPlanState state{static_cast<LocationId>(rc.index(map.size())), now,

@@ -124,6 +124,17 @@ TEST_F(PlannerTest, AnEnergyReserveIsKeptBeyondTheMinimumEnergy) {
   EXPECT_THROW(RobotPlanner(small, 1.0, map, energy, {CapacityRule::whole_list, 1.0}), std::invalid_argument);
 }
 
+TEST_F(PlannerTest, ASpeedFactorLengthensEveryLeg) {
+  const std::vector<ScheduledRequest> srl = {{request(1, a, b, 5, 0, 100), false}};
+  const RobotPlanner slow(cls, 1.0, map, energy, {CapacityRule::whole_list, 0.0, 0.8});
+  const Timeline t = both(slow, {dock1, 0, 10000}, srl, stops_in_list_order(srl));
+  ASSERT_TRUE(t.feasible());
+  EXPECT_EQ(t.stops[0].arrival, 6250);   // 10 m at 0.8 × 2 m/s
+  EXPECT_EQ(t.stops[1].arrival, 18750);  // and 20 m more
+  EXPECT_DOUBLE_EQ(t.used_energy_j, 530);  // the energy is the same
+  EXPECT_THROW(RobotPlanner(cls, 1.0, map, energy, {CapacityRule::whole_list, 0.0, 0.0}), std::invalid_argument);
+}
+
 TEST_F(PlannerTest, OnBoardLoadCountsFromTheStart) {
   const RobotPlanner planner(cls, 1.0, map, energy);
   std::vector<ScheduledRequest> srl = {{request(1, a, b, 10, 0, 100), true}};  // already picked up

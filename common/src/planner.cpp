@@ -14,6 +14,8 @@ RobotPlanner::RobotPlanner(const RobotClass& robot_class, double efficiency, con
       reserve_j_(options.energy_reserve * robot_class.initial_energy_j) {
   if (!(options.energy_reserve >= 0.0 && options.energy_reserve < 1.0))
     throw std::invalid_argument("energy reserve must be a share of the battery in [0, 1)");
+  if (!(options.speed_factor > 0.0 && options.speed_factor <= 1.0))
+    throw std::invalid_argument("speed factor must be in (0, 1]");
   const std::size_t n = map.size();
   energy_per_kg_.resize(n * n);
   travel_ms_.resize(n * n);
@@ -22,7 +24,7 @@ RobotPlanner::RobotPlanner(const RobotClass& robot_class, double efficiency, con
     for (std::size_t b = 0; b < n; ++b) {
       const double meters = map.meters(static_cast<LocationId>(a), static_cast<LocationId>(b));
       energy_per_kg_[a * n + b] = energy.energy_per_kg(cls_, meters);
-      travel_ms_[a * n + b] = energy.travel_time(cls_, meters);
+      travel_ms_[a * n + b] = energy.travel_time(cls_, meters / options.speed_factor);
     }
     const auto at = static_cast<LocationId>(a);
     reserve_per_kg_[a] = energy_per_kg_[a * n + map.nearest_dock(at)];

@@ -44,6 +44,9 @@ struct PlanningOptions {
   // Energy kept in hand beyond ME at every stop, as a share of a full battery. The paper plans
   // to ME exactly (0); a real robot, whose motion costs more than any estimate, keeps a reserve.
   double energy_reserve = 0.0;
+  // Travel times are planned at this share of the class speed. The paper's robots drive at
+  // their speed (1); a body that turns, brakes at corners and gives way arrives later.
+  double speed_factor = 1.0;
 };
 
 // Why a schedule or a bid is infeasible; `none` when it is feasible. Ordered: when every
