@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -20,7 +21,9 @@
 
 namespace hmr::test {
 
+#ifdef HMR_BIN_DIR
 inline std::filesystem::path bin_dir() { return HMR_BIN_DIR; }
+#endif
 
 class ChildProcess {
  public:
@@ -59,6 +62,18 @@ class ChildProcess {
       return false;
     }
     return true;
+  }
+  void signal(int sig) const {
+    if (pid_ > 0) kill(pid_, sig);
+  }
+  // The exit code (-signal if a signal ended it), or nothing if still running after `timeout`.
+  std::optional<int> wait(std::chrono::milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (running()) {
+      if (std::chrono::steady_clock::now() >= deadline) return std::nullopt;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return WIFEXITED(exit_status_) ? WEXITSTATUS(exit_status_) : -WTERMSIG(exit_status_);
   }
   // SIGTERM, then SIGKILL if it has not exited within `grace`. Returns the wait status.
   int stop(std::chrono::milliseconds grace = std::chrono::milliseconds(5000)) {
@@ -104,6 +119,7 @@ inline bool eventually(const std::function<bool()>& done, std::chrono::milliseco
   return done();
 }
 
+#ifdef HMR_TEST_RUN_DIR
 // A fresh folder for one test's logs and files, under the build tree's testing area.
 inline std::filesystem::path test_dir(const std::string& name) {
   const auto dir = std::filesystem::path(HMR_TEST_RUN_DIR) / name;
@@ -111,5 +127,6 @@ inline std::filesystem::path test_dir(const std::string& name) {
   std::filesystem::create_directories(dir);
   return dir;
 }
+#endif
 
 }  // namespace hmr::test

@@ -1,10 +1,6 @@
 // The real request_server executable, as an operator runs it: options, exit codes, a request
 // surviving SIGTERM and a restart on the same database.
-#include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <chrono>
 #include <fstream>
@@ -16,10 +12,9 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "process_harness.hpp"
 #include "server_support.hpp"  // before httplib.h: see there
 #include <httplib.h>
-
-extern char** environ;
 
 namespace hmr::server {
 namespace {
@@ -27,58 +22,20 @@ namespace {
 using nlohmann::json;
 using test::TempDir;
 
-// A child process with stdout and stderr in one file; killed if still running at the end.
-class Process {
+// The server executable without DDS (--standalone): these tests are about HTTP and the
+// database, and must not meet the fleets of tests running beside them.
+class Process : public hmr::test::ChildProcess {
  public:
-  // Without DDS (--standalone): these tests are about HTTP and the database, and must not meet
-  // the fleets of tests running beside them.
-  Process(std::vector<std::string> args, const std::filesystem::path& output) : output_(output) {
-    args.insert(args.begin(), REQUEST_SERVER_EXE);
-    args.push_back("--standalone");
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, 1, output.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_adddup2(&actions, 1, 2);
-    EXPECT_EQ(posix_spawn(&pid_, argv[0], &actions, nullptr, argv.data(), environ), 0);
-    posix_spawn_file_actions_destroy(&actions);
-  }
-  ~Process() {
-    if (pid_ > 0 && !status_) {
-      ::kill(pid_, SIGKILL);
-      ::waitpid(pid_, nullptr, 0);
-    }
-  }
-  Process(const Process&) = delete;
-  Process& operator=(const Process&) = delete;
-
-  void signal(int sig) const { ::kill(pid_, sig); }
-  // The exit code, or nullopt if it is still running after `timeout` (or died by a signal: -sig).
-  std::optional<int> wait(std::chrono::milliseconds timeout) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (!status_) {
-      int status = 0;
-      const pid_t r = ::waitpid(pid_, &status, WNOHANG);
-      if (r == pid_) {
-        status_ = WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
-        break;
-      }
-      if (std::chrono::steady_clock::now() >= deadline) return std::nullopt;
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-    return status_;
-  }
-  std::string output() const {
-    std::ifstream in(output_);
-    return std::string(std::istreambuf_iterator<char>(in), {});
-  }
+  Process(std::vector<std::string> args, const std::filesystem::path& output)
+      : ChildProcess(with_exe(std::move(args)), output) {}
+  std::string output() const { return log(); }
 
  private:
-  std::filesystem::path output_;
-  pid_t pid_ = -1;
-  std::optional<int> status_;
+  static std::vector<std::string> with_exe(std::vector<std::string> args) {
+    args.insert(args.begin(), REQUEST_SERVER_EXE);
+    args.push_back("--standalone");
+    return args;
+  }
 };
 
 // Polls /healthz until it answers (or the process exits, or the deadline passes).
