@@ -27,7 +27,7 @@ using Clock = std::chrono::steady_clock;
 int main(int argc, char** argv) {
   std::string fleet_file = std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json";
   std::string map_file = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
-  std::uint64_t domain = 0, step_ms = 50, publish_ms = 200, robots_per_class = 0;
+  std::uint64_t domain = 0, step_ms = 50, publish_ms = 1000, clock_ms = 100, robots_per_class = 0;
   double rtf = 1.0;
   hmr::CommandLine cli("sim_world",
                        "The simulated world: clock, robot bodies (unicycle), collision avoidance between robots\n"
@@ -38,7 +38,10 @@ int main(int argc, char** argv) {
   cli.option("domain", "N", "DDS domain id", domain);
   cli.option("rtf", "X", "Real-time factor: simulated seconds per wall second (1 = wall time)", rtf);
   cli.option("step-ms", "MS", "Simulated length of one integration step", step_ms);
-  cli.option("publish-ms", "MS", "Wall time between state messages of a body that has nothing new", publish_ms);
+  cli.option("publish-ms", "MS",
+             "Wall time between state messages of a body with nothing new (a finished command is sent at once)",
+             publish_ms);
+  cli.option("clock-ms", "MS", "Wall time between clock messages (readers extrapolate in between)", clock_ms);
   cli.option("robots-per-class", "N", "Only the first N robots of each class get a body (0: all)", robots_per_class);
   cli.parse_or_exit(argc, argv);
   hmr::block_stop_signals();
@@ -125,7 +128,7 @@ int main(int argc, char** argv) {
             now - last_report[s.id] >= std::chrono::milliseconds(publish_ms))
           publish(s);
       }
-      if (now - last_clock >= std::chrono::milliseconds(20)) {
+      if (now - last_clock >= std::chrono::milliseconds(clock_ms)) {
         clock_out.write({sim.time(), rtf});
         last_clock = now;
       }
