@@ -126,14 +126,8 @@ using Kind = ExecutionEvent::Kind;
 using test::request;
 
 // Driven by a body: segments end when the body reports, and the rest is re-timed.
-class DrivenExecutionTest : public ::testing::Test {
+class DrivenExecutionTest : public ExecutionTest {
  protected:
-  DistanceTable map = test::line_world();
-  LocationId dock1 = map.find("Dock1"), a = map.find("A"), b = map.find("B"), c = map.find("C");
-  RobotClass cls = test::simple_class();
-  EnergyModel energy{test::simple_energy()};
-  RobotPlanner planner{cls, 1.0, map, energy};
-
   RobotExecution robot_with(const ServiceRequest& r, LocationId where = kNoLocation, double energy_j = 10000) {
     RobotExecution robot({0, 0}, planner, where == kNoLocation ? dock1 : where, 0, energy_j);
     const Bid bid = robot.bid(0, r);

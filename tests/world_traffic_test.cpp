@@ -16,26 +16,14 @@
 #include "hmr/fleet.hpp"
 #include "hmr/map.hpp"
 #include "hmr/world/world.hpp"
+#include "world_test_support.hpp"
 
 namespace hmr::world {
 namespace {
 
-const Map& hospital() {
-  static const Map map = Map::load(HMR_DATA_DIR "/maps/hospital.map");
-  return map;
-}
-
-const Fleet& er_ua() {
-  static const Fleet fleet = Fleet::load(HMR_DATA_DIR "/config/fleet-er-ua.json");
-  return fleet;
-}
-
-Pose at(const Eigen::Vector2d& p, double yaw = 0.0) {
-  Pose pose;
-  pose.position = p;
-  pose.yaw = yaw;
-  return pose;
-}
+using test::at;
+using test::er_ua;
+using test::hospital;
 
 // The smallest gap seen between bodies and between a body and a wall, over every step.
 struct Safety {
