@@ -138,7 +138,9 @@ void AgentCore::close_auction(RequestId id, Millis sim, Millis wall, Outbox& out
   if (!winner || auction.round >= config_.max_rounds) {
     Infeasibility reason = Infeasibility::type;
     for (const Bid& b : bids) reason = std::max(reason, b.status);
-    if (winner) reason = Infeasibility::capacity;  // only reached when offers kept being declined
+    // Still a winner after max_rounds: every winner declined, its plan having filled up since it
+    // bid; reported as what the robots ran out of.
+    if (winner) reason = Infeasibility::capacity;
     out.awards.push_back({id, auction.round, config_.self.str(), "", msg::AwardState::REJECTED, to_msg(reason), sim});
     known.resolution = Resolution::rejected;
     auctions_.erase(id);

@@ -14,6 +14,7 @@
 namespace {
 
 using Clock = std::chrono::steady_clock;
+volatile hmr::Millis g_sink = 0;
 
 struct Case {
   hmr::RobotPlanState state;
@@ -64,7 +65,8 @@ double median_microseconds(const std::vector<Case>& cases, const hmr::RobotPlann
     do {
       for (const Case& c : cases) {
         const hmr::Bid bid = hmr::compute_bid(planner, c.state, c.srl, c.sequence, c.extra, {}, method);
-        bids += bid.penalty > 0 ? 1 : 1;  // keep the call from being optimised away
+        g_sink = g_sink + bid.penalty;  // a use the optimiser cannot drop
+        ++bids;
       }
       elapsed = std::chrono::duration<double>(Clock::now() - start).count();
     } while (elapsed < min_seconds);
