@@ -24,4 +24,26 @@ std::optional<ServiceRequest> from_message(const msg::ServiceRequest& m, const F
   return r;
 }
 
+msg::Infeasibility to_message(Infeasibility reason) {
+  switch (reason) {
+    case Infeasibility::none: return msg::Infeasibility::FEASIBLE;
+    case Infeasibility::type: return msg::Infeasibility::TYPE_NOT_SERVED;
+    case Infeasibility::capacity: return msg::Infeasibility::CAPACITY;
+    case Infeasibility::energy: return msg::Infeasibility::ENERGY;
+    case Infeasibility::deadline: return msg::Infeasibility::DEADLINE;
+  }
+  return msg::Infeasibility::TYPE_NOT_SERVED;
+}
+
+Infeasibility from_message(msg::Infeasibility reason) {
+  switch (reason) {
+    case msg::Infeasibility::FEASIBLE: return Infeasibility::none;
+    case msg::Infeasibility::TYPE_NOT_SERVED: return Infeasibility::type;
+    case msg::Infeasibility::CAPACITY: return Infeasibility::capacity;
+    case msg::Infeasibility::ENERGY: return Infeasibility::energy;
+    case msg::Infeasibility::DEADLINE: return Infeasibility::deadline;
+  }
+  return Infeasibility::type;
+}
+
 }  // namespace hmr

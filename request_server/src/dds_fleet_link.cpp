@@ -17,17 +17,6 @@ Millis wall_ms() {
       .count();
 }
 
-const char* reason_text(msg::Infeasibility r) {
-  switch (r) {
-    case msg::Infeasibility::FEASIBLE: return "feasible";
-    case msg::Infeasibility::TYPE_NOT_SERVED: return to_string(Infeasibility::type);
-    case msg::Infeasibility::CAPACITY: return to_string(Infeasibility::capacity);
-    case msg::Infeasibility::ENERGY: return to_string(Infeasibility::energy);
-    case msg::Infeasibility::DEADLINE: return to_string(Infeasibility::deadline);
-  }
-  return "unknown";
-}
-
 std::optional<TaskEvent::Kind> kind_of(msg::TaskEventKind k) {
   switch (k) {
     case msg::TaskEventKind::PICKED_UP: return TaskEvent::Kind::picked_up;
@@ -115,7 +104,7 @@ void DdsFleetLink::receive(RequestService& service) {
       if (a.state == msg::AwardState::ASSIGNED) {
         if (const auto robot = RobotId::parse(a.robot)) service.on_awarded(a.request_id, *robot, a.time_ms);
       } else if (a.state == msg::AwardState::REJECTED) {
-        service.on_rejected(a.request_id, reason_text(a.reason), a.time_ms);
+        service.on_rejected(a.request_id, to_string(from_message(a.reason)), a.time_ms);
       }
     }
     for (const msg::TaskEvent& e : events_.take()) {

@@ -8,28 +8,6 @@ namespace hmr::agent {
 
 namespace {
 
-msg::Infeasibility to_msg(Infeasibility reason) {
-  switch (reason) {
-    case Infeasibility::none: return msg::Infeasibility::FEASIBLE;
-    case Infeasibility::type: return msg::Infeasibility::TYPE_NOT_SERVED;
-    case Infeasibility::capacity: return msg::Infeasibility::CAPACITY;
-    case Infeasibility::energy: return msg::Infeasibility::ENERGY;
-    case Infeasibility::deadline: return msg::Infeasibility::DEADLINE;
-  }
-  return msg::Infeasibility::TYPE_NOT_SERVED;
-}
-
-Infeasibility from_msg(msg::Infeasibility reason) {
-  switch (reason) {
-    case msg::Infeasibility::FEASIBLE: return Infeasibility::none;
-    case msg::Infeasibility::TYPE_NOT_SERVED: return Infeasibility::type;
-    case msg::Infeasibility::CAPACITY: return Infeasibility::capacity;
-    case msg::Infeasibility::ENERGY: return Infeasibility::energy;
-    case msg::Infeasibility::DEADLINE: return Infeasibility::deadline;
-  }
-  return Infeasibility::type;
-}
-
 msg::TaskEventKind to_msg(ExecutionEvent::Kind kind) {
   switch (kind) {
     case ExecutionEvent::Kind::picked_up: return msg::TaskEventKind::PICKED_UP;
@@ -104,7 +82,7 @@ void AgentCore::on_call(const msg::AuctionCall& call, Millis sim, Millis wall, O
     return;
   }
   const Bid bid = execution_.bid(sim, known->second.request);
-  out.bids.push_back({call.request_id, call.round, config_.self.str(), to_msg(bid.status), bid.penalty,
+  out.bids.push_back({call.request_id, call.round, config_.self.str(), to_message(bid.status), bid.penalty,
                       bid.marginal_penalty, bid.completion, bid.efficiency, bid.used_energy_j,
                       bid.remaining_energy_j, static_cast<std::uint32_t>(execution_.plan_version())});
 }
@@ -116,7 +94,7 @@ void AgentCore::on_bid(const msg::Bid& m, Millis sim, Millis wall, Outbox& out) 
   if (!robot || !fleet_.contains(*robot)) return;
   Bid bid;
   bid.robot = *robot;
-  bid.status = from_msg(m.status);
+  bid.status = from_message(m.status);
   bid.penalty = m.penalty_ms;
   bid.marginal_penalty = m.marginal_penalty_ms;
   bid.completion = m.completion_ms;
@@ -141,7 +119,7 @@ void AgentCore::close_auction(RequestId id, Millis sim, Millis wall, Outbox& out
     // Still a winner after max_rounds: every winner declined, its plan having filled up since it
     // bid; reported as what the robots ran out of.
     if (winner) reason = Infeasibility::capacity;
-    out.awards.push_back({id, auction.round, config_.self.str(), "", msg::AwardState::REJECTED, to_msg(reason), sim});
+    out.awards.push_back({id, auction.round, config_.self.str(), "", msg::AwardState::REJECTED, to_message(reason), sim});
     known.resolution = Resolution::rejected;
     auctions_.erase(id);
     return;
