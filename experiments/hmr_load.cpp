@@ -52,6 +52,7 @@ struct Outcome {
   std::map<std::string, int> by_status;
   double total_penalty_s = 0;
   int resolved = 0;
+  int hard_late = 0;  // hard requests delivered after their deadline: the plan promised otherwise
 };
 
 Outcome poll(httplib::Client& http, const std::vector<std::int64_t>& ids) {
@@ -66,8 +67,10 @@ Outcome poll(httplib::Client& http, const std::vector<std::int64_t>& ids) {
     const std::string status = r.value("status", "unknown");
     ++o.by_status[status];
     if (status == "completed" || status == "rejected" || status == "cancelled") ++o.resolved;
-    if (status == "completed" && r.contains("penalty_s") && r["penalty_s"].is_number())
+    if (status == "completed" && r.contains("penalty_s") && r["penalty_s"].is_number()) {
       o.total_penalty_s += r["penalty_s"].get<double>();
+      if (r.value("constraint", "") == "hard" && r["penalty_s"].get<double>() > 0) ++o.hard_late;
+    }
   }
   return o;
 }
@@ -153,11 +156,16 @@ int main(int argc, char** argv) {
     for (json body : requests) {
       const double arrival = body["arrival_time"].get<double>();
       body.erase("arrival_time");
-      std::this_thread::sleep_until(wall_start + std::chrono::duration<double>(arrival / start.real_time_factor));
+      // Paced by the fleet's clock, not the wall: a world that runs slower than its factor gets
+      // the requests at the scenario's simulated intervals all the same.
+      double sent = fleet_clock(http).time_s;
+      while (sent < start.time_s + arrival) {
+        const double wait_s = std::min(0.25, (start.time_s + arrival - sent) / start.real_time_factor);
+        std::this_thread::sleep_for(std::chrono::duration<double>(wait_s));
+        sent = fleet_clock(http).time_s;
+      }
       // A request's window is kept relative to the moment it is sent, as a device states it, so a
       // loader that falls behind the fleet's clock sends late requests, not impossible ones.
-      const double sent = start.time_s + std::chrono::duration<double>(Clock::now() - wall_start).count() *
-                                             start.real_time_factor;
       body["earliest_time"] = sent + (body["earliest_time"].get<double>() - arrival);
       body["deadline"] = sent + (body["deadline"].get<double>() - arrival);
       const auto res = http.Post("/api/v1/requests", body.dump(), "application/json");
@@ -182,11 +190,11 @@ int main(int argc, char** argv) {
     }
     std::printf("\n");
     const int completed = last.by_status["completed"];
-    std::printf("\n  %-9s %10s %9s %10s %14s %13s\n", "requests", "completed", "rejected", "unresolved", "total penalty",
-                "mean penalty");
-    std::printf("  %-9zu %10d %9d %10d %12.1f s %11.2f s\n", requests.size(), completed, last.by_status["rejected"],
+    std::printf("\n  %-9s %10s %9s %10s %14s %13s %10s\n", "requests", "completed", "rejected", "unresolved",
+                "total penalty", "mean penalty", "hard late");
+    std::printf("  %-9zu %10d %9d %10d %12.1f s %11.2f s %10d\n", requests.size(), completed, last.by_status["rejected"],
                 static_cast<int>(ids.size()) - last.resolved, last.total_penalty_s,
-                completed ? last.total_penalty_s / completed : 0.0);
+                completed ? last.total_penalty_s / completed : 0.0, last.hard_late);
     if (last.resolved != static_cast<int>(ids.size())) {
       std::fprintf(stderr, "hmr_load: %zu requests still unresolved after %.0f s\n", ids.size() - last.resolved,
                    o.timeout_s);

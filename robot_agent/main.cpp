@@ -32,7 +32,7 @@ int main(int argc, char** argv) {
   std::string capacity = "whole-list", penalty = "total";
   std::uint64_t domain = 0, bid_window = 500, reply_window = 1500, grace = 3000, state_period = 1000;
   bool no_world = false;
-  double rtf = 1.0, energy_reserve = 0.1, speed_factor = 0.8;
+  double rtf = 1.0, energy_reserve = 0.1, speed_factor = 0;
   hmr::CommandLine cli("robot_agent",
                        "One robot of the fleet: runs and joins auctions over DDS (HMR-ODTA algorithms 1-4),\n"
                        "schedules what it wins with the STN and drives it (algorithm 5).");
@@ -46,8 +46,8 @@ int main(int argc, char** argv) {
              "Battery share kept beyond the minimum energy ME at every stop: the body's motion costs more than\n"
              "      the plan's estimate (dodging, corners)", energy_reserve);
   cli.option("speed-factor", "SHARE",
-             "Plan travel at this share of the class speed: a body turns, brakes for corners and gives way",
-             speed_factor);
+             "Plan travel at this share of the class speed (a body turns, brakes for corners and gives way);\n"
+             "      0: the class's planning_speed_factor from the fleet file", speed_factor);
   cli.option("bid-window-ms", "MS", "Wall time an auction waits for bids", bid_window);
   cli.option("reply-window-ms", "MS", "Wall time an offer waits for the winner", reply_window);
   cli.option("discovery-grace-ms", "MS", "Wall time before taking over auctions of robots not seen", grace);
@@ -77,7 +77,9 @@ int main(int argc, char** argv) {
     config.driven_by_body = !no_world;
     config.planning.capacity = capacity == "on-board" ? hmr::CapacityRule::on_board : hmr::CapacityRule::whole_list;
     config.planning.energy_reserve = energy_reserve;
-    config.planning.speed_factor = speed_factor;
+    if (speed_factor < 0 || speed_factor > 1) throw std::runtime_error("--speed-factor must be in [0, 1]");
+    config.planning.speed_factor =
+        speed_factor > 0 ? speed_factor : fleet.robot_class(id->cls).planning_speed_factor;
     config.winner.penalty = penalty == "marginal" ? hmr::PenaltyBasis::marginal : hmr::PenaltyBasis::total;
 
     using namespace hmr;
@@ -88,8 +90,10 @@ int main(int argc, char** argv) {
     auto bids_in = dds::make_reader<msg::Bid>(participant);
     auto awards_in = dds::make_reader<msg::Award>(participant);
     auto replies_in = dds::make_reader<msg::AwardReply>(participant);
-    auto states_in = dds::make_reader<msg::RobotState>(participant);
-    auto bodies = dds::make_reader<msg::WorldRobot>(participant);
+    // Peers' liveness from their presence instances, not from their periodic states (which only
+    // the request server reads): 80 robots' states each second would wake every agent 80 times.
+    auto presence_in = dds::make_reader<msg::RobotPresence>(participant);
+    auto bodies = dds::make_reader<msg::WorldRobot>(participant, dds::robot_partition(robot));
     auto clocks = dds::make_reader<msg::Clock>(participant);
     auto events_in = dds::make_reader<msg::TaskEvent>(participant);
     auto calls_out = dds::make_writer<msg::AuctionCall>(participant);
@@ -99,12 +103,13 @@ int main(int argc, char** argv) {
     auto events_out = dds::make_writer<msg::TaskEvent>(participant);
     auto state_out = dds::make_writer<msg::RobotState>(participant);
     auto motion_out = dds::make_writer<msg::MotionCommand>(participant);
+    auto presence_out = dds::make_writer<msg::RobotPresence>(participant);
 
     dds::GuardCondition shutdown(participant);
     on_stop_signal([&shutdown](const char*) { shutdown.trigger(); });
     dds::WaitSet waitset(participant);
     for (const dds::ReaderBase* r : std::initializer_list<const dds::ReaderBase*>{
-             &requests, &cancels, &calls_in, &bids_in, &awards_in, &replies_in, &states_in, &bodies, &clocks, &events_in})
+             &requests, &cancels, &calls_in, &bids_in, &awards_in, &replies_in, &presence_in, &bodies, &clocks, &events_in})
       waitset.attach(*r);
     const dds::WaitSet::Id shutdown_id = waitset.attach(shutdown);
 
@@ -120,13 +125,16 @@ int main(int argc, char** argv) {
       waitset.wait(std::chrono::milliseconds(200));
     }
     agent::AgentCore core(config, fleet, map, clock.now(wall_ms()));
+    presence_out.write({robot, clock.now(wall_ms())});
     std::fprintf(stderr, "%s: up on domain %llu (%s)\n", robot.c_str(), static_cast<unsigned long long>(domain),
                  no_world ? "own clock" : "following sim_world");
 
     std::map<std::string, bool> peers;  // robot -> alive, as last seen
     while (true) {
       const Millis wall = wall_ms();
-      const Millis timeout = std::clamp<Millis>(core.next_timer(wall) - wall, 1, 100);
+      Millis timeout = std::clamp<Millis>(core.next_timer(wall) - wall, 1, 250);
+      if (const Millis due = core.next_sim_timer(); due != agent::AgentCore::kNever)
+        timeout = std::clamp<Millis>(clock.wall_until(due, wall), 1, timeout);
       const auto ready = waitset.wait(std::chrono::milliseconds(timeout));
       if (std::find(ready.begin(), ready.end(), shutdown_id) != ready.end()) break;
 
@@ -134,7 +142,7 @@ int main(int argc, char** argv) {
       auto now_wall = wall_ms();
       for (const auto& c : clocks.take()) clock.on_clock(c, now_wall);
       const Millis sim = clock.now(now_wall);
-      for (const auto& s : states_in.take_samples()) {
+      for (const auto& s : presence_in.take_samples()) {
         const bool alive = s.instance_state == dds::InstanceState::alive;
         auto [it, fresh] = peers.try_emplace(s.data.robot, !alive);
         if (fresh || it->second != alive) {

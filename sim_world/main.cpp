@@ -27,7 +27,7 @@ using Clock = std::chrono::steady_clock;
 int main(int argc, char** argv) {
   std::string fleet_file = std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json";
   std::string map_file = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
-  std::uint64_t domain = 0, step_ms = 50, publish_ms = 1000, clock_ms = 100, robots_per_class = 0;
+  std::uint64_t domain = 0, step_ms = 50, publish_ms = 1000, clock_ms = 200, robots_per_class = 0;
   double rtf = 1.0;
   hmr::CommandLine cli("sim_world",
                        "The simulated world: clock, robot bodies (unicycle), collision avoidance between robots\n"
@@ -71,7 +71,10 @@ int main(int argc, char** argv) {
 
     dds::Participant participant(static_cast<std::uint32_t>(domain));
     auto commands = dds::make_reader<msg::MotionCommand>(participant);
-    auto bodies = dds::make_writer<msg::WorldRobot>(participant);
+    // One writer per body, in its robot's partition: each agent receives its own body only.
+    std::map<RobotId, dds::Writer<msg::WorldRobot>> bodies;
+    for (const auto& s : sim.states())
+      bodies.emplace(s.id, dds::make_writer<msg::WorldRobot>(participant, dds::robot_partition(s.id.str())));
     auto clock_out = dds::make_writer<msg::Clock>(participant);
     dds::GuardCondition shutdown(participant);
     on_stop_signal([&shutdown](const char*) { shutdown.trigger(); });
@@ -82,13 +85,17 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "sim_world: %zu robots, step %llu ms, x%.1f, domain %llu\n", sim.size(),
                  static_cast<unsigned long long>(step_ms), rtf, static_cast<unsigned long long>(domain));
     const auto step_wall = std::chrono::duration<double, std::milli>(static_cast<double>(step_ms) / rtf);
-    const auto start = Clock::now();
-    std::uint64_t steps = 0;
+    auto start = Clock::now();
+    std::uint64_t steps = 0;  // since `start`
+    std::uint64_t dropped_steps = 0;
+    // At most this many steps of backlog are caught up at once: a world starved of CPU then runs
+    // slower than its factor, smoothly, rather than in bursts the other processes cannot follow.
+    constexpr std::uint64_t max_backlog = 4;
     auto last_clock = Clock::now() - std::chrono::hours(1);
     std::map<RobotId, std::pair<std::uint64_t, bool>> reported;  // command id and done, as last published
     std::map<RobotId, Clock::time_point> last_report;
     auto publish = [&](const world::RobotState& s) {
-      bodies.write({s.id.str(), sim.time(), s.pose.position.x(), s.pose.position.y(), s.pose.yaw, s.speed_mps,
+      bodies.at(s.id).write({s.id.str(), sim.time(), s.pose.position.x(), s.pose.position.y(), s.pose.yaw, s.speed_mps,
                     s.energy_j, s.charging, static_cast<std::uint32_t>(s.command_id), s.done});
       reported[s.id] = {s.command_id, s.done};
       last_report[s.id] = Clock::now();
@@ -122,6 +129,12 @@ int main(int argc, char** argv) {
       sim.step();
       ++steps;
       const auto now = Clock::now();
+      if (now - due > step_wall * static_cast<double>(max_backlog)) {
+        const auto behind = static_cast<std::uint64_t>((now - due) / step_wall);
+        dropped_steps += behind;
+        start = now;
+        steps = 0;
+      }
       for (const auto& s : sim.states()) {
         const auto& [command, done] = reported[s.id];
         if (command != s.command_id || done != s.done ||
@@ -134,9 +147,12 @@ int main(int argc, char** argv) {
       }
     }
     const auto& stats = sim.stats();
-    std::fprintf(stderr, "sim_world: stopping after %llu steps (%llu emergency stops, %llu give-ways)\n",
+    std::fprintf(stderr,
+                 "sim_world: stopping after %llu steps (%llu emergency stops, %llu give-ways); fell behind x%.1f by "
+                 "%.1f s of simulated time\n",
                  static_cast<unsigned long long>(stats.steps), static_cast<unsigned long long>(stats.emergency_stops),
-                 static_cast<unsigned long long>(stats.give_ways));
+                 static_cast<unsigned long long>(stats.give_ways), rtf,
+                 static_cast<double>(dropped_steps * step_ms) / 1000.0);
   } catch (const std::exception& e) {
     std::cerr << "sim_world: " << e.what() << "\n";
     return 1;

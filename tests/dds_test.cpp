@@ -151,6 +151,11 @@ std::vector<msg::MotionCommand> examples() {
 }
 
 template <>
+std::vector<msg::RobotPresence> examples() {
+  return {{.robot = "R2_7", .since_ms = 123456}, {.robot = "R0_0"}};
+}
+
+template <>
 std::vector<msg::WorldRobot> examples() {
   return {{.robot = "R3_0",
            .time_ms = 99,
@@ -198,6 +203,7 @@ TEST(DdsRoundTrip, AwardReply) { expect_round_trip<msg::AwardReply>(); }
 TEST(DdsRoundTrip, TaskEvent) { expect_round_trip<msg::TaskEvent>(); }
 TEST(DdsRoundTrip, RobotState) { expect_round_trip<msg::RobotState>(); }
 TEST(DdsRoundTrip, MotionCommand) { expect_round_trip<msg::MotionCommand>(); }
+TEST(DdsRoundTrip, RobotPresence) { expect_round_trip<msg::RobotPresence>(); }
 TEST(DdsRoundTrip, WorldRobot) { expect_round_trip<msg::WorldRobot>(); }
 TEST(DdsRoundTrip, Clock) { expect_round_trip<msg::Clock>(); }
 
@@ -229,6 +235,7 @@ TEST(DdsTopics, NamesAndQosAreTheDocumentedOnes) {
   expect(dds::TopicSpec<msg::AwardReply>{}, "hmr/award_replies", R::reliable, D::volatile_, 1);
   expect(dds::TopicSpec<msg::TaskEvent>{}, "hmr/task_events", R::reliable, D::transient_local, 256);
   expect(dds::TopicSpec<msg::RobotState>{}, "hmr/robot_states", R::reliable, D::volatile_, 1, 3000ms);
+  expect(dds::TopicSpec<msg::RobotPresence>{}, "hmr/robot_presence", R::reliable, D::transient_local, 1, 3000ms);
   expect(dds::TopicSpec<msg::MotionCommand>{}, "hmr/motion_commands", R::reliable, D::transient_local, 1);
   expect(dds::TopicSpec<msg::WorldRobot>{}, "hmr/world_robots", R::best_effort, D::volatile_, 1);
   expect(dds::TopicSpec<msg::Clock>{}, "hmr/clock", R::best_effort, D::volatile_, 1);
@@ -497,6 +504,27 @@ TEST(DdsWaitSet, TimesOutWhenNothingIsReady) {
 }
 
 // ---- Errors and owners
+
+// ---- Partitions
+
+TEST(DdsPartitions, ARobotsReaderGetsOnlyItsRobotAndAFleetReaderGetsAll) {
+  Participant world(19), agent(19), server(19);
+  auto own = dds::make_writer<msg::WorldRobot>(world, dds::robot_partition("R0_1"));
+  auto other = dds::make_writer<msg::WorldRobot>(world, dds::robot_partition("R0_2"));
+  auto agent_reader = dds::make_reader<msg::WorldRobot>(agent, dds::robot_partition("R0_1"));
+  auto every_robot = dds::make_reader<msg::WorldRobot>(server, dds::kEveryRobotPartition);
+  ASSERT_TRUE(test::poll_until([&] { return own.matched_readers() == 2 && other.matched_readers() == 1; }))
+      << own.matched_readers() << " and " << other.matched_readers() << " matched";
+  other.write({.robot = "R0_2", .time_ms = 1});
+  own.write({.robot = "R0_1", .time_ms = 2});
+
+  const auto fleet = test::take_at_least(server, every_robot, 2);
+  ASSERT_EQ(fleet.size(), 2u);
+  const auto mine = test::take_at_least(agent, agent_reader, 1);
+  ASSERT_EQ(mine.size(), 1u);
+  EXPECT_EQ(mine[0].robot, "R0_1");
+  EXPECT_TRUE(agent_reader.take().empty());  // R0_2's sample, written first, never arrived
+}
 
 TEST(DdsErrors, CarryCyclonesText) {
   Participant p(18);

@@ -186,6 +186,30 @@ TEST_F(DrivenExecutionTest, ABatteryLowerThanPlannedSendsTheRobotToChargeFirst) 
   EXPECT_EQ(delivered[0].kind, Kind::delivered);
 }
 
+TEST_F(DrivenExecutionTest, OnTheWayTheReserveIsSpentRatherThanChargingWithARequestOnBoard) {
+  PlanningOptions options;
+  options.energy_reserve = 0.1;  // 1000 J kept beyond ME at every stop of a plan
+  const RobotPlanner careful(cls, 1.0, map, energy, options);
+  RobotExecution robot({0, 0}, careful, dock1, 0, 10000);
+  const ServiceRequest r = request(1, a, c, 1, 0, 100, TimeConstraint::hard);
+  const Bid bid = robot.bid(0, r);
+  ASSERT_TRUE(bid.feasible());
+  robot.assign(0, r, bid);
+  // At A the body reports 2000 J: A -> C costs 612 J, which leaves less than ME + the reserve at
+  // C, so keeping the reserve means a 300 s charge first and a late hard delivery.
+  const auto events = robot.complete_front(5000, 2000);
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_EQ(events[0].kind, Kind::picked_up);
+  ASSERT_EQ(robot.plan().size(), 1u);
+  EXPECT_EQ(robot.plan()[0].kind, Segment::Kind::travel);
+  EXPECT_EQ(robot.plan()[0].to, c);
+  EXPECT_DOUBLE_EQ(robot.plan()[0].energy_end_j, 2000 - 612);
+  const auto delivered = robot.complete_front(30000, 1388);
+  ASSERT_EQ(delivered.size(), 1u);
+  EXPECT_EQ(delivered[0].kind, Kind::delivered);
+  EXPECT_EQ(delivered[0].penalty, 0);
+}
+
 TEST_F(DrivenExecutionTest, WaitsEndByTime) {
   RobotExecution robot = robot_with(request(1, a, b, 1, 20, 100));
   robot.complete_front(5000, 9800);  // at A at 5 s; the pickup is not before 20 s

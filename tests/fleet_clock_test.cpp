@@ -28,7 +28,28 @@ TEST(FleetClock, NeverStepsBack) {
   const Millis before = clock.now(5200);  // 62000
   clock.on_clock({61500, 10.0}, 5200);    // a message delayed in transit
   EXPECT_GE(clock.now(5200), before);
-  EXPECT_GE(clock.now(5300), before + 1000);
+  EXPECT_GE(clock.now(5300), before);
+}
+
+TEST(FleetClock, ConvergesBackAfterRunningAheadOfTheWorld) {
+  FleetClock clock(0, 1.0, 300);
+  clock.on_clock({60000, 10.0}, 5000);
+  EXPECT_EQ(clock.now(5200), 62000);
+  clock.on_clock({61000, 10.0}, 5200);  // the world is slower than its factor
+  EXPECT_EQ(clock.now(5200), 62000);    // held, not stepped back
+  EXPECT_EQ(clock.now(5250), 62000);    // until the world's time passes the floor
+  EXPECT_EQ(clock.now(5300), 62000);
+  EXPECT_EQ(clock.now(5400), 63000);    // then the world's time, with no offset kept
+}
+
+TEST(FleetClock, AStalledWorldStallsTheClock) {
+  FleetClock clock(0, 1.0, 300);
+  clock.on_clock({60000, 20.0}, 5000);
+  EXPECT_EQ(clock.now(5300), 66000);
+  EXPECT_EQ(clock.now(9000), 66000);  // no clock message for 4 s: extrapolation stops at 300 ms
+  clock.on_clock({60500, 20.0}, 9000);
+  EXPECT_EQ(clock.now(9100), 66000);
+  EXPECT_EQ(clock.now(9300), 66500);
 }
 
 }  // namespace

@@ -70,12 +70,22 @@ TEST(Fleet, JsonRoundTripKeepsEverything) {
   EXPECT_EQ(again.to_json(), fleet.to_json());
 }
 
+TEST(Fleet, PlanningSpeedFactorIsOptionalAndKept) {
+  nlohmann::json doc = Fleet::load(kErUa).to_json();
+  doc["classes"][0].erase("planning_speed_factor");
+  doc["classes"][1]["planning_speed_factor"] = 0.7;
+  const Fleet fleet = Fleet::from_json(doc);
+  EXPECT_DOUBLE_EQ(fleet.classes[0].planning_speed_factor, 1.0);  // the paper's: nominal speed
+  EXPECT_DOUBLE_EQ(fleet.classes[1].planning_speed_factor, 0.7);
+}
+
 TEST(Fleet, ReportsEveryBadFieldByName) {
   nlohmann::json doc = Fleet::load(kErUa).to_json();
   doc["classes"][1]["speed_mps"] = -1;
   doc["classes"][2].erase("weight_kg");
   doc["classes"][3]["types"][0] = "T9";
   doc["classes"][0]["robots"] = 2.5;
+  doc["classes"][2]["planning_speed_factor"] = 1.5;
   try {
     Fleet::from_json(doc, "bad.json");
     FAIL() << "accepted a bad fleet";
@@ -83,7 +93,7 @@ TEST(Fleet, ReportsEveryBadFieldByName) {
     std::vector<std::string> fields;
     for (const auto& f : e.errors()) fields.push_back(f.field);
     EXPECT_EQ(fields, (std::vector<std::string>{"classes[0].robots", "classes[1].speed_mps", "classes[2].weight_kg",
-                                                "classes[3].types[0]"}));
+                                                "classes[2].planning_speed_factor", "classes[3].types[0]"}));
     EXPECT_NE(std::string(e.what()).find("bad.json"), std::string::npos);
   }
 }

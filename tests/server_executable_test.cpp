@@ -38,13 +38,16 @@ class Process : public hmr::test::ChildProcess {
   }
 };
 
-// Polls /healthz until it answers (or the process exits, or the deadline passes).
+// Polls until /healthz answers and the server has logged its start line, which it writes just
+// after it starts serving (or until the process exits, or the deadline passes).
 bool wait_healthy(Process& p, int port, std::chrono::seconds timeout = std::chrono::seconds(20)) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   httplib::Client c("127.0.0.1", port);
   c.set_connection_timeout(0, 200000);
   while (std::chrono::steady_clock::now() < deadline) {
-    if (const auto r = c.Get("/healthz"); r && r->status == 200) return true;
+    if (const auto r = c.Get("/healthz");
+        r && r->status == 200 && p.output().find("listening on") != std::string::npos)
+      return true;
     if (p.wait(std::chrono::milliseconds(0))) return false;
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }

@@ -59,6 +59,8 @@ QosPtr to_dds(const Qos& qos, EntityKind kind) {
   dds_qset_deadline(q.get(), deadline ? to_duration(*deadline) : DDS_INFINITY);
   const auto limits = qos.resource_limits();
   dds_qset_resource_limits(q.get(), limits.max_samples, limits.max_instances, limits.max_samples_per_instance);
+  // A publisher/subscriber policy; Cyclone takes it on the reader or writer itself too.
+  if (const auto& partition = qos.partition()) dds_qset_partition1(q.get(), partition->c_str());
   if (kind == EntityKind::writer) {
     dds_qset_writer_data_lifecycle(q.get(), qos.autodispose_unregistered());
     // What a transient-local writer keeps for late joiners is its durability-service history
@@ -96,13 +98,18 @@ template <class M, class Out>
 void collect(dds_entity_t reader, Op how, Out&& out) {
   using C = typename Wire<M>::C;
   constexpr std::uint32_t mask = DDS_ANY_STATE;
-  std::uint32_t max = 64;
+  std::uint32_t max = 16;
   for (;;) {
     std::vector<C> samples(max);  // value-initialized: all zero
-    struct Release {              // what Cyclone allocated into them, whatever happens
+    // What Cyclone allocated into the samples it filled, whatever happens. Only those: freeing
+    // every slot walks the type's descriptor for each, which an agent woken 200 times a second
+    // on mostly empty readers paid for more than for anything else it did.
+    struct Release {
       std::vector<C>& samples;
+      std::size_t filled = 0;
       ~Release() {
-        for (auto& sample : samples) dds_sample_free(&sample, &Wire<M>::descriptor(), DDS_FREE_CONTENTS);
+        for (std::size_t i = 0; i < filled; ++i)
+          dds_sample_free(&samples[i], &Wire<M>::descriptor(), DDS_FREE_CONTENTS);
       }
     } release{samples};
     std::vector<void*> buf(max);
@@ -110,6 +117,7 @@ void collect(dds_entity_t reader, Op how, Out&& out) {
     std::vector<dds_sample_info_t> info(max);
     const dds_return_t n = how == Op::take ? dds_take_mask(reader, buf.data(), info.data(), max, max, mask)
                                            : dds_read_mask(reader, buf.data(), info.data(), max, max, mask);
+    if (n > 0) release.filled = static_cast<std::size_t>(n);
     const bool full = n >= 0 && static_cast<std::uint32_t>(n) == max;
     // A read that filled the buffer starts again with a bigger one: read leaves samples in
     // place, so only the last, complete attempt is delivered. A take just continues.
@@ -166,6 +174,10 @@ Qos& Qos::resource_limits(ResourceLimits limits) {
 }
 Qos& Qos::autodispose_unregistered(bool on) {
   autodispose_ = on;
+  return *this;
+}
+Qos& Qos::partition(std::string name) {
+  partition_ = std::move(name);
   return *this;
 }
 
@@ -361,6 +373,7 @@ HMR_DDS_INSTANTIATE(AwardReply)
 HMR_DDS_INSTANTIATE(TaskEvent)
 HMR_DDS_INSTANTIATE(RobotState)
 HMR_DDS_INSTANTIATE(MotionCommand)
+HMR_DDS_INSTANTIATE(RobotPresence)
 HMR_DDS_INSTANTIATE(WorldRobot)
 HMR_DDS_INSTANTIATE(Clock)
 #undef HMR_DDS_INSTANTIATE

@@ -241,6 +241,15 @@ msg::WorldRobot Wire<msg::WorldRobot>::from_c(const C& in) {
           .command_done = in.command_done};
 }
 
+void Wire<msg::RobotPresence>::to_c(const msg::RobotPresence& in, C& out) {
+  out.robot = dup(in.robot);
+  out.since_ms = in.since_ms;
+}
+
+msg::RobotPresence Wire<msg::RobotPresence>::from_c(const C& in) {
+  return {.robot = str(in.robot), .since_ms = in.since_ms};
+}
+
 void Wire<msg::Clock>::to_c(const msg::Clock& in, C& out) {
   out.time_ms = in.time_ms;
   out.real_time_factor = in.real_time_factor;

@@ -31,6 +31,7 @@ HMR_DDS_WIRE(AwardReply)
 HMR_DDS_WIRE(TaskEvent)
 HMR_DDS_WIRE(RobotState)
 HMR_DDS_WIRE(MotionCommand)
+HMR_DDS_WIRE(RobotPresence)
 HMR_DDS_WIRE(WorldRobot)
 HMR_DDS_WIRE(Clock)
 #undef HMR_DDS_WIRE

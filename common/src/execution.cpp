@@ -27,7 +27,18 @@ const char* to_string(ExecutionEvent::Kind kind) {
 
 RobotExecution::RobotExecution(RobotId id, const RobotPlanner& planner, LocationId location, Millis now,
                                double energy_j, ExecutionOptions options)
-    : id_(id), planner_(planner), options_(options), location_(location), time_(now), energy_j_(energy_j) {}
+    : id_(id),
+      planner_(planner),
+      without_reserve_(planner.robot_class(), planner.efficiency(), planner.map(), planner.energy(),
+                       [&] {
+                         PlanningOptions o = planner.options();
+                         o.energy_reserve = 0.0;
+                         return o;
+                       }()),
+      options_(options),
+      location_(location),
+      time_(now),
+      energy_j_(energy_j) {}
 
 std::size_t RobotExecution::committed_segments(Millis now) const {
   // A robot finishes the leg or the charge under way before it changes plan; waiting is free.
@@ -74,6 +85,10 @@ void RobotExecution::rebuild(std::size_t keep, PlanningView view, bool hard_dead
   const Timeline timeline = planner_.evaluate(view.state, view.srl, view.sequence, hard_deadlines);
   if (!timeline.feasible())
     throw std::runtime_error("robot " + id_.str() + ": the new plan is infeasible (" + to_string(timeline.status) + ")");
+  install(keep, view, timeline);
+}
+
+void RobotExecution::install(std::size_t keep, const PlanningView& view, const Timeline& timeline) {
   std::vector<Segment> plan(plan_.begin(), plan_.begin() + static_cast<std::ptrdiff_t>(keep));
   if (keep == 0) front_announced_ = false;
   // The stop the kept leg was heading for is in the new sequence again (served on arrival at
@@ -110,7 +125,7 @@ void RobotExecution::rebuild(std::size_t keep, PlanningView view, bool hard_dead
     energy_j = ps.energy_j;
   }
   plan_ = std::move(plan);
-  srl_ = std::move(view.srl);
+  srl_ = view.srl;
   ++plan_version_;
 }
 
@@ -215,9 +230,13 @@ std::vector<ExecutionEvent> RobotExecution::complete_front(Millis t, double ener
   // Re-time what is left from where and when the robot really is. Should the true battery no
   // longer carry the plan to a dock (the body used more than planned), charge first.
   PlanningView view{{location_, time_, energy_j_}, srl_, remaining_sequence()};
-  try {
-    rebuild(0, view, false);
-  } catch (const std::runtime_error&) {
+  const Timeline keeping = planner_.evaluate(view.state, view.srl, view.sequence, false);
+  const Timeline spending = without_reserve_.evaluate(view.state, view.srl, view.sequence, false);
+  const Timeline* best = keeping.feasible() ? &keeping : nullptr;
+  if (spending.feasible() && (!best || spending.total_penalty < best->total_penalty)) best = &spending;
+  if (best) {
+    install(0, view, *best);
+  } else {
     charge_first(std::move(view), events);
   }
   if (plan_.empty()) maybe_go_charging();

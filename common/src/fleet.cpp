@@ -106,6 +106,12 @@ Fleet Fleet::from_json(const json& doc, const std::string& source) {
         rc.capacity_kg = r.positive(c, path, "capacity_kg").value_or(0);
         rc.initial_energy_j = r.positive(c, path, "initial_energy_j").value_or(0);
         rc.weight_kg = r.positive(c, path, "weight_kg").value_or(0);
+        if (const json* f = r.member(c, path, "planning_speed_factor", false)) {
+          if (!f->is_number() || !(f->get<double>() > 0 && f->get<double>() <= 1))
+            r.errors.push_back({path + "planning_speed_factor", "must be a number in (0, 1]"});
+          else
+            rc.planning_speed_factor = f->get<double>();
+        }
         if (const json* n = r.member(c, path, "robots")) {
           if (!n->is_number_integer() || n->get<long long>() < 1 || n->get<long long>() > 10000)
             r.errors.push_back({path + "robots", "must be an integer from 1 to 10000"});
@@ -175,7 +181,8 @@ json Fleet::to_json() const {
       if (c.serves(static_cast<TypeId>(t))) served.push_back(types[t].name);
     doc["classes"].push_back({{"name", c.name}, {"start_dock", c.start_dock}, {"speed_mps", c.speed_mps},
                               {"capacity_kg", c.capacity_kg}, {"initial_energy_j", c.initial_energy_j},
-                              {"weight_kg", c.weight_kg}, {"robots", c.robot_count}, {"types", served}});
+                              {"weight_kg", c.weight_kg}, {"planning_speed_factor", c.planning_speed_factor},
+                              {"robots", c.robot_count}, {"types", served}});
   }
   doc["energy"] = {{"friction_coefficient", energy.friction_coefficient},
                    {"gravity_mps2", energy.gravity_mps2},

@@ -26,11 +26,16 @@ Spec spec(std::type_identity<msg::Award>) { return {"hmr/awards", durable()}; }
 Spec spec(std::type_identity<msg::AwardReply>) { return {"hmr/award_replies", transient()}; }
 Spec spec(std::type_identity<msg::TaskEvent>) { return {"hmr/task_events", durable().keep_last(256)}; }
 Spec spec(std::type_identity<msg::RobotState>) { return {"hmr/robot_states", transient().liveliness_automatic(3s)}; }
+Spec spec(std::type_identity<msg::RobotPresence>) {
+  return {"hmr/robot_presence", durable().liveliness_automatic(3s)};
+}
 Spec spec(std::type_identity<msg::MotionCommand>) { return {"hmr/motion_commands", durable()}; }
 Spec spec(std::type_identity<msg::WorldRobot>) { return {"hmr/world_robots", stream()}; }
 Spec spec(std::type_identity<msg::Clock>) { return {"hmr/clock", stream()}; }
 
 }  // namespace
+
+std::string robot_partition(const std::string& robot) { return "robot/" + robot; }
 
 template <class M>
 const char* TopicSpec<M>::name() {
@@ -58,6 +63,7 @@ template struct TopicSpec<msg::AwardReply>;
 template struct TopicSpec<msg::TaskEvent>;
 template struct TopicSpec<msg::RobotState>;
 template struct TopicSpec<msg::MotionCommand>;
+template struct TopicSpec<msg::RobotPresence>;
 template struct TopicSpec<msg::WorldRobot>;
 template struct TopicSpec<msg::Clock>;
 

@@ -334,6 +334,13 @@ Millis AgentCore::next_timer(Millis wall) const {
   return std::max(next, wall);
 }
 
+Millis AgentCore::next_sim_timer() const {
+  const auto& plan = execution_.plan();
+  if (plan.empty()) return kNever;
+  if (config_.driven_by_body && plan.front().kind != Segment::Kind::wait) return kNever;  // the body reports
+  return plan.front().end;
+}
+
 void AgentCore::publish_events(const std::vector<ExecutionEvent>& events, Outbox& out) {
   for (const ExecutionEvent& e : events) {
     if (e.kind == ExecutionEvent::Kind::dropped) {  // ours to auction again like anyone's

@@ -63,6 +63,9 @@ class Qos {
   Qos& resource_limits(ResourceLimits limits);
   // true: unregistering an instance (also implicitly, by deleting the writer) disposes it.
   Qos& autodispose_unregistered(bool on);
+  // Readers and writers match only within the same partition; a reader's name may use
+  // wildcards ("robot/*"). Keeps one robot's data off every other robot's wire and wakeups.
+  Qos& partition(std::string name);
 
   Reliability reliability() const noexcept { return reliability_; }
   std::chrono::milliseconds max_blocking() const noexcept { return max_blocking_; }
@@ -73,6 +76,7 @@ class Qos {
   std::optional<std::chrono::milliseconds> deadline() const noexcept { return deadline_; }
   ResourceLimits resource_limits() const noexcept { return limits_; }
   bool autodispose_unregistered() const noexcept { return autodispose_; }
+  const std::optional<std::string>& partition() const noexcept { return partition_; }  // none: the default ""
 
   bool operator==(const Qos&) const = default;
 
@@ -86,6 +90,7 @@ class Qos {
   std::optional<std::chrono::milliseconds> deadline_;
   ResourceLimits limits_;
   bool autodispose_ = false;
+  std::optional<std::string> partition_;
 };
 
 namespace detail {
@@ -230,6 +235,7 @@ HMR_DDS_EXTERN(AwardReply)
 HMR_DDS_EXTERN(TaskEvent)
 HMR_DDS_EXTERN(RobotState)
 HMR_DDS_EXTERN(MotionCommand)
+HMR_DDS_EXTERN(RobotPresence)
 HMR_DDS_EXTERN(WorldRobot)
 HMR_DDS_EXTERN(Clock)
 #undef HMR_DDS_EXTERN

@@ -101,6 +101,7 @@ class RobotExecution {
   void rebuild_or_throw(Millis now, PlanningView view);
   // Replaces the plan after the first `keep` segments with one for `view`.
   void rebuild(std::size_t keep, PlanningView view, bool hard_deadlines);
+  void install(std::size_t keep, const PlanningView& view, const Timeline& timeline);
   std::vector<Stop> remaining_sequence() const;
   bool maybe_go_charging();
   void charge_first(PlanningView view, std::vector<ExecutionEvent>& events);
@@ -109,6 +110,10 @@ class RobotExecution {
 
   RobotId id_;
   const RobotPlanner& planner_;
+  // planner_ without its energy reserve: the reserve is a margin on what a robot promises (its
+  // bids); on the way, when the body's true battery makes the plan that keeps the reserve later
+  // (a charge with requests on board), the plan spends it, down to ME.
+  RobotPlanner without_reserve_;
   ExecutionOptions options_;
   LocationId location_;
   Millis time_;

@@ -31,6 +31,9 @@ struct RobotClass {
   double capacity_kg = 0;  // B_RC
   double initial_energy_j = 0;  // E_RC: also the full-battery energy after charging
   double weight_kg = 0;    // W_RC
+  // Share of v_RC a robot of the class averages over a leg in this building (corners, the final
+  // approach, traffic): what its agent plans travel at. 1 is the paper's assumption.
+  double planning_speed_factor = 1.0;
   int robot_count = 0;     // |R_C|
   std::uint32_t type_mask = 0;  // A_RC as a bit set over TypeId
 

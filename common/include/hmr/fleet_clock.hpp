@@ -3,6 +3,8 @@
 // by a factor of the process's own. Pure: the caller passes the wall time.
 #pragma once
 
+#include <algorithm>
+
 #include "hmr/messages.hpp"
 #include "hmr/time.hpp"
 
@@ -10,21 +12,27 @@ namespace hmr {
 
 class FleetClock {
  public:
-  // Without a world: sim time = (wall − wall_start) × factor.
-  FleetClock(Millis wall_start, double factor = 1.0) : wall_start_(wall_start), factor_(factor) {}
+  // Without a world: sim time = (wall − wall_start) × factor. With one, extrapolation runs at
+  // most `max_extrapolation_ms` of wall past the last clock message: a world that stalls (a
+  // starved CPU) stalls every process's time with it instead of letting each run ahead by its own
+  // amount, which would leave the fleet disagreeing about "now".
+  explicit FleetClock(Millis wall_start, double factor = 1.0, Millis max_extrapolation_ms = 500)
+      : wall_start_(wall_start), factor_(factor), max_extrapolation_ms_(max_extrapolation_ms) {}
 
   void on_clock(const msg::Clock& clock, Millis wall) {
-    // Never step backwards: a late clock message must not undo time already used in a plan.
-    const Millis extrapolated = now(wall);
+    // Never step backwards: time already handed out (and used in a plan) is a floor until the
+    // world's clock passes it. The floor does not carry over as an offset, so a process that got
+    // ahead converges back onto the world's time.
+    floor_ = now(wall);
     world_ = true;
     last_time_ = clock.time_ms;
     last_factor_ = clock.real_time_factor;
     last_wall_ = wall;
-    offset_ = clock.time_ms < extrapolated ? extrapolated - clock.time_ms : 0;
   }
   Millis now(Millis wall) const {
     if (!world_) return static_cast<Millis>(static_cast<double>(wall - wall_start_) * factor_);
-    return last_time_ + offset_ + static_cast<Millis>(static_cast<double>(wall - last_wall_) * last_factor_);
+    const Millis since = std::clamp<Millis>(wall - last_wall_, 0, max_extrapolation_ms_);
+    return std::max(floor_, last_time_ + static_cast<Millis>(static_cast<double>(since) * last_factor_));
   }
   bool world_present() const { return world_; }
   double real_time_factor() const { return world_ ? last_factor_ : factor_; }
@@ -38,11 +46,12 @@ class FleetClock {
  private:
   Millis wall_start_;
   double factor_;
+  Millis max_extrapolation_ms_;
   bool world_ = false;  // a world's clock message has arrived
   Millis last_time_ = 0;
   double last_factor_ = 1.0;
   Millis last_wall_ = 0;
-  Millis offset_ = 0;
+  Millis floor_ = 0;
 };
 
 }  // namespace hmr

@@ -138,6 +138,14 @@ struct MotionCommand {
   bool operator==(const MotionCommand&) const = default;
 };
 
+// Written once by each agent; its instance state tells peers whether the robot is alive.
+struct RobotPresence {
+  std::string robot{};  // key
+  std::int64_t since_ms = 0;
+
+  bool operator==(const RobotPresence&) const = default;
+};
+
 struct WorldRobot {
   std::string robot{};  // key
   std::int64_t time_ms = 0;

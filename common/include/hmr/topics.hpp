@@ -2,6 +2,8 @@
 // the fleet is made here, so both ends always agree. Why each choice: docs/protocol.md.
 #pragma once
 
+#include <string>
+
 #include "hmr/dds.hpp"
 #include "hmr/messages.hpp"
 
@@ -29,6 +31,24 @@ Reader<M> make_reader(Participant& participant) {
   return Reader<M>(participant, topic, TopicSpec<M>::reader_qos());
 }
 
+// One robot's own data (its body's WorldRobot) travels in the robot's partition, so its agent
+// receives that robot only rather than the whole fleet's. Readers of every robot use
+// kEveryRobotPartition.
+std::string robot_partition(const std::string& robot);  // "robot/R0_3"
+inline constexpr const char* kEveryRobotPartition = "robot/*";
+
+template <class M>
+Writer<M> make_writer(Participant& participant, const std::string& partition) {
+  Topic<M> topic(participant, TopicSpec<M>::name());
+  return Writer<M>(participant, topic, TopicSpec<M>::writer_qos().partition(partition));
+}
+
+template <class M>
+Reader<M> make_reader(Participant& participant, const std::string& partition) {
+  Topic<M> topic(participant, TopicSpec<M>::name());
+  return Reader<M>(participant, topic, TopicSpec<M>::reader_qos().partition(partition));
+}
+
 extern template struct TopicSpec<msg::ServiceRequest>;
 extern template struct TopicSpec<msg::RequestCancel>;
 extern template struct TopicSpec<msg::AuctionCall>;
@@ -38,6 +58,7 @@ extern template struct TopicSpec<msg::AwardReply>;
 extern template struct TopicSpec<msg::TaskEvent>;
 extern template struct TopicSpec<msg::RobotState>;
 extern template struct TopicSpec<msg::MotionCommand>;
+extern template struct TopicSpec<msg::RobotPresence>;
 extern template struct TopicSpec<msg::WorldRobot>;
 extern template struct TopicSpec<msg::Clock>;
 

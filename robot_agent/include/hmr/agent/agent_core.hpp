@@ -5,6 +5,7 @@
 // given by the caller (docs/protocol.md, "Auction protocol"), so tests drive it directly.
 #pragma once
 
+#include <limits>
 #include <map>
 #include <optional>
 #include <set>
@@ -75,6 +76,10 @@ class AgentCore {
   void tick(Millis sim, Millis wall, Outbox& out);
   // The next wall time at which tick has something to do.
   Millis next_timer(Millis wall) const;
+  // The next simulated time at which tick has something to do (a wait in the plan ends; without
+  // a body, any segment); kNever when nothing is due. The caller converts it with its clock.
+  Millis next_sim_timer() const;
+  static constexpr Millis kNever = std::numeric_limits<Millis>::max();
 
   const RobotExecution& execution() const { return execution_; }
   RobotId id() const { return config_.self; }
