@@ -14,7 +14,14 @@ add_executable(hmr_load hmr_load.cpp)
 target_link_libraries(hmr_load PRIVATE hmr::common PkgConfig::HTTPLIB)
 hmr_warnings(hmr_load)
 
+# Starts and stops the fleet's processes on this machine: shared by hmr_fleet and
+# hmr_latency_benchmark (tests/benchmarks), so both bring the fleet up the same way.
+add_library(hmr_fleet_launcher STATIC fleet_launcher.cpp)
+target_include_directories(hmr_fleet_launcher PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(hmr_fleet_launcher PUBLIC hmr::common)
+hmr_warnings(hmr_fleet_launcher)
+
 # The whole fleet on this machine, each part its own process (README command 1).
 add_executable(hmr_fleet hmr_fleet.cpp)
-target_link_libraries(hmr_fleet PRIVATE hmr::common)
+target_link_libraries(hmr_fleet PRIVATE hmr_fleet_launcher)
 hmr_warnings(hmr_fleet)

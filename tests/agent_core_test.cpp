@@ -72,6 +72,15 @@ class Fleetlet {
       collect(*a, out);
     }
   }
+  // The others lose sight of `id` (its presence lapsed) though it runs on and hears everything.
+  void presume_dead(RobotId id) {
+    for (auto& a : agents_) {
+      if (a->id() == id || dead_.contains(a->id())) continue;
+      Outbox out;
+      a->on_peer(id, false, sim_, wall_, out);
+      collect(*a, out);
+    }
+  }
   // Delivers everything queued (in random order), advancing the wall clock a little per message.
   void settle(int max_messages = 200000) {
     for (int n = 0; n < max_messages && !queue_.empty(); ++n) {
@@ -290,6 +299,67 @@ TEST_F(AgentCoreTest, ADroppedRequestIsAuctionedAgain) {
   std::size_t holders = 0;
   for (auto& a : f.agents()) holders += a->execution().srl().size();
   EXPECT_EQ(holders, 1u);
+}
+
+std::size_t holders_of(Fleetlet& f, RequestId id, const std::set<RobotId>& except = {}) {
+  std::size_t n = 0;
+  for (auto& a : f.agents())
+    if (!except.contains(a->id()))
+      for (const auto& e : a->execution().srl()) n += e.request.id == id;
+  return n;
+}
+
+TEST_F(AgentCoreTest, WhatAFailedRobotHadNotPickedUpIsAuctionedAgain) {
+  Fleetlet f(fleet, map, eight(), 8);
+  const auto requests = stream(2, 9, DeadlineConfig::five_to_ten_e);
+  for (const auto& r : requests) f.post(wire(r));
+  f.settle();
+  std::map<RequestId, std::string> first;
+  for (const auto& a : f.awards)
+    if (a.state == msg::AwardState::ASSIGNED) first[a.request_id] = a.robot;
+  ASSERT_EQ(first.size(), 2u);
+  // The holder of the first request picks it up; then the holder of the second dies.
+  const RequestId on_board = requests[0].id, waiting = requests[1].id;
+  if (first[on_board] == first[waiting]) GTEST_SKIP() << "one robot won both: seed gives no contrast";
+  f.broadcast({first[on_board], 1, msg::TaskEventKind::PICKED_UP, on_board, 0, "", 0, 0, 0});
+  f.broadcast({first[waiting], 1, msg::TaskEventKind::PICKED_UP, on_board, 0, "", 0, 0, 0});  // not its request: ignored
+  const RobotId dead = *RobotId::parse(first[waiting]);
+  const std::size_t calls_before = f.calls.size();
+  f.kill(dead);
+  f.settle();
+  ASSERT_EQ(f.calls.size(), calls_before + 1) << "exactly the waiting request is auctioned again";
+  EXPECT_EQ(f.calls.back().request_id, waiting);
+  EXPECT_GE(f.calls.back().round, 1u);
+  ASSERT_EQ(f.awards.back().state, msg::AwardState::ASSIGNED);
+  EXPECT_EQ(f.awards.back().request_id, waiting);
+  EXPECT_NE(f.awards.back().robot, dead.str());
+  EXPECT_EQ(holders_of(f, waiting, {dead}), 1u);
+  EXPECT_EQ(holders_of(f, on_board), 1u);  // untouched
+
+  // The fleet, not the dead robot, is also what tells a robot that died holding the request
+  // on board from one that was picked up: the on-board request is not auctioned again when its
+  // holder dies too.
+  const std::size_t calls_after = f.calls.size();
+  f.kill(*RobotId::parse(first[on_board]));
+  f.settle();
+  for (std::size_t i = calls_after; i < f.calls.size(); ++i) EXPECT_NE(f.calls[i].request_id, on_board);
+}
+
+TEST_F(AgentCoreTest, ARobotTakenForFailedLetsGoWhatTheFleetGaveAnother) {
+  Fleetlet f(fleet, map, eight(), 10);
+  const auto requests = stream(1, 11, DeadlineConfig::five_to_ten_e);
+  f.post(wire(requests[0]));
+  f.settle();
+  ASSERT_EQ(f.awards.back().state, msg::AwardState::ASSIGNED);
+  const RobotId holder = *RobotId::parse(f.awards.back().robot);
+  f.presume_dead(holder);  // its presence lapsed under load; it runs on and hears the new round
+  f.settle();
+  f.run_timers(600, 6);
+  ASSERT_EQ(f.awards.back().state, msg::AwardState::ASSIGNED);
+  EXPECT_GE(f.awards.back().round, 1u);
+  EXPECT_NE(f.awards.back().robot, holder.str());
+  EXPECT_EQ(holders_of(f, requests[0].id), 1u) << "the old holder let go of it";
+  EXPECT_TRUE(f.agent(holder).execution().srl().empty());
 }
 
 TEST_F(AgentCoreTest, WinnersDriveTheirSchedulesAndReportEvents) {

@@ -2,6 +2,7 @@
 // reports do, restart and replay, the trace file.
 #include "hmr/server/request_service.hpp"
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 
@@ -242,6 +243,38 @@ TEST(ServerService, TheTraceFileCatchesUpWithTheDatabase) {
   EXPECT_EQ(after[2], lines[2].substr(0, 20));  // the torn line stays, on a line of its own
   EXPECT_EQ(after[3], lines[2]);
   EXPECT_EQ(after[4], lines[3]);
+}
+
+TEST(ServerService, ARobotThatIsGoneIsTracedAndWhatItHadOnBoardRejected) {
+  TempDir dir;
+  RecordingLink link;
+  Core core(dir / "q.db", link);
+  core.service.submit(test::good_request());
+  core.service.submit(test::good_request());
+  core.service.on_awarded(1, R1, 3000);
+  core.service.on_task_event(event(TaskEvent::Kind::picked_up, R1, 1, 8000));
+  core.service.on_awarded(2, R1, 4000);  // held, not picked up: the fleet auctions it again
+  EXPECT_TRUE(core.service.on_robot_state({{"robot", "R1_0"}, {"alive", true}, {"time_s", 9.0}, {"location", "Pharmacy"},
+                                           {"energy_j", 2400}, {"load_kg", 5}}));
+  EXPECT_TRUE(core.service.on_robot_state({{"robot", "R1_0"}, {"alive", false}}));
+  EXPECT_TRUE(core.service.on_robot_state({{"robot", "R1_0"}, {"alive", false}}));  // a repeat: no second failure
+  const auto trace = core.service.trace(0, 20);
+  std::vector<std::string> events;
+  for (const auto& e : trace) events.push_back(e.record.event);
+  EXPECT_EQ(std::count(events.begin(), events.end(), "robot_failed"), 1);
+  const auto failed = std::find_if(trace.begin(), trace.end(), [](const auto& e) { return e.record.event == "robot_failed"; });
+  ASSERT_NE(failed, trace.end());
+  EXPECT_EQ(failed->record.robot, R1);
+  EXPECT_EQ(failed->record.location, "Pharmacy");
+  EXPECT_EQ(failed->record.load_kg, 5);
+  EXPECT_EQ(events.back(), "rejected");
+  EXPECT_EQ(trace.back().record.request, 1);
+  EXPECT_EQ(core.store.get(1)->state.status, RequestStatus::rejected);
+  EXPECT_EQ(core.store.get(1)->state.reason, "robot R1_0 failed with it on board");
+  EXPECT_EQ(core.store.get(2)->state.status, RequestStatus::in_progress);
+  // The fleet gives request 2 to another robot: traced as a reassignment.
+  EXPECT_TRUE(core.service.on_awarded(2, R2, 12000));
+  EXPECT_EQ(core.service.trace(0, 20).back().record.event, "reassigned");
 }
 
 TEST(ServerService, RobotStatesKeepTheLatest) {

@@ -106,6 +106,15 @@ std::optional<Transition> reject(const RequestState& s, RequestId id, const std:
   return Transition{next, {t, "rejected", id, {}, {}, {}, {}, {}, reason}};
 }
 
+std::optional<Transition> lost_with(const RequestState& s, RequestId id, RobotId robot, Millis t) {
+  if (s.status != RequestStatus::in_progress || s.robot != robot || !s.picked_up) return std::nullopt;
+  RequestState next = s;
+  next.status = RequestStatus::rejected;
+  next.reason = "robot " + robot.str() + " failed with it on board";
+  next.fleet_time = std::max(s.fleet_time, t);
+  return Transition{next, {t, "rejected", id, robot, {}, {}, {}, {}, next.reason}};
+}
+
 std::optional<Transition> task_event(const RequestState& s, const TaskEvent& e) {
   if (!about_request(e.kind) || e.request < 0) return std::nullopt;
   RequestState next = s;

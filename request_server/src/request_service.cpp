@@ -189,20 +189,49 @@ bool RequestService::on_robot_state(const json& state) {
     log("state of unknown robot " + name + ": ignored");
     return false;
   }
-  const std::lock_guard lock(robots_mutex_);
-  auto& held = robots_[name];
-  auto time_of = [](const json& j) {
-    const auto it = j.find("time_s");
-    return it != j.end() && it->is_number() ? std::optional<double>(it->get<double>()) : std::nullopt;
-  };
-  if (!held.is_null()) {
-    const auto before = time_of(held), after = time_of(state);
-    if (before && after && *after < *before) return false;
+  json failed_state;  // set when this state says a live robot is gone
+  {
+    const std::lock_guard lock(robots_mutex_);
+    auto& held = robots_[name];
+    auto time_of = [](const json& j) {
+      const auto it = j.find("time_s");
+      return it != j.end() && it->is_number() ? std::optional<double>(it->get<double>()) : std::nullopt;
+    };
+    if (!held.is_null()) {
+      const auto before = time_of(held), after = time_of(state);
+      if (before && after && *after < *before) return false;
+    }
+    const bool was_alive = held.is_object() && held.value("alive", false);
+    // Merged, so that "alive": false (its process gone) keeps the robot's last known state.
+    if (held.is_null()) held = state;
+    else held.update(state);
+    if (was_alive && !held.value("alive", true)) failed_state = held;
   }
-  // Merged, so that "alive": false (its process gone) keeps the robot's last known state.
-  if (held.is_null()) held = state;
-  else held.update(state);
+  if (!failed_state.is_null()) robot_failed(*id, failed_state);  // outside the robots lock
   return true;
+}
+
+void RequestService::robot_failed(RobotId robot, const json& last) {
+  const Millis t = link_.now();
+  std::vector<RequestId> on_board;
+  {
+    const std::lock_guard lock(change_mutex_);
+    TraceRecord r;
+    r.t = t;
+    r.event = "robot_failed";
+    r.robot = robot;
+    if (const auto it = last.find("location"); it != last.end() && it->is_string() && !it->get<std::string>().empty())
+      r.location = it->get<std::string>();
+    if (const auto it = last.find("energy_j"); it != last.end() && it->is_number()) r.energy_j = it->get<double>();
+    if (const auto it = last.find("load_kg"); it != last.end() && it->is_number()) r.load_kg = it->get<double>();
+    if (const auto entry = store_.record(r)) append_trace(*entry);
+    for (const StoredRequest& s : store_.unresolved())
+      if (s.state.robot == robot && s.state.picked_up) on_board.push_back(s.request.id);
+  }
+  log("robot " + robot.str() + " is gone (liveliness lost): " + std::to_string(on_board.size()) +
+      " request(s) on board lost with it; the fleet auctions what it had not picked up");
+  for (RequestId id : on_board)
+    change(id, "loss", [&](const StoredRequest& s) { return lifecycle::lost_with(s.state, id, robot, t); });
 }
 
 }  // namespace hmr::server

@@ -146,7 +146,7 @@ bool AgentCore::take_offer(const KnownRequest& known, const std::string& auction
   const Bid fresh = execution_.bid(sim, known.request);
   if (!fresh.feasible()) return false;
   execution_.assign(sim, known.request, fresh);
-  held_from_[known.request.id] = auctioneer;
+  held_from_[known.request.id] = {auctioneer, known.last_round};
   command_body(out);
   return true;
 }
@@ -194,14 +194,20 @@ void AgentCore::on_award(const msg::Award& award, Millis sim, Millis wall, Outbo
       // Two auctioneers may have raced when views of liveness differed for a moment: the one
       // earlier in algorithm 2's order wins, and a robot holding the request from the other
       // lets it go (unless already on board, when the other robot's award is the stale one).
+      // A later round given to another robot supersedes ours: the fleet took us for failed
+      // (our presence lapsed) and auctioned it again.
       const auto held = held_from_.find(award.request_id);
       if (award.robot != config_.self.str() && held != held_from_.end() &&
-          rank(award.request_id, award.auctioneer) < rank(award.request_id, held->second) &&
+          (award.round > held->second.round ||
+           (award.round == held->second.round &&
+            rank(award.request_id, award.auctioneer) < rank(award.request_id, held->second.auctioneer))) &&
           execution_.cancel(sim, award.request_id)) {
         held_from_.erase(held);
+        out.notes.push_back("request " + std::to_string(award.request_id) + " went to " + award.robot + " in round " +
+                            std::to_string(award.round) + ": let go");
         command_body(out);
       }
-      known.resolution = Resolution::assigned;
+      if (known.resolution != Resolution::delivered) known.resolution = Resolution::assigned;  // not a stale award
       known.robot = award.robot;
       auctions_.erase(award.request_id);  // someone else settled it (a take-over raced ours)
       break;
@@ -245,9 +251,11 @@ bool AgentCore::drop(RequestId id, Millis sim, Outbox& out) {
 }
 
 void AgentCore::on_task_event(const msg::TaskEvent& event, Millis sim, Millis wall, Outbox& out) {
-  if (event.kind != msg::TaskEventKind::DROPPED) return;
   const auto it = requests_.find(event.request_id);
   if (it == requests_.end()) return;
+  if (event.kind == msg::TaskEventKind::PICKED_UP) it->second.picked_up = true;
+  if (event.kind == msg::TaskEventKind::DELIVERED) it->second.resolution = Resolution::delivered;
+  if (event.kind != msg::TaskEventKind::DROPPED) return;
   const bool own = event.robot == config_.self.str();  // already reopened when we dropped it
   if (!own && (it->second.resolution != Resolution::assigned || it->second.robot != event.robot)) return;
   it->second.resolution = Resolution::open;
@@ -264,6 +272,14 @@ void AgentCore::on_peer(RobotId robot, bool alive, Millis sim, Millis wall, Outb
     return;
   }
   alive_.erase(robot);
+  // What it held and had not picked up goes back to the fleet (the responsible auctioneer among
+  // the living opens it below, in a new round); what it had on board is lost with it.
+  for (auto& [id, known] : requests_) {
+    if (known.resolution != Resolution::assigned || known.robot != robot.str() || known.picked_up) continue;
+    known.resolution = Resolution::open;
+    known.robot.clear();
+    out.notes.push_back("request " + std::to_string(id) + " of " + robot.str() + ", gone: auctioned again");
+  }
   // Auctions waiting on it: stop waiting; an offer to it is as good as declined.
   std::vector<RequestId> to_close, to_reopen;
   for (const auto& [id, auction] : auctions_) {

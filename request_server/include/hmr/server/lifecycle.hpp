@@ -79,6 +79,9 @@ std::optional<Transition> award(const RequestState& s, RequestId id, RobotId rob
 std::optional<Transition> reject(const RequestState& s, RequestId id, const std::string& reason, Millis t);
 // picked_up, delivered or dropped; std::nullopt for the robot-only kinds.
 std::optional<Transition> task_event(const RequestState& s, const TaskEvent& e);
+// `robot` failed (its process gone) at `t` with the request on board: nobody can deliver it.
+// What it held and had not picked up the fleet auctions again (traced `reassigned`).
+std::optional<Transition> lost_with(const RequestState& s, RequestId id, RobotId robot, Millis t);
 
 // A user's cancel: allowed while pending, or in progress and not yet picked up.
 struct CancelDecision {

@@ -89,13 +89,16 @@ class RequestService {
   // published again); charge_start, charge_end and robot_failed are traced only.
   bool on_task_event(const TaskEvent& event);
   // hmr_msg::RobotState as JSON, at least {"robot": "R0_3", ...}; a "time_ms" older than the
-  // one held is ignored (states may arrive out of order).
+  // one held is ignored (states may arrive out of order). "alive": false after the robot was
+  // alive means its process is gone: traced `robot_failed` (at its last known place, energy and
+  // load), and what it had on board is rejected, as nobody can deliver it.
   bool on_robot_state(const nlohmann::json& state);
 
  private:
   // Applies a fleet-side change to one request under the change lock; true when applied.
   bool change(RequestId id, const char* what, const RequestStore::Change& rule);
   void append_trace(const TraceEntry& entry);
+  void robot_failed(RobotId robot, const nlohmann::json& last_state);
   void resolved(const StoredRequest& request);
   void log(const std::string& message) const;
 

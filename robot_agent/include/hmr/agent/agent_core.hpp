@@ -66,9 +66,11 @@ class AgentCore {
   // This robot lets a request go that it has not picked up (it can no longer do it): it says
   // so (DROPPED) and the fleet auctions it again. False if it does not hold it or has it on board.
   bool drop(RequestId id, Millis sim, Outbox& out);
-  // A robot let a request go (DROPPED): it is auctioned again.
+  // A robot let a request go (DROPPED): it is auctioned again. Pickups and deliveries tell
+  // which requests a robot that fails takes with it.
   void on_task_event(const msg::TaskEvent& event, Millis sim, Millis wall, Outbox& out);
-  // Another robot appeared or its state writer lost liveliness (process gone).
+  // Another robot appeared or its presence lost liveliness (process gone): the requests it held
+  // and had not picked up are auctioned again, by the same rule as any other.
   void on_peer(RobotId robot, bool alive, Millis sim, Millis wall, Outbox& out);
   // This robot's body: pose, battery, and whether the commanded motion is done.
   void on_body(const msg::WorldRobot& body, Millis sim, Outbox& out);
@@ -86,11 +88,12 @@ class AgentCore {
   std::size_t auctions_running() const { return auctions_.size(); }
 
  private:
-  enum class Resolution { open, assigned, rejected, cancelled };
+  enum class Resolution { open, assigned, rejected, cancelled, delivered };
   struct KnownRequest {
     ServiceRequest request;
     Resolution resolution = Resolution::open;
     std::string robot;          // assigned to
+    bool picked_up = false;     // its robot reported the pickup: it goes where that robot goes
     unsigned last_round = 0;    // highest round seen for it
     bool seen_round = false;
   };
@@ -124,7 +127,11 @@ class AgentCore {
   std::set<RobotId> alive_;
   std::map<RequestId, KnownRequest> requests_;
   std::map<RequestId, Auction> auctions_;  // the ones this robot runs
-  std::map<RequestId, std::string> held_from_;  // who offered this robot the requests it holds
+  struct Held {
+    std::string auctioneer;  // who offered it
+    unsigned round = 0;      // in which round
+  };
+  std::map<RequestId, Held> held_from_;  // the requests this robot holds
   std::uint64_t event_sequence_ = 0;
   std::uint32_t command_id_ = 0;
   std::optional<Segment> commanded_;       // the segment the body was last told to drive

@@ -1,0 +1,148 @@
+#include "fleet_launcher.hpp"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <stdexcept>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "hmr/fleet.hpp"
+
+namespace hmr::launch {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+volatile std::sig_atomic_t g_stop = 0;
+void on_signal(int) { g_stop = 1; }
+
+}  // namespace
+
+void install_stop_handlers() {
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+}
+
+bool stop_requested() { return g_stop != 0; }
+
+fs::path own_directory() { return fs::canonical("/proc/self/exe").parent_path(); }
+
+FleetProcesses::FleetProcesses(const FleetOptions& options, const fs::path& bin_dir)
+    : run_dir_(options.run_dir), fleet_file_(options.fleet_file) {
+  hmr::Fleet fleet = hmr::Fleet::load(fleet_file_);
+  fs::create_directories(run_dir_);
+  if (options.robots_per_class > 0) {
+    // A smaller fleet of the same classes, as its own file: every process then agrees on who
+    // belongs to it (algorithm 2 counts robots per class).
+    for (auto& c : fleet.classes) c.robot_count = std::min<int>(c.robot_count, static_cast<int>(options.robots_per_class));
+    fleet_file_ = (run_dir_ / "fleet.json").string();
+    std::ofstream(fleet_file_) << fleet.to_json().dump(2) << "\n";
+  }
+  // A fresh run: the server would resume an old queue, and it appends to an old trace only the
+  // lines whose seq exceeds that trace's last one, i.e. none of a new database's first ones.
+  for (const char* stale : {"requests.db", "requests.db-wal", "requests.db-shm", "trace.jsonl"})
+    fs::remove(run_dir_ / stale);
+  const std::string uri = "file://" + std::string(HMR_DATA_DIR) + "/cyclonedds/" + options.discovery + ".xml";
+  setenv("CYCLONEDDS_URI", uri.c_str(), 1);
+  const std::string domain = std::to_string(options.domain);
+
+  try {
+    spawn("sim_world", {(bin_dir / "sim_world").string(), "--fleet", fleet_file_, "--map", options.map_file, "--domain",
+                        domain, "--rtf", std::to_string(options.rtf)});
+    spawn("request_server",
+          {(bin_dir / "request_server").string(), "--fleet", fleet_file_, "--map", options.map_file, "--domain", domain,
+           "--port", std::to_string(options.port), "--db", (run_dir_ / "requests.db").string(), "--trace",
+           (run_dir_ / "trace.jsonl").string()});
+    for (const hmr::RobotId& id : fleet.robots()) {
+      spawn(id.str(), {(bin_dir / "robot_agent").string(), "--robot", id.str(), "--fleet", fleet_file_, "--map",
+                       options.map_file, "--domain", domain});
+      ++agents_;
+    }
+  } catch (...) {
+    stop();
+    throw;
+  }
+}
+
+FleetProcesses::~FleetProcesses() { stop(); }
+
+// Starts `argv` with stdout and stderr into its log, in the fleet's process group (founded by the
+// first child), so one signal to the group reaches every part and none gets the terminal's Ctrl-C.
+void FleetProcesses::spawn(const std::string& name, const std::vector<std::string>& argv) {
+  const fs::path log = run_dir_ / (name + ".log");
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error("fork failed: " + std::string(std::strerror(errno)));
+  if (pid == 0) {
+    setpgid(0, group_);  // 0 for the first child: it founds the group
+    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) {
+      dup2(fd, STDOUT_FILENO);
+      dup2(fd, STDERR_FILENO);
+      close(fd);
+    }
+    std::vector<char*> args;
+    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    execv(args[0], args.data());
+    std::fprintf(stderr, "cannot start %s: %s\n", args[0], std::strerror(errno));
+    _exit(127);
+  }
+  if (group_ == 0) group_ = pid;
+  setpgid(pid, group_);  // also from the parent, whichever runs first
+  children_.push_back({name, pid, log});
+}
+
+std::vector<pid_t> FleetProcesses::agent_pids() const {
+  std::vector<pid_t> pids;
+  // sim_world and request_server come first, then the agents in fleet order.
+  for (std::size_t i = children_.size() - agents_; i < children_.size(); ++i) pids.push_back(children_[i].pid);
+  return pids;
+}
+
+std::optional<Child> FleetProcesses::exited_child() {
+  for (auto& c : children_) {
+    if (c.pid > 0 && waitpid(c.pid, nullptr, WNOHANG) == c.pid) {
+      Child gone = c;
+      c.pid = -1;
+      return gone;
+    }
+  }
+  return std::nullopt;
+}
+
+std::size_t FleetProcesses::stop() {
+  if (group_ > 0) kill(-group_, SIGTERM);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  for (auto& c : children_) {
+    while (c.pid > 0) {
+      const pid_t r = waitpid(c.pid, nullptr, WNOHANG);
+      if (r == c.pid || r < 0) {
+        c.pid = -1;
+      } else if (std::chrono::steady_clock::now() > deadline) {
+        kill(c.pid, SIGKILL);
+        waitpid(c.pid, nullptr, 0);
+        c.pid = -1;
+      } else {
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
+    }
+  }
+  group_ = 0;  // the group is gone; a second stop() must not signal a recycled group id
+  return children_.size();
+}
+
+}  // namespace hmr::launch

@@ -1,0 +1,73 @@
+// Brings a whole fleet up on this machine as separate processes (sim_world, request_server, one
+// robot_agent per robot) and stops it again: shared by hmr_fleet and hmr_latency_benchmark, so
+// both start the fleet the same way.
+#pragma once
+
+#include <sys/types.h>
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace hmr::launch {
+
+struct FleetOptions {
+  std::string fleet_file = std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json";
+  std::string map_file = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
+  std::uint64_t robots_per_class = 0;  // 0: every robot of the fleet file
+  double rtf = 20;
+  std::uint64_t domain = 42;
+  std::uint64_t port = 8080;
+  std::string discovery = "multicast";  // a config of deploy/cyclonedds/
+  std::filesystem::path run_dir = "hmr-run";  // logs, database, trace, the reduced fleet file
+};
+
+struct Child {
+  std::string name;  // "sim_world", "request_server" or the robot id
+  pid_t pid = -1;    // -1 once reaped
+  std::filesystem::path log;
+};
+
+// Ctrl-C and SIGTERM only set a flag that the caller's loops poll: stopping the children is not
+// async-signal-safe work. The children are in a process group of their own, so a terminal's
+// Ctrl-C reaches only the launcher, which then stops them in order.
+void install_stop_handlers();
+bool stop_requested();
+
+// The folder of the running executable: the fleet's executables are built next to it.
+std::filesystem::path own_directory();
+
+class FleetProcesses {
+ public:
+  // Sets CYCLONEDDS_URI in this process (so its own participants join the fleet's discovery too),
+  // starts a fresh run (no database or trace of an earlier one) and spawns every process, each
+  // with its output in run_dir/<name>.log. Throws, having stopped what it started, on failure.
+  FleetProcesses(const FleetOptions& options, const std::filesystem::path& bin_dir);
+  ~FleetProcesses();  // stop()
+  FleetProcesses(const FleetProcesses&) = delete;
+  FleetProcesses& operator=(const FleetProcesses&) = delete;
+
+  // The fleet file every process was given: the reduced one with robots_per_class.
+  const std::string& fleet_file() const { return fleet_file_; }
+  const std::vector<Child>& children() const { return children_; }
+  std::vector<pid_t> agent_pids() const;
+  std::size_t agent_count() const { return agents_; }
+
+  // A child that has exited since the last call (reaped), if any: a fleet missing a part is broken.
+  std::optional<Child> exited_child();
+  // SIGTERM to the group, SIGKILL to what is left after 5 s; returns how many processes it started.
+  std::size_t stop();
+
+ private:
+  void spawn(const std::string& name, const std::vector<std::string>& argv);
+
+  std::filesystem::path run_dir_;
+  std::string fleet_file_;
+  std::vector<Child> children_;
+  pid_t group_ = 0;  // the first child's pid, once it exists
+  std::size_t agents_ = 0;
+};
+
+}  // namespace hmr::launch

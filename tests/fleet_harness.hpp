@@ -1,0 +1,167 @@
+// A whole fleet for tests: sim_world, request_server and one robot_agent process per robot, over
+// real Cyclone DDS (the test's own domain, unicast discovery on loopback) and real HTTP (the
+// test's own port). Shared by the fleet test suites so that they start the fleet one way.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "hmr/fleet.hpp"
+#include "process_harness.hpp"
+
+// After Eigen-free headers only: httplib pulls in <resolv.h> (see experiments/hmr_load.cpp).
+// A test including this header must include any Eigen-using header before it.
+#include <httplib.h>
+
+namespace hmr::test {
+
+// A fleet of `per_class` robots of each of the paper's classes, written for this test.
+inline std::filesystem::path small_fleet(const std::filesystem::path& dir, int per_class) {
+  Fleet fleet = Fleet::load(std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json");
+  for (auto& c : fleet.classes) c.robot_count = per_class;
+  const auto path = dir / "fleet.json";
+  std::ofstream(path) << fleet.to_json().dump(2);
+  return path;
+}
+
+class RunningFleet {
+ public:
+  using json = nlohmann::json;
+
+  RunningFleet(const std::string& name, int domain, int port, int per_class, double rtf)
+      : port_(port), domain_(std::to_string(domain)) {
+    dir_ = test_dir(name);
+    fleet_file_ = small_fleet(dir_, per_class);
+    // Loopback only, so the test meets no other fleet on this machine.
+    env_ = {"CYCLONEDDS_URI=file://" + std::string(HMR_DATA_DIR) + "/cyclonedds/unicast.xml"};
+    const auto bin = bin_dir();
+    world_ = std::make_unique<ChildProcess>(
+        std::vector<std::string>{(bin / "sim_world").string(), "--fleet", fleet_file_.string(), "--domain", domain_,
+                                 "--rtf", std::to_string(rtf)},
+        dir_ / "sim_world.log", env_);
+    start_server();
+    fleet_ = Fleet::load(fleet_file_);
+    for (const RobotId& id : fleet_.robots())
+      agents_.push_back(std::make_unique<ChildProcess>(
+          std::vector<std::string>{(bin / "robot_agent").string(), "--robot", id.str(), "--fleet", fleet_file_.string(),
+                                   "--domain", domain_},
+          dir_ / (id.str() + ".log"), env_));
+  }
+
+  const Fleet& fleet() const { return fleet_; }
+  const std::filesystem::path& dir() const { return dir_; }
+
+  // (Re)starts the request server on this fleet's database, trace file and port. Each start
+  // logs to its own file (request_server.log, request_server.2.log, ...), so a restart keeps
+  // what the previous server wrote.
+  void start_server() {
+    const auto log = dir_ / (server_logs_.empty() ? std::string("request_server.log")
+                                                  : "request_server." + std::to_string(server_logs_.size() + 1) + ".log");
+    server_logs_.push_back(log);
+    server_ = std::make_unique<ChildProcess>(
+        std::vector<std::string>{(bin_dir() / "request_server").string(), "--fleet", fleet_file_.string(), "--domain",
+                                 domain_, "--port", std::to_string(port_), "--db", (dir_ / "requests.db").string(),
+                                 "--trace", (dir_ / "trace.jsonl").string()},
+        log, env_);
+  }
+  // SIGKILL: the server gets no chance to finish a request, flush or close anything, as in a
+  // crash or a power cut of its process.
+  void kill_server() { server_->kill_hard(); }
+  // The server answers HTTP (after a start or restart) within the deadline.
+  bool server_ready(std::chrono::milliseconds timeout) const {
+    auto http = client();
+    return eventually(
+        [&] {
+          const auto r = http.Get("/healthz");
+          return r && r->status == 200;
+        },
+        timeout, std::chrono::milliseconds(100));
+  }
+
+  httplib::Client client() const {
+    httplib::Client c("127.0.0.1", port_);
+    c.set_tcp_nodelay(true);
+    c.set_keep_alive(true);
+    return c;
+  }
+  // Every robot reports (so the fleet has discovered itself) within the deadline.
+  bool up(std::chrono::milliseconds timeout) {
+    auto http = client();
+    return eventually(
+        [&] {
+          const auto r = http.Get("/api/v1/robots");
+          if (!r || r->status != 200) return false;
+          std::size_t alive = 0;
+          const json robots = json::parse(r->body);
+          for (const auto& [id, state] : robots.items()) alive += state.value("alive", false);
+          return alive == fleet_.robot_count();
+        },
+        timeout, std::chrono::milliseconds(200));
+  }
+  // The body of a 200 answer, or null.
+  json get(const std::string& path) {
+    auto http = client();
+    const auto r = http.Get(path);
+    return r && r->status == 200 ? json::parse(r->body) : json();
+  }
+  // The server's whole trace (GET /api/v1/trace), in seq order.
+  std::vector<json> http_trace() {
+    auto http = client();
+    const auto r = http.Get("/api/v1/trace?limit=100000");
+    std::vector<json> lines;
+    if (!r || r->status != 200) return lines;
+    std::istringstream in(r->body);
+    for (std::string line; std::getline(in, line);) lines.push_back(json::parse(line));
+    return lines;
+  }
+  // The --trace file's lines. A crash may cut the last line it was writing (docs/trace.md): with
+  // `skip_cut_lines` such lines are left out, otherwise any line that is not JSON throws.
+  std::vector<json> trace(bool skip_cut_lines = false) const {
+    std::vector<json> lines;
+    std::ifstream in(dir_ / "trace.jsonl");
+    for (std::string line; std::getline(in, line);) {
+      json j = json::parse(line, nullptr, !skip_cut_lines);
+      if (!j.is_discarded()) lines.push_back(std::move(j));
+    }
+    return lines;
+  }
+  // Names of the fleet's processes that have exited (none should, unless a test stops them).
+  std::vector<std::string> exited() {
+    std::vector<std::string> gone;
+    if (!world_->running()) gone.push_back("sim_world");
+    if (!server_->running()) gone.push_back("request_server");
+    for (std::size_t i = 0; i < agents_.size(); ++i)
+      if (!agents_[i]->running()) gone.push_back(fleet_.robots()[i].str());
+    return gone;
+  }
+  std::string logs() const {
+    std::string all = "--- sim_world\n" + world_->log();
+    for (const auto& path : server_logs_) {
+      std::ifstream in(path);
+      std::stringstream s;
+      s << in.rdbuf();
+      all += "--- " + path.filename().string() + "\n" + s.str();
+    }
+    for (const auto& a : agents_) all += "--- agent\n" + a->log();
+    return all;
+  }
+
+ private:
+  int port_;
+  std::string domain_;
+  std::filesystem::path dir_, fleet_file_;
+  std::vector<std::string> env_;
+  Fleet fleet_;
+  std::unique_ptr<ChildProcess> world_, server_;
+  std::vector<std::filesystem::path> server_logs_;
+  std::vector<std::unique_ptr<ChildProcess>> agents_;
+};
+
+}  // namespace hmr::test
