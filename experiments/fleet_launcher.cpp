@@ -124,23 +124,37 @@ std::optional<Child> FleetProcesses::exited_child() {
   return std::nullopt;
 }
 
-std::size_t FleetProcesses::stop() {
-  if (group_ > 0) kill(-group_, SIGTERM);
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
-  for (auto& c : children_) {
-    while (c.pid > 0) {
-      const pid_t r = waitpid(c.pid, nullptr, WNOHANG);
-      if (r == c.pid || r < 0) {
-        c.pid = -1;
-      } else if (std::chrono::steady_clock::now() > deadline) {
-        kill(c.pid, SIGKILL);
-        waitpid(c.pid, nullptr, 0);
-        c.pid = -1;
-      } else {
-        std::this_thread::sleep_for(std::chrono::milliseconds(20));
-      }
+namespace {
+
+// Waits for `child` until `deadline`, then kills it.
+void reap(Child& child, std::chrono::steady_clock::time_point deadline) {
+  while (child.pid > 0) {
+    const pid_t r = waitpid(child.pid, nullptr, WNOHANG);
+    if (r == child.pid || r < 0) {
+      child.pid = -1;
+    } else if (std::chrono::steady_clock::now() > deadline) {
+      kill(child.pid, SIGKILL);
+      waitpid(child.pid, nullptr, 0);
+      child.pid = -1;
+    } else {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
   }
+}
+
+}  // namespace
+
+std::size_t FleetProcesses::stop() {
+  // The request server first: it records a robot whose process goes as failed and rejects what
+  // it had on board, so stopping the agents under it would end every run with such rejections.
+  for (auto& c : children_)
+    if (c.name == "request_server" && c.pid > 0) {
+      kill(c.pid, SIGTERM);
+      reap(c, std::chrono::steady_clock::now() + std::chrono::seconds(5));
+    }
+  if (group_ > 0) kill(-group_, SIGTERM);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  for (auto& c : children_) reap(c, deadline);
   group_ = 0;  // the group is gone; a second stop() must not signal a recycled group id
   return children_.size();
 }

@@ -51,6 +51,7 @@ int main(int argc, char** argv) {
     std::printf("started sim_world, request_server and %zu robot agents (domain %llu, %s discovery, x%.0f); logs in %s\n",
                 fleet->agent_count(), static_cast<unsigned long long>(launch.domain), launch.discovery.c_str(),
                 launch.rtf, run_dir.c_str());
+    std::fflush(stdout);  // before hmr_load's output, also into a file or pipe
 
     std::vector<std::string> load = {(bin / "hmr_load").string(), "--server",
                                      "http://127.0.0.1:" + std::to_string(launch.port), "--fleet", fleet->fleet_file(),

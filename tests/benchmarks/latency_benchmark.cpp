@@ -1,0 +1,566 @@
+// Allocation latency, throughput and agent memory of the distributed fleet: starts sim_world,
+// request_server and one robot_agent per robot on this machine (hmr_fleet's launcher), posts
+// valid soft requests over HTTP and times each from its HTTP 201 to the final Award (assigned or
+// rejected) that this process's own reader of hmr/awards receives. Phase 1 posts one request at
+// a time so that auctions do not overlap; phase 2 posts a burst from several client threads.
+// Then it reads every agent's VmRSS and stops the fleet.
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <random>
+#include <thread>
+#include <unordered_map>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "fleet_launcher.hpp"
+#include "hmr/command_line.hpp"
+#include "hmr/dds.hpp"
+#include "hmr/fleet.hpp"
+#include "hmr/topics.hpp"
+
+// Last: httplib pulls in <resolv.h>, whose `_res` macro breaks Eigen (see experiments/hmr_load.cpp).
+#include <httplib.h>
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+using RequestId = std::int64_t;
+
+Clock::duration wall_seconds(double s) {
+  return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+}
+
+double ms_between(Clock::time_point from, Clock::time_point to) {
+  return std::chrono::duration<double, std::milli>(to - from).count();
+}
+
+// The benchmark gives up cleanly, stopping the fleet, with this message.
+struct Abort : std::runtime_error {
+  int exit_code;
+  Abort(const std::string& what, int code = 1) : std::runtime_error(what), exit_code(code) {}
+};
+
+// Final awards (ASSIGNED or REJECTED) as this process's own reader receives them, stamped on
+// arrival. Offers are not final: the winner may still decline and the request go round again.
+class AwardWatch {
+ public:
+  struct Final {
+    Clock::time_point received;
+    bool assigned = false;
+  };
+
+  explicit AwardWatch(hmr::dds::Participant& participant)
+      : participant_(participant),
+        reader_(hmr::dds::make_reader<hmr::msg::Award>(participant)),
+        stop_(participant),
+        receiver_([this] { receive(); }) {}
+  ~AwardWatch() {
+    stop_.trigger();
+    receiver_.join();
+  }
+
+  // The agents' award writers this reader is matched with: an auctioneer not matched yet would
+  // be heard late, through transient-local history, and its awards look slow.
+  std::size_t matched_writers() const { return reader_.matched_writers(); }
+
+  std::optional<Final> final_award(RequestId id) const {
+    std::lock_guard lock(mutex_);
+    const auto it = finals_.find(id);
+    return it == finals_.end() ? std::nullopt : std::optional<Final>(it->second);
+  }
+
+  std::size_t count_final(const std::vector<RequestId>& ids) const {
+    std::lock_guard lock(mutex_);
+    return static_cast<std::size_t>(std::count_if(ids.begin(), ids.end(), [&](RequestId id) { return finals_.contains(id); }));
+  }
+
+  // Until `id` has its final award or `deadline` passes; true if it has.
+  bool wait_for(RequestId id, Clock::time_point deadline) const {
+    std::unique_lock lock(mutex_);
+    return changed_.wait_until(lock, deadline, [&] { return finals_.contains(id); });
+  }
+
+ private:
+  void receive() {
+    hmr::dds::WaitSet waitset(participant_);  // attached from the waiting thread, as WaitSet asks
+    waitset.attach(reader_);
+    const auto stop_id = waitset.attach(stop_);
+    while (true) {
+      const auto ready = waitset.wait(std::chrono::milliseconds(500));
+      if (std::find(ready.begin(), ready.end(), stop_id) != ready.end()) return;
+      const auto awards = reader_.take();
+      const Clock::time_point received = Clock::now();
+      bool any = false;
+      {
+        std::lock_guard lock(mutex_);
+        for (const auto& a : awards) {
+          if (a.state == hmr::msg::AwardState::OFFERED) continue;
+          // The first final award counts: a second auctioneer that briefly ran the same request
+          // (docs/protocol.md) only repeats the outcome later.
+          any |= finals_.try_emplace(a.request_id, Final{received, a.state == hmr::msg::AwardState::ASSIGNED}).second;
+        }
+      }
+      if (any) changed_.notify_all();
+    }
+  }
+
+  hmr::dds::Participant& participant_;
+  hmr::dds::Reader<hmr::msg::Award> reader_;
+  hmr::dds::GuardCondition stop_;
+  mutable std::mutex mutex_;
+  mutable std::condition_variable changed_;
+  std::unordered_map<RequestId, Final> finals_;
+  std::thread receiver_;  // last: starts once everything it uses exists
+};
+
+// One request's body without its time window, drawn before the run so that a seed always gives
+// the same requests whatever the timing.
+struct RequestDraw {
+  std::string pickup, dropoff, type;
+  double demand_kg = 0;
+};
+
+std::vector<RequestDraw> draw_requests(std::size_t count, std::uint64_t seed, const std::vector<std::string>& places,
+                                       const hmr::Fleet& fleet) {
+  std::vector<std::string> types;  // only types some class serves: the others are refused with 400
+  for (std::size_t t = 0; t < fleet.types.size(); ++t)
+    if (std::any_of(fleet.classes.begin(), fleet.classes.end(), [&](const auto& c) { return c.serves(static_cast<hmr::TypeId>(t)); }))
+      types.push_back(fleet.types[t].name);
+  std::mt19937_64 rng(seed);
+  std::vector<RequestDraw> draws;
+  for (std::size_t i = 0; i < count; ++i) {
+    RequestDraw d;
+    d.pickup = places[rng() % places.size()];
+    do d.dropoff = places[rng() % places.size()];
+    while (d.dropoff == d.pickup);
+    d.type = types[rng() % types.size()];
+    // 1-3 kg: light, so that the capacity rule (eq. 7 over the whole schedule) seldom rejects one.
+    d.demand_kg = 1.0 + static_cast<double>(rng() % 21) / 10.0;
+    draws.push_back(std::move(d));
+  }
+  return draws;
+}
+
+// Soft, with a deadline `window_s` after the fleet's `now_s` (earliest: the arrival time): no
+// deadline can make it infeasible, lateness only costs a penalty.
+json request_body(const RequestDraw& d, double now_s, double window_s) {
+  return {{"pickup", d.pickup}, {"dropoff", d.dropoff}, {"type", d.type},
+          {"demand_kg", d.demand_kg}, {"deadline", now_s + window_s}, {"constraint", "soft"}};
+}
+
+std::unique_ptr<httplib::Client> client(std::uint64_t port) {
+  auto c = std::make_unique<httplib::Client>("127.0.0.1", static_cast<int>(port));
+  c->set_keep_alive(true);
+  c->set_tcp_nodelay(true);  // else every POST waits for the server's delayed ACK (docs/http_api.md)
+  c->set_connection_timeout(5);
+  c->set_read_timeout(30);
+  return c;
+}
+
+json get_json(httplib::Client& http, const std::string& path) {
+  const auto res = http.Get(path);
+  if (!res) throw Abort("GET " + path + " failed: " + httplib::to_string(res.error()));
+  if (res->status != 200) throw Abort("GET " + path + " answered " + std::to_string(res->status) + ": " + res->body);
+  return json::parse(res->body);
+}
+
+double fleet_time_s(httplib::Client& http) { return get_json(http, "/healthz").value("time_s", 0.0); }
+
+struct Posted {
+  RequestId id = -1;  // the server's, from the 201
+  Clock::time_point answered;  // when the 201 arrived
+};
+
+// POSTs one request; the 201's arrival time is the start of its allocation latency.
+Posted post(httplib::Client& http, const json& body) {
+  const auto res = http.Post("/api/v1/requests", body.dump(), "application/json");
+  const Clock::time_point answered = Clock::now();
+  if (!res) throw Abort("POST /api/v1/requests failed: " + httplib::to_string(res.error()));
+  if (res->status != 201)
+    throw Abort("a valid request was refused (" + std::to_string(res->status) + "): " + res->body + "\n  request: " +
+                body.dump());
+  return {json::parse(res->body).at("id").get<RequestId>(), answered};
+}
+
+// On a terminal one line redrawn in place; into a file or pipe, a line every 10 s.
+class Progress {
+ public:
+  void show(const std::string& line, bool force = false) {
+    const auto now = Clock::now();
+    if (!terminal_ && !force && now - last_ < std::chrono::seconds(10)) return;
+    last_ = now;
+    std::printf(terminal_ ? "\r  %-100s" : "  %s\n", line.c_str());
+    std::fflush(stdout);
+  }
+  void done() {
+    if (terminal_) std::printf("\n");
+  }
+
+ private:
+  bool terminal_ = isatty(STDOUT_FILENO);
+  Clock::time_point last_ = Clock::now() - std::chrono::hours(1);
+};
+
+void check_fleet(hmr::launch::FleetProcesses& fleet) {
+  if (hmr::launch::stop_requested()) throw Abort("interrupted", 130);
+  if (const auto gone = fleet.exited_child())
+    throw Abort(gone->name + " exited during the run (see " + gone->log.string() + ")");
+}
+
+void sleep_checking(hmr::launch::FleetProcesses& fleet, Clock::time_point until) {
+  while (Clock::now() < until) {
+    check_fleet(fleet);
+    std::this_thread::sleep_until(std::min(until, Clock::now() + std::chrono::milliseconds(100)));
+  }
+}
+
+// Nearest rank: the smallest value with at least p of the values at or below it.
+double percentile(std::vector<double> values, double p) {
+  if (values.empty()) return 0;
+  std::sort(values.begin(), values.end());
+  const auto rank = static_cast<std::size_t>(std::ceil(p * static_cast<double>(values.size())));
+  return values[std::clamp<std::size_t>(rank, 1, values.size()) - 1];
+}
+
+struct Outcome {
+  std::size_t assigned = 0, rejected = 0, unawarded = 0;
+  std::size_t award_before_answer = 0;  // the award overtook the 201: its latency is negative
+  std::vector<double> latencies_ms;
+  Clock::time_point last_award;
+};
+
+Outcome outcome(const std::vector<Posted>& posted, const AwardWatch& awards) {
+  Outcome o;
+  for (const Posted& p : posted) {
+    const auto award = awards.final_award(p.id);
+    if (!award) {
+      ++o.unawarded;
+      continue;
+    }
+    ++(award->assigned ? o.assigned : o.rejected);
+    const double ms = ms_between(p.answered, award->received);
+    o.award_before_answer += ms < 0;
+    o.latencies_ms.push_back(ms);
+    o.last_award = std::max(o.last_award, award->received);
+  }
+  return o;
+}
+
+std::string counts(const Outcome& o) {
+  return "assigned " + std::to_string(o.assigned) + "  rejected " + std::to_string(o.rejected) + "  unawarded " +
+         std::to_string(o.unawarded);
+}
+
+// Resident memory of a process in MB (MiB), from /proc/<pid>/status; nullopt once it has gone.
+std::optional<double> resident_mb(pid_t pid) {
+  std::ifstream status("/proc/" + std::to_string(pid) + "/status");
+  for (std::string line; std::getline(status, line);)
+    if (line.rfind("VmRSS:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;  // "VmRSS:   17236 kB"
+  return std::nullopt;
+}
+
+struct Options {
+  hmr::launch::FleetOptions launch;
+  std::string run_dir = "hmr-latency-run";
+  std::uint64_t latency_requests = 100, spacing_ms = 300;
+  std::uint64_t burst_requests = 200, burst_clients = 8;
+  std::uint64_t seed = 1;
+  double window_s = 1800, up_timeout_s = 300, grace_s = 5, award_timeout_s = 60;
+};
+
+// Phase 1: one at a time. The next request goes when `spacing` has passed and the previous one
+// has its final award (or the award timeout passed), so auctions do not overlap.
+std::vector<Posted> latency_phase(const Options& o, const std::vector<RequestDraw>& draws, httplib::Client& http,
+                                  const AwardWatch& awards, hmr::launch::FleetProcesses& fleet, Progress& progress) {
+  std::printf("latency: %zu requests, one at a time, at least %llu ms apart\n", draws.size(),
+              static_cast<unsigned long long>(o.spacing_ms));
+  const Clock::duration award_timeout = wall_seconds(o.award_timeout_s);
+  std::vector<Posted> posted;
+  for (std::size_t i = 0; i < draws.size(); ++i) {
+    check_fleet(fleet);
+    // The window starts at the fleet's time now: a run of many requests moves it on a lot.
+    const json body = request_body(draws[i], fleet_time_s(http), o.window_s);
+    const auto sent = Clock::now();
+    const Posted p = post(http, body);
+    posted.push_back(p);
+    const auto give_up = p.answered + award_timeout;
+    while (!awards.wait_for(p.id, std::min(give_up, Clock::now() + std::chrono::milliseconds(200))) &&
+           Clock::now() < give_up)
+      check_fleet(fleet);
+    const auto award = awards.final_award(p.id);
+    const Outcome so_far = outcome(posted, awards);
+    auto ms_text = [](double ms) { return std::to_string(static_cast<long>(std::lround(ms))) + " ms"; };
+    progress.show("latency " + std::to_string(i + 1) + "/" + std::to_string(draws.size()) + "  " + counts(so_far) +
+                      "  last " + (award ? ms_text(ms_between(p.answered, award->received)) : std::string("none")) +
+                      "  p50 " + ms_text(percentile(so_far.latencies_ms, 0.5)),
+                  i + 1 == draws.size());
+    sleep_checking(fleet, sent + std::chrono::milliseconds(o.spacing_ms));
+  }
+  progress.done();
+  return posted;
+}
+
+struct Burst {
+  std::vector<Posted> posted;
+  Clock::time_point started, last_answer;
+};
+
+// Phase 2: every request as fast as the clients go, each client on its own kept-alive connection,
+// then until every one has its final award (or the award timeout passed).
+Burst burst_phase(const Options& o, const std::vector<RequestDraw>& draws, httplib::Client& http,
+                  const AwardWatch& awards, hmr::launch::FleetProcesses& fleet, Progress& progress) {
+  std::printf("burst: %zu requests from %llu client threads\n", draws.size(),
+              static_cast<unsigned long long>(o.burst_clients));
+  std::vector<json> bodies;
+  const double now_s = fleet_time_s(http);
+  for (const RequestDraw& d : draws) bodies.push_back(request_body(d, now_s, o.window_s));
+  Burst burst;
+  burst.posted.resize(bodies.size());
+  std::atomic<std::size_t> next{0}, answered{0};
+  std::atomic<bool> give_up{false};
+  std::mutex failure_mutex;
+  std::string failure;
+  burst.started = Clock::now();
+  std::vector<std::thread> clients;
+  for (std::size_t c = 0; c < o.burst_clients; ++c) {
+    clients.emplace_back([&] {
+      auto own = client(o.launch.port);
+      for (std::size_t i = next++; i < bodies.size() && !give_up; i = next++) {
+        try {
+          burst.posted[i] = post(*own, bodies[i]);
+          ++answered;
+        } catch (const std::exception& e) {
+          std::lock_guard lock(failure_mutex);
+          if (failure.empty()) failure = e.what();
+          give_up = true;
+        }
+      }
+    });
+  }
+  // Progress and the fleet's health from this thread; a broken fleet stops the clients.
+  try {
+    while (answered < bodies.size() && !give_up) {
+      progress.show("burst posted " + std::to_string(answered.load()) + "/" + std::to_string(bodies.size()));
+      check_fleet(fleet);
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+  } catch (...) {
+    give_up = true;
+    for (auto& t : clients) t.join();
+    throw;
+  }
+  for (auto& t : clients) t.join();
+  if (!failure.empty()) throw Abort(failure);
+
+  std::vector<RequestId> ids;
+  burst.last_answer = burst.started;
+  for (const Posted& p : burst.posted) {
+    ids.push_back(p.id);
+    burst.last_answer = std::max(burst.last_answer, p.answered);
+  }
+  const std::string posted_text = "burst posted " + std::to_string(ids.size()) + "/" + std::to_string(ids.size());
+  const auto give_up_awards = Clock::now() + wall_seconds(o.award_timeout_s);
+  std::size_t have = 0;
+  while ((have = awards.count_final(ids)) < ids.size() && Clock::now() < give_up_awards) {
+    progress.show(posted_text + "  awarded " + std::to_string(have) + "/" + std::to_string(ids.size()));
+    check_fleet(fleet);
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  progress.show(posted_text + "  awarded " + std::to_string(have) + "/" + std::to_string(ids.size()), true);
+  progress.done();
+  return burst;
+}
+
+std::string rate_text(std::size_t count, double seconds) {
+  if (seconds <= 0) return "-";
+  char text[32];
+  std::snprintf(text, sizeof text, "%.1f", static_cast<double>(count) / seconds);
+  return text;
+}
+
+int run(const Options& o) {
+  const fs::path bin = hmr::launch::own_directory();
+  hmr::launch::FleetProcesses fleet(o.launch, bin);
+  const std::size_t agents = fleet.agent_count();
+  std::printf("hmr_latency_benchmark: started sim_world, request_server and %zu robot agents (domain %llu, %s "
+              "discovery, x%.0f, port %llu); logs in %s\n",
+              agents, static_cast<unsigned long long>(o.launch.domain), o.launch.discovery.c_str(), o.launch.rtf,
+              static_cast<unsigned long long>(o.launch.port), o.run_dir.c_str());
+
+  // After the launcher set CYCLONEDDS_URI: this participant discovers the fleet as its parts do.
+  hmr::dds::Participant participant(static_cast<std::uint32_t>(o.launch.domain));
+  AwardWatch awards(participant);
+  auto http = client(o.launch.port);
+  Progress progress;
+
+  // Up: every robot alive in the server's view (hmr_load --wait-robots, the integration test) and
+  // every agent's award writer matched with our reader.
+  const auto up_started = Clock::now();
+  const auto up_by = up_started + wall_seconds(o.up_timeout_s);
+  while (true) {
+    check_fleet(fleet);
+    std::size_t alive = 0;
+    if (const auto res = http->Get("/api/v1/robots"); res && res->status == 200) {
+      const json robots = json::parse(res->body);  // named: a range over a temporary's items() dangles
+      for (const auto& [id, state] : robots.items()) alive += state.value("alive", false);
+    }
+    const std::size_t matched = awards.matched_writers();
+    const std::string line = "waiting for the fleet: " + std::to_string(alive) + " of " + std::to_string(agents) +
+                             " robots alive, awards matched from " + std::to_string(matched) + " agents";
+    if (alive >= agents && matched >= agents) {
+      progress.show(line, true);
+      break;
+    }
+    if (Clock::now() > up_by) {
+      progress.done();
+      throw Abort("the fleet is not up after " + std::to_string(static_cast<int>(o.up_timeout_s)) + " s (" +
+                  std::to_string(alive) + " of " + std::to_string(agents) + " robots alive, awards matched from " +
+                  std::to_string(matched) + " agents); logs in " + o.run_dir);
+    }
+    progress.show(line);
+    std::this_thread::sleep_for(std::chrono::milliseconds(250));
+  }
+  progress.done();
+  // An agent takes over a silent robot's auctions only after it has seen the whole fleet or
+  // 3 s have passed (docs/protocol.md): let every view of who is alive settle first.
+  std::printf("fleet up after %.1f s; %.0f s of discovery grace\n", ms_between(up_started, Clock::now()) / 1000,
+              o.grace_s);
+  sleep_checking(fleet, Clock::now() + wall_seconds(o.grace_s));
+
+  std::vector<std::string> places;
+  const json map = get_json(*http, "/api/v1/map");
+  for (const json& l : map.at("locations"))
+    if (l.value("kind", "") == "service") places.push_back(l.at("name").get<std::string>());
+  if (places.size() < 2) throw Abort("the map has fewer than two service locations");
+  const auto draws =
+      draw_requests(o.latency_requests + o.burst_requests, o.seed, places, hmr::Fleet::load(fleet.fleet_file()));
+  const auto burst_draws = draws.begin() + static_cast<std::ptrdiff_t>(o.latency_requests);
+
+  const std::vector<Posted> single =
+      o.latency_requests ? latency_phase(o, {draws.begin(), burst_draws}, *http, awards, fleet, progress)
+                         : std::vector<Posted>{};
+  const Outcome latency = outcome(single, awards);
+  const Burst burst = o.burst_requests ? burst_phase(o, {burst_draws, draws.end()}, *http, awards, fleet, progress) : Burst{};
+  const Outcome throughput = outcome(burst.posted, awards);
+
+  // Memory once the fleet has done all of the above, before it stops.
+  std::vector<double> agent_mb;
+  for (pid_t pid : fleet.agent_pids())
+    if (const auto mb = resident_mb(pid)) agent_mb.push_back(*mb);
+  std::map<std::string, double> other_mb;
+  for (const auto& c : fleet.children())
+    if (c.name == "sim_world" || c.name == "request_server")
+      if (const auto mb = resident_mb(c.pid)) other_mb[c.name] = *mb;
+  fleet.stop();
+
+  const std::string size = o.launch.robots_per_class
+                               ? std::to_string(o.launch.robots_per_class) + " per class"
+                               : std::string("the whole fleet");
+  std::printf("\n%zu robot agents (%s), %s discovery, x%.0f, seed %llu\n", agents, size.c_str(),
+              o.launch.discovery.c_str(), o.launch.rtf, static_cast<unsigned long long>(o.seed));
+  if (!single.empty()) {
+    std::printf("\nallocation latency, HTTP 201 to final award on hmr/awards (one request at a time, >= %llu ms apart)\n",
+                static_cast<unsigned long long>(o.spacing_ms));
+    std::printf("  %8s %9s %9s %10s %9s %9s %9s %9s\n", "requests", "assigned", "rejected", "unawarded", "p50 (ms)",
+                "p90 (ms)", "p99 (ms)", "max (ms)");
+    std::printf("  %8zu %9zu %9zu %10zu %9.1f %9.1f %9.1f %9.1f\n", single.size(), latency.assigned, latency.rejected,
+                latency.unawarded, percentile(latency.latencies_ms, 0.5), percentile(latency.latencies_ms, 0.9),
+                percentile(latency.latencies_ms, 0.99), percentile(latency.latencies_ms, 1.0));
+  }
+  if (!burst.posted.empty()) {
+    const double post_s = ms_between(burst.started, burst.last_answer) / 1000;
+    // Until the last final award: meaningless while some have none.
+    const double allocate_s = throughput.unawarded ? 0 : ms_between(burst.started, throughput.last_award) / 1000;
+    std::printf("\nthroughput, a burst from %llu client threads (latency from each 201 under load)\n",
+                static_cast<unsigned long long>(o.burst_clients));
+    std::printf("  %8s %9s %9s %10s %12s %12s %9s %9s\n", "requests", "assigned", "rejected", "unawarded", "posted/s",
+                "allocated/s", "p50 (ms)", "p99 (ms)");
+    std::printf("  %8zu %9zu %9zu %10zu %12s %12s %9.1f %9.1f\n", burst.posted.size(), throughput.assigned,
+                throughput.rejected, throughput.unawarded, rate_text(burst.posted.size(), post_s).c_str(),
+                rate_text(burst.posted.size(), allocate_s).c_str(), percentile(throughput.latencies_ms, 0.5),
+                percentile(throughput.latencies_ms, 0.99));
+    std::printf("  (%.2f s from the first POST to the last 201, %.2f s to the last final award)\n", post_s, allocate_s);
+  }
+  std::printf("\nresident memory after the run (VmRSS)\n");
+  std::printf("  robot_agent: median %.1f MB, max %.1f MB (%zu processes)", percentile(agent_mb, 0.5),
+              percentile(agent_mb, 1.0), agent_mb.size());
+  for (const auto& [name, mb] : other_mb) std::printf("; %s %.1f MB", name.c_str(), mb);
+  std::printf("\n");
+
+  if (const std::size_t overtaken = latency.award_before_answer + throughput.award_before_answer)
+    std::printf("\nnote: %zu final awards arrived before their request's 201 (negative latencies, kept as measured)\n",
+                overtaken);
+  if (latency.unawarded + throughput.unawarded > 0) {
+    std::fprintf(stderr, "hmr_latency_benchmark: %zu requests had no final award after %.0f s (logs in %s)\n",
+                 latency.unawarded + throughput.unawarded, o.award_timeout_s, o.run_dir.c_str());
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // a long job: its progress shows in a file or pipe as it happens
+  Options o;
+  o.launch.domain = 70;  // not the fleet's usual 42 / 8080: the benchmark can run beside a fleet
+  o.launch.port = 18970;
+  hmr::CommandLine cli("hmr_latency_benchmark",
+                       "Starts the whole fleet on this machine (sim_world, request_server, one robot_agent per robot),\n"
+                       "then measures allocation latency (HTTP 201 to the final award on hmr/awards) one request at a\n"
+                       "time, throughput in a burst of requests, and every agent's resident memory. Ctrl-C stops\n"
+                       "every process it started.");
+  cli.option("fleet", "FILE", "Fleet file", o.launch.fleet_file);
+  cli.option("map", "FILE", "Map file", o.launch.map_file);
+  cli.option("robots-per-class", "N", "Start only the first N robots of each class (0: all)", o.launch.robots_per_class);
+  cli.option("rtf", "X", "Real-time factor of the simulated world", o.launch.rtf);
+  cli.option("domain", "N", "DDS domain id", o.launch.domain);
+  cli.option("port", "N", "HTTP port of the request server", o.launch.port);
+  cli.choice("discovery", {"multicast", "unicast"}, "Cyclone DDS discovery config (deploy/cyclonedds)", o.launch.discovery);
+  cli.option("run-dir", "DIR", "Folder for logs, the database and the trace", o.run_dir);
+  cli.option("latency-requests", "N", "Requests of the latency phase, posted one at a time", o.latency_requests);
+  cli.option("spacing-ms", "MS", "Least wall time between two requests of the latency phase", o.spacing_ms);
+  cli.option("burst-requests", "K", "Requests of the throughput phase, posted as fast as possible", o.burst_requests);
+  cli.option("burst-clients", "N", "HTTP client threads of the throughput phase", o.burst_clients);
+  cli.option("seed", "N", "Seed of the requests (locations, types, demands)", o.seed);
+  cli.option("window", "S", "Simulated seconds from posting to a request's (soft) deadline", o.window_s);
+  cli.option("up-timeout", "S", "Give up if the fleet is not up after this many wall seconds", o.up_timeout_s);
+  cli.option("grace", "S", "Wall seconds to wait once the fleet is up, before measuring", o.grace_s);
+  cli.option("award-timeout", "S", "Wall seconds to wait for a request's final award", o.award_timeout_s);
+  cli.parse_or_exit(argc, argv);
+  auto refuse = [](const std::string& problem) {
+    std::cerr << "hmr_latency_benchmark: " << problem << "\nTry 'hmr_latency_benchmark --help'.\n";
+    return 2;
+  };
+  if (o.latency_requests + o.burst_requests == 0) return refuse("nothing to measure: --latency-requests and --burst-requests are both 0");
+  if (o.burst_requests > 0 && o.burst_clients == 0) return refuse("--burst-clients must be at least 1");
+  if (o.window_s <= 0) return refuse("--window must be positive");
+  if (o.launch.rtf <= 0) return refuse("--rtf must be positive");
+  o.launch.run_dir = o.run_dir;
+
+  hmr::launch::install_stop_handlers();
+  try {
+    return run(o);
+  } catch (const Abort& e) {
+    std::cerr << "\nhmr_latency_benchmark: " << e.what() << "\n";
+    return e.exit_code;
+  } catch (const std::exception& e) {
+    std::cerr << "\nhmr_latency_benchmark: " << e.what() << "\n";
+    return 1;
+  }
+}
