@@ -252,6 +252,20 @@ TEST_F(AgentCoreTest, SuccessorTakesOverWhenTheDesignatedAuctioneerIsGone) {
   EXPECT_NE(f.awards.back().robot, "R1_0");
 }
 
+TEST_F(AgentCoreTest, ACallThatOvertakesItsRequestIsAnsweredWhenTheRequestArrives) {
+  AgentConfig config;
+  config.self = {2, 0};
+  AgentCore robot(config, fleet, map, 0);
+  const auto requests = stream(1, 12, DeadlineConfig::five_to_ten_e);
+  Outbox out;
+  robot.on_call({requests[0].id, 0, "R1_0", 500}, 0, 0, out);
+  EXPECT_TRUE(out.bids.empty());  // nothing to bid on yet
+  robot.on_request(wire(requests[0]), 0, 3, out);
+  ASSERT_EQ(out.bids.size(), 1u);
+  EXPECT_EQ(out.bids[0].request_id, requests[0].id);
+  EXPECT_EQ(out.bids[0].robot, "R2_0");
+}
+
 TEST_F(AgentCoreTest, AnAuctionDoesNotWaitForeverForASilentRobot) {
   Fleetlet f(fleet, map, eight(), 3);
   f.muted.insert({2, 1});  // alive as far as anyone knows, but its bids are lost

@@ -50,6 +50,7 @@ void AgentCore::on_request(const msg::ServiceRequest& m, Millis sim, Millis wall
   if (!request) return;
   requests_[m.id].request = *request;
   if (discovered_ && responsible_for(m.id)) open_auction(m.id, sim, wall, out);
+  if (const auto early = early_calls_.extract(m.id)) on_call(early.mapped(), sim, wall, out);
 }
 
 void AgentCore::open_auction(RequestId id, Millis sim, Millis wall, Outbox& out) {
@@ -71,7 +72,12 @@ void AgentCore::open_auction(RequestId id, Millis sim, Millis wall, Outbox& out)
 void AgentCore::on_call(const msg::AuctionCall& call, Millis sim, Millis wall, Outbox& out) {
   (void)wall;
   const auto known = requests_.find(call.request_id);
-  if (known == requests_.end()) return;  // the request itself has not arrived: the auction closes without us
+  if (known == requests_.end()) {
+    // The call overtook the request (different writers, different topics): answer when the
+    // request arrives, rather than leave the auctioneer waiting out its window for our bid.
+    early_calls_[call.request_id] = call;
+    return;
+  }
   known->second.last_round = std::max(known->second.last_round, call.round);
   known->second.seen_round = true;
   if (call.auctioneer == config_.self.str()) return;
@@ -394,8 +400,12 @@ void AgentCore::command_body(Outbox& out) {
       command.goal = msg::MotionGoal::FOLLOW;
       for (const Eigen::Vector2d& p : map_.path(front.from, front.to)) command.path.push_back({p.x(), p.y()});
     } else if (front.kind == Segment::Kind::charge) {
+      // Charging where it stands still names the dock: the body may be parked off its centre,
+      // where the world would not know which dock is meant.
       command.goal = msg::MotionGoal::CHARGE;
       command.charge_ms = front.end - front.begin;
+      const Eigen::Vector2d dock = map_.location(front.to).position;
+      command.path.push_back({dock.x(), dock.y()});
     } else {
       command.goal = msg::MotionGoal::HOLD;
     }

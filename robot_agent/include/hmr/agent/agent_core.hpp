@@ -127,6 +127,7 @@ class AgentCore {
   std::set<RobotId> alive_;
   std::map<RequestId, KnownRequest> requests_;
   std::map<RequestId, Auction> auctions_;  // the ones this robot runs
+  std::map<RequestId, msg::AuctionCall> early_calls_;  // calls for requests not yet received
   struct Held {
     std::string auctioneer;  // who offered it
     unsigned round = 0;      // in which round
