@@ -2,6 +2,8 @@
 // fleet's clock, runs the protocol core (hmr/agent/agent_core.hpp) on what arrives and writes
 // what it answers. Stops cleanly on SIGINT/SIGTERM (its writers are unregistered, so the others
 // see it leave at once rather than after the liveliness lease).
+#include <malloc.h>
+
 #include <chrono>
 #include <algorithm>
 #include <csignal>
@@ -27,6 +29,9 @@ hmr::Millis wall_ms() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // glibc gives each of Cyclone's threads its own malloc arena; with a dozen threads and 80
+  // agents on one machine the half-empty arenas add up. Two are plenty for this load.
+  mallopt(M_ARENA_MAX, 2);
   std::string robot, fleet_file = std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json";
   std::string map_file = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
   std::string capacity = "whole-list", penalty = "total";
@@ -87,9 +92,9 @@ int main(int argc, char** argv) {
     auto requests = dds::make_reader<msg::ServiceRequest>(participant);
     auto cancels = dds::make_reader<msg::RequestCancel>(participant);
     auto calls_in = dds::make_reader<msg::AuctionCall>(participant);
-    auto bids_in = dds::make_reader<msg::Bid>(participant);
+    auto bids_in = dds::make_addressed_reader<msg::Bid>(participant, robot);
     auto awards_in = dds::make_reader<msg::Award>(participant);
-    auto replies_in = dds::make_reader<msg::AwardReply>(participant);
+    auto replies_in = dds::make_addressed_reader<msg::AwardReply>(participant, robot);
     // Peers' liveness from their presence instances, not from their periodic states (which only
     // the request server reads): 80 robots' states each second would wake every agent 80 times.
     auto presence_in = dds::make_reader<msg::RobotPresence>(participant);

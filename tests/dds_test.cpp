@@ -80,7 +80,8 @@ std::vector<msg::Bid> examples() {
            .efficiency = 0.25,
            .used_energy_j = 1234.5,
            .remaining_energy_j = 98765.25,
-           .plan_version = 9},
+           .plan_version = 9,
+           .auctioneer = "R0_12"},
           {.request_id = 42, .round = 2, .robot = "R2_2", .status = msg::Infeasibility::DEADLINE}};
 }
 
@@ -98,7 +99,7 @@ std::vector<msg::Award> examples() {
 
 template <>
 std::vector<msg::AwardReply> examples() {
-  return {{.request_id = 42, .round = 3, .robot = "R3_4", .accepted = true},
+  return {{.request_id = 42, .round = 3, .robot = "R3_4", .accepted = true, .auctioneer = "R1_1"},
           {.request_id = 42, .round = 4, .robot = "R3_5", .accepted = false}};
 }
 
@@ -504,6 +505,26 @@ TEST(DdsWaitSet, TimesOutWhenNothingIsReady) {
 }
 
 // ---- Errors and owners
+
+// ---- Addressed readers
+
+TEST(DdsAddressed, AReaderKeepsOnlyWhatIsAddressedToItsRobot) {
+  Participant auctioneer(25), bidder(25);
+  auto mine = dds::make_addressed_reader<msg::Bid>(auctioneer, "R1_0");
+  auto every = dds::make_reader<msg::Bid>(auctioneer);
+  auto writer = dds::make_writer<msg::Bid>(bidder);
+  ASSERT_TRUE(test::poll_until([&] { return writer.matched_readers() == 2; }));
+  writer.write({.request_id = 1, .robot = "R2_0", .auctioneer = "R3_0"});
+  writer.write({.request_id = 2, .robot = "R2_0", .auctioneer = "R1_0"});
+  ASSERT_EQ(test::take_at_least(auctioneer, every, 2).size(), 2u);
+  const auto got = test::take_at_least(auctioneer, mine, 1);
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0].request_id, 2);
+  EXPECT_TRUE(mine.take().empty());  // the bid for R3_0 never reached it
+  dds::Reader<msg::Bid> moved = std::move(mine);  // the filter's argument moves along
+  writer.write({.request_id = 3, .robot = "R2_0", .auctioneer = "R1_0"});
+  EXPECT_EQ(test::take_at_least(auctioneer, moved, 1).size(), 1u);
+}
 
 // ---- Partitions
 

@@ -195,8 +195,11 @@ Entity& Entity::operator=(Entity&& other) noexcept {
 }
 
 // Errors are ignored: the entity may already be gone with its participant.
-Entity::~Entity() {
+Entity::~Entity() { destroy(); }
+
+void Entity::destroy() noexcept {
   if (handle_ > 0) dds_delete(handle_);
+  handle_ = 0;
 }
 
 }  // namespace detail
@@ -274,6 +277,45 @@ ReaderBase::ReaderBase(std::int32_t participant, std::int32_t topic, const Qos& 
 template <class M>
 Reader<M>::Reader(Participant& participant, Topic<M>& topic, const Qos& qos)
     : ReaderBase(Access::handle(participant), Access::handle(topic), qos) {}
+
+namespace {
+
+template <class M>
+bool addressed_to(const void* sample, void* addressee) {
+  using C = typename Wire<M>::C;
+  if constexpr (requires(const C& c) { c.auctioneer; }) {
+    const char* to = static_cast<const C*>(sample)->auctioneer;
+    return to != nullptr && *static_cast<const std::string*>(addressee) == to;
+  } else {
+    return true;
+  }
+}
+
+// Sets the filter on the reader's own topic entity before the reader exists, as Cyclone requires.
+template <class M>
+std::int32_t filtered(Topic<M>& topic, std::string* addressee) {
+  using C = typename Wire<M>::C;
+  if constexpr (!requires(const C& c) { c.auctioneer; })
+    throw std::logic_error("an addressed reader needs a message with an auctioneer field");
+  check(dds_set_topic_filter_and_arg(Access::handle(topic), &addressed_to<M>, addressee), "dds_set_topic_filter_and_arg");
+  return Access::handle(topic);
+}
+
+}  // namespace
+
+template <class M>
+Reader<M>::Reader(Participant& participant, Topic<M>& topic, const Qos& qos, std::string addressee)
+    : Reader(participant, topic, qos, std::make_unique<std::string>(std::move(addressee))) {}
+
+template <class M>
+Reader<M>::Reader(Participant& participant, Topic<M>& topic, const Qos& qos, std::unique_ptr<std::string> addressee)
+    : ReaderBase(Access::handle(participant), filtered(topic, addressee.get()), qos), addressee_(std::move(addressee)) {}
+
+// The filter's argument must outlive the reader: delete the reader first.
+template <class M>
+Reader<M>::~Reader() {
+  if (addressee_) destroy();
+}
 
 template <class M>
 std::vector<M> Reader<M>::take() {

@@ -85,6 +85,7 @@ void Wire<msg::Bid>::to_c(const msg::Bid& in, C& out) {
   out.used_energy_j = in.used_energy_j;
   out.remaining_energy_j = in.remaining_energy_j;
   out.plan_version = in.plan_version;
+  out.auctioneer = dup(in.auctioneer);
 }
 
 msg::Bid Wire<msg::Bid>::from_c(const C& in) {
@@ -98,7 +99,8 @@ msg::Bid Wire<msg::Bid>::from_c(const C& in) {
           .efficiency = in.efficiency,
           .used_energy_j = in.used_energy_j,
           .remaining_energy_j = in.remaining_energy_j,
-          .plan_version = in.plan_version};
+          .plan_version = in.plan_version,
+          .auctioneer = str(in.auctioneer)};
 }
 
 void Wire<msg::Award>::to_c(const msg::Award& in, C& out) {
@@ -126,10 +128,15 @@ void Wire<msg::AwardReply>::to_c(const msg::AwardReply& in, C& out) {
   out.round = in.round;
   out.robot = dup(in.robot);
   out.accepted = in.accepted;
+  out.auctioneer = dup(in.auctioneer);
 }
 
 msg::AwardReply Wire<msg::AwardReply>::from_c(const C& in) {
-  return {.request_id = in.request_id, .round = in.round, .robot = str(in.robot), .accepted = in.accepted};
+  return {.request_id = in.request_id,
+          .round = in.round,
+          .robot = str(in.robot),
+          .accepted = in.accepted,
+          .auctioneer = str(in.auctioneer)};
 }
 
 void Wire<msg::TaskEvent>::to_c(const msg::TaskEvent& in, C& out) {

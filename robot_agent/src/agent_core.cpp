@@ -84,13 +84,13 @@ void AgentCore::on_call(const msg::AuctionCall& call, Millis sim, Millis wall, O
   const auto& srl = execution_.srl();
   if (std::any_of(srl.begin(), srl.end(), [&](const auto& e) { return e.request.id == call.request_id; })) {
     // A new auctioneer took over a request this robot already holds: say so instead of bidding.
-    out.replies.push_back({call.request_id, call.round, config_.self.str(), true});
+    out.replies.push_back({call.request_id, call.round, config_.self.str(), true, call.auctioneer});
     return;
   }
   const Bid bid = execution_.bid(sim, known->second.request);
   out.bids.push_back({call.request_id, call.round, config_.self.str(), to_message(bid.status), bid.penalty,
                       bid.marginal_penalty, bid.completion, bid.efficiency, bid.used_energy_j,
-                      bid.remaining_energy_j, static_cast<std::uint32_t>(execution_.plan_version())});
+                      bid.remaining_energy_j, static_cast<std::uint32_t>(execution_.plan_version()), call.auctioneer});
 }
 
 void AgentCore::on_bid(const msg::Bid& m, Millis sim, Millis wall, Outbox& out) {
@@ -191,7 +191,7 @@ void AgentCore::on_award(const msg::Award& award, Millis sim, Millis wall, Outbo
         out.notes.push_back("offer of request " + std::to_string(award.request_id) + " round " +
                             std::to_string(award.round) + " from " + award.auctioneer +
                             (accepted ? ": accepted" : ": declined"));
-        out.replies.push_back({award.request_id, award.round, config_.self.str(), accepted});
+        out.replies.push_back({award.request_id, award.round, config_.self.str(), accepted, award.auctioneer});
       } else if (award.robot == config_.self.str()) {
         out.notes.push_back("offer of request " + std::to_string(award.request_id) + " ignored: already resolved");
       }

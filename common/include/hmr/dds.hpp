@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <optional>
 #include <stdexcept>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -109,6 +110,7 @@ class Entity {
  protected:
   Entity() = default;
   explicit Entity(std::int32_t handle) noexcept : handle_(handle) {}
+  void destroy() noexcept;  // deletes the entity now (before members it depends on go)
 
  private:
   friend struct Access;
@@ -184,11 +186,22 @@ template <class M>
 class Reader : public ReaderBase {
  public:
   Reader(Participant& participant, Topic<M>& topic, const Qos& qos);
+  // Keeps only the samples whose `auctioneer` is `addressee` (Bid and AwardReply): Cyclone drops
+  // the others before they reach the reader, so they neither wake nor cost the process more
+  // than their reception. `topic` must be this reader's own topic entity, made for it.
+  Reader(Participant& participant, Topic<M>& topic, const Qos& qos, std::string addressee);
+  Reader(Reader&&) noexcept = default;
+  Reader& operator=(Reader&&) noexcept = default;
+  ~Reader();
 
   std::vector<M> take();                   // removes everything; returns the valid samples
   std::vector<Sample<M>> take_samples();   // removes everything; also the instance state changes
   std::vector<M> read();                   // the valid samples in the cache, left there (marked read)
   std::vector<Sample<M>> read_samples();
+
+ private:
+  Reader(Participant& participant, Topic<M>& topic, const Qos& qos, std::unique_ptr<std::string> addressee);
+  std::unique_ptr<std::string> addressee_;  // the filter's argument, while the reader lives
 };
 
 // Triggered by hand, from any thread: wakes a WaitSet for shutdown, timers, ... Not from a

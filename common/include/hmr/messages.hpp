@@ -56,6 +56,7 @@ struct Bid {
   double used_energy_j = 0;
   double remaining_energy_j = 0;
   std::uint32_t plan_version = 0;
+  std::string auctioneer{};  // addressee: see dds::make_addressed_reader
 
   bool operator==(const Bid&) const = default;
 };
@@ -79,6 +80,7 @@ struct AwardReply {
   std::uint32_t round = 0;      // key
   std::string robot{};
   bool accepted = false;
+  std::string auctioneer{};  // addressee: see dds::make_addressed_reader
 
   bool operator==(const AwardReply&) const = default;
 };

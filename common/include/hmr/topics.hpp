@@ -31,6 +31,15 @@ Reader<M> make_reader(Participant& participant) {
   return Reader<M>(participant, topic, TopicSpec<M>::reader_qos());
 }
 
+// Bids and award replies go to one robot, the auctioneer named in them, yet every agent reads
+// the topic (any may be an auctioneer): an addressed reader keeps only those for `addressee`,
+// so an auction of 80 robots wakes its auctioneer 80 times instead of every agent 80 times.
+template <class M>
+Reader<M> make_addressed_reader(Participant& participant, std::string addressee) {
+  Topic<M> topic(participant, TopicSpec<M>::name());  // its own entity: the filter is set on it
+  return Reader<M>(participant, topic, TopicSpec<M>::reader_qos(), std::move(addressee));
+}
+
 // One robot's own data (its body's WorldRobot) travels in the robot's partition, so its agent
 // receives that robot only rather than the whole fleet's. Readers of every robot use
 // kEveryRobotPartition.
