@@ -102,7 +102,11 @@ int main(int argc, char** argv) {
     service_options.trace_file = o.trace;
     service_options.log = log_line;
     hmr::server::RequestService service(fleet, map, store, *link, service_options);
-    if (dds_link) dds_link->attach(service);
+    if (dds_link) {
+      dds_link->attach(service);
+      if (!dds_link->wait_for_world(std::chrono::seconds(5)))
+        log_line("no clock from sim_world within 5 s: fleet time counts on from the database's latest");
+    }
     const std::size_t republished = service.republish_unresolved();
 
     hmr::server::HttpOptions http;

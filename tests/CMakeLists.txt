@@ -82,3 +82,9 @@ target_link_libraries(test_fleet_integration PRIVATE PkgConfig::TEST_HTTPLIB)
 target_compile_definitions(test_fleet_integration PRIVATE HMR_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
                                                           HMR_TEST_RUN_DIR="${CMAKE_CURRENT_BINARY_DIR}/runs")
 add_dependencies(test_fleet_integration sim_world request_server robot_agent)
+# The fleet under stress: concurrent auctions, a request server crash, bad input (own domains and ports).
+hmr_add_test(test_fleet_resilience fleet_resilience_test.cpp)
+target_link_libraries(test_fleet_resilience PRIVATE PkgConfig::TEST_HTTPLIB)
+target_compile_definitions(test_fleet_resilience PRIVATE HMR_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+                                                         HMR_TEST_RUN_DIR="${CMAKE_CURRENT_BINARY_DIR}/runs")
+add_dependencies(test_fleet_resilience sim_world request_server robot_agent)

@@ -55,6 +55,14 @@ class RunningFleet {
           dir_ / (id.str() + ".log"), env_));
   }
 
+  // The server first: agents stopping under a live server would be traced as robot failures,
+  // which would clutter the run folder's trace for anyone reading it after a failure.
+  ~RunningFleet() {
+    if (server_) server_->stop();
+  }
+  RunningFleet(const RunningFleet&) = delete;
+  RunningFleet& operator=(const RunningFleet&) = delete;
+
   const Fleet& fleet() const { return fleet_; }
   const std::filesystem::path& dir() const { return dir_; }
 

@@ -99,6 +99,21 @@ TEST(ServerLifecycle, PickupBeforeItsAwardIsTakenAndTheAwardFillsIn) {
   EXPECT_FALSE(lifecycle::award(award->next, 7, R1, 1000));
 }
 
+TEST(ServerLifecycle, ADeliveryBeforeItsAwardIsCompletedAndTheAwardFillsIn) {
+  // A restarted server gets the robots' events and the awards replayed in no fixed order.
+  RequestState s = after(lifecycle::task_event({}, event(TaskEvent::Kind::picked_up, R1, 5000)));
+  s = after(lifecycle::task_event(s, event(TaskEvent::Kind::delivered, R1, 9000)));
+  ASSERT_EQ(s.status, RequestStatus::completed);
+  EXPECT_FALSE(lifecycle::award(s, 7, R2, 1000));  // another robot's award changes nothing
+  const auto award = lifecycle::award(s, 7, R1, 1000);
+  ASSERT_TRUE(award);
+  EXPECT_EQ(award->record.event, "awarded");
+  EXPECT_EQ(award->next.status, RequestStatus::completed);
+  EXPECT_EQ(award->next.awarded, 1000);
+  EXPECT_EQ(award->next.delivered, 9000);
+  EXPECT_FALSE(lifecycle::award(award->next, 7, R1, 1000));
+}
+
 TEST(ServerLifecycle, DropReturnsToPendingAndStaleAwardsAreIgnored) {
   RequestState s = after(lifecycle::award({}, 7, R1, 1000));
   const auto dropped = lifecycle::task_event(s, event(TaskEvent::Kind::dropped, R1, 3000));

@@ -1,5 +1,7 @@
 #include "hmr/server/dds_fleet_link.hpp"
 
+#include <thread>
+
 #include <chrono>
 
 #include <nlohmann/json.hpp>
@@ -78,6 +80,18 @@ void DdsFleetLink::retract(RequestId id) {
 Millis DdsFleetLink::now() const {
   std::lock_guard lock(clock_mutex_);
   return std::max(clock_.now(wall_ms()), start_);
+}
+
+bool DdsFleetLink::wait_for_world(std::chrono::milliseconds timeout) const {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (true) {
+    {
+      std::lock_guard lock(clock_mutex_);
+      if (clock_.world_present()) return true;
+    }
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
 }
 
 double DdsFleetLink::real_time_factor() const {

@@ -82,6 +82,10 @@ std::optional<Transition> award(const RequestState& s, RequestId id, RobotId rob
     // The fleet moved it to another robot (e.g. the holder failed and it was re-auctioned).
     if (t < s.fleet_time) return std::nullopt;
     r.event = "reassigned";
+  } else if (s.status == RequestStatus::completed && s.robot == robot && !s.awarded) {
+    // Replayed after a restart, the delivery came before its award: fill in the award only.
+    next.awarded = t;
+    return Transition{next, r};
   } else {
     return std::nullopt;  // resolved: a late award changes nothing
   }

@@ -33,6 +33,9 @@ class DdsFleetLink : public FleetLink {
   void publish_cancel(RequestId id, Millis t) override;
   void retract(RequestId id) override;
   Millis now() const override;
+  // Until the world's clock is heard (after attach), or the timeout: true if it was. A server
+  // that answered before would stamp arrivals with the time it counts on from its database.
+  bool wait_for_world(std::chrono::milliseconds timeout) const;
   double real_time_factor() const override;
 
  private:
