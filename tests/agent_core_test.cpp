@@ -253,26 +253,46 @@ TEST_F(AgentCoreTest, SuccessorTakesOverWhenTheDesignatedAuctioneerIsGone) {
 }
 
 TEST_F(AgentCoreTest, ACallThatOvertakesItsRequestIsAnsweredWhenTheRequestArrives) {
-  AgentConfig config;
-  config.self = {2, 0};
-  AgentCore robot(config, fleet, map, 0);
   const auto requests = stream(1, 12, DeadlineConfig::five_to_ten_e);
+  AgentConfig config;
+  config.self = {3, 0};
+  while (!fleet.robot_class(config.self.cls).serves(requests[0].type)) --config.self.cls;  // CL0 serves all
+  AgentCore robot(config, fleet, map, 0);
   Outbox out;
   robot.on_call({requests[0].id, 0, "R1_0", 500}, 0, 0, out);
   EXPECT_TRUE(out.bids.empty());  // nothing to bid on yet
   robot.on_request(wire(requests[0]), 0, 3, out);
   ASSERT_EQ(out.bids.size(), 1u);
   EXPECT_EQ(out.bids[0].request_id, requests[0].id);
-  EXPECT_EQ(out.bids[0].robot, "R2_0");
+  EXPECT_EQ(out.bids[0].robot, config.self.str());
+}
+
+TEST_F(AgentCoreTest, OnlyRobotsOfClassesServingTheTypeBidAndAreWaitedFor) {
+  Fleetlet f(fleet, map, eight(), 13);
+  auto requests = stream(1, 14, DeadlineConfig::five_to_ten_e);
+  requests[0].type = 1;  // T2, telemedicine: CL0 only (Table 3)
+  ASSERT_FALSE(fleet.robot_class(3).serves(1));
+  Outbox out;
+  AgentCore& cl3 = f.agent({3, 0});
+  cl3.on_request(wire(requests[0]), 0, 0, out);
+  cl3.on_call({requests[0].id, 0, "R1_0", 500}, 0, 0, out);
+  EXPECT_TRUE(out.bids.empty());
+  f.post(wire(requests[0]));
+  f.settle();  // closes on the CL0 bids alone, without waiting out the window
+  ASSERT_FALSE(f.awards.empty());
+  EXPECT_EQ(f.awards.back().state, msg::AwardState::ASSIGNED);
+  EXPECT_EQ(RobotId::parse(f.awards.back().robot)->cls, 0);
 }
 
 TEST_F(AgentCoreTest, AnAuctionDoesNotWaitForeverForASilentRobot) {
   Fleetlet f(fleet, map, eight(), 3);
-  f.muted.insert({2, 1});  // alive as far as anyone knows, but its bids are lost
   const auto requests = stream(1, 5, DeadlineConfig::five_to_ten_e);
+  const RobotId silent{0, 1};  // CL0 serves every type: it is waited for
+  ASSERT_NE(auctioneer_succession(requests[0].id, fleet).front(), silent);
+  f.muted.insert(silent);  // alive as far as anyone knows, but its bids are lost
   f.post(wire(requests[0]));
   f.settle();
-  EXPECT_TRUE(f.awards.empty());  // still waiting for R2_1
+  EXPECT_TRUE(f.awards.empty());  // still waiting for it
   f.run_timers(600, 3);           // the bid window closes
   ASSERT_FALSE(f.awards.empty());
   expect_settled(f, requests);

@@ -60,13 +60,22 @@ void AgentCore::open_auction(RequestId id, Millis sim, Millis wall, Outbox& out)
   known.last_round = auction.round;
   known.seen_round = true;
   auction.opened_wall = wall;
-  auction.expected = alive_;
+  // Robots of a class that does not serve the type would only answer "infinite" (algorithm 3):
+  // they stay silent and nobody waits for them, which spares every auction their messages.
+  auction.expected.clear();
+  for (const RobotId& r : alive_)
+    if (fleet_.robot_class(r.cls).serves(known.request.type)) auction.expected.insert(r);
   auction.bids.clear();
   auction.offered_to.reset();
   out.calls.push_back({id, auction.round, config_.self.str(), sim + config_.bid_window_ms});
   // The auctioneer bids too (algorithm 1), without a round trip.
   auction.bids[config_.self] = execution_.bid(sim, known.request);
-  if (auction.bids.size() >= auction.expected.size()) close_auction(id, sim, wall, out);
+  if (all_bids_in(auction)) close_auction(id, sim, wall, out);
+}
+
+bool AgentCore::all_bids_in(const Auction& auction) const {
+  return std::all_of(auction.expected.begin(), auction.expected.end(),
+                     [&](const RobotId& r) { return auction.bids.contains(r) || !alive_.contains(r); });
 }
 
 void AgentCore::on_call(const msg::AuctionCall& call, Millis sim, Millis wall, Outbox& out) {
@@ -81,6 +90,7 @@ void AgentCore::on_call(const msg::AuctionCall& call, Millis sim, Millis wall, O
   known->second.last_round = std::max(known->second.last_round, call.round);
   known->second.seen_round = true;
   if (call.auctioneer == config_.self.str()) return;
+  if (!planner_.robot_class().serves(known->second.request.type)) return;  // not expected to bid
   const auto& srl = execution_.srl();
   if (std::any_of(srl.begin(), srl.end(), [&](const auto& e) { return e.request.id == call.request_id; })) {
     // A new auctioneer took over a request this robot already holds: say so instead of bidding.
@@ -108,9 +118,7 @@ void AgentCore::on_bid(const msg::Bid& m, Millis sim, Millis wall, Outbox& out) 
   bid.used_energy_j = m.used_energy_j;
   bid.remaining_energy_j = m.remaining_energy_j;
   it->second.bids[*robot] = bid;
-  const bool all_in = std::all_of(it->second.expected.begin(), it->second.expected.end(),
-                                  [&](const RobotId& r) { return it->second.bids.contains(r) || !alive_.contains(r); });
-  if (all_in) close_auction(m.request_id, sim, wall, out);
+  if (all_bids_in(it->second)) close_auction(m.request_id, sim, wall, out);
 }
 
 void AgentCore::close_auction(RequestId id, Millis sim, Millis wall, Outbox& out) {
@@ -290,7 +298,7 @@ void AgentCore::on_peer(RobotId robot, bool alive, Millis sim, Millis wall, Outb
   std::vector<RequestId> to_close, to_reopen;
   for (const auto& [id, auction] : auctions_) {
     if (auction.offered_to == robot) to_reopen.push_back(id);
-    else if (!auction.offered_to && auction.bids.size() + 1 >= auction.expected.size()) to_close.push_back(id);
+    else if (!auction.offered_to && all_bids_in(auction)) to_close.push_back(id);
   }
   for (RequestId id : to_reopen) open_auction(id, sim, wall, out);
   for (RequestId id : to_close)

@@ -108,6 +108,7 @@ class AgentCore {
   };
 
   bool responsible_for(RequestId id) const;
+  bool all_bids_in(const Auction& auction) const;  // from every expected robot still alive
   void open_auction(RequestId id, Millis sim, Millis wall, Outbox& out);
   void close_auction(RequestId id, Millis sim, Millis wall, Outbox& out);
   bool take_offer(const KnownRequest& known, const std::string& auctioneer, Millis sim, Outbox& out);
