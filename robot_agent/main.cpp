@@ -92,9 +92,10 @@ int main(int argc, char** argv) {
     auto requests = dds::make_reader<msg::ServiceRequest>(participant);
     auto cancels = dds::make_reader<msg::RequestCancel>(participant);
     auto calls_in = dds::make_reader<msg::AuctionCall>(participant);
-    auto bids_in = dds::make_addressed_reader<msg::Bid>(participant, robot);
+    const std::string own_class = dds::auctioneer_partition(id->cls);
+    auto bids_in = dds::make_addressed_reader<msg::Bid>(participant, robot, own_class);
     auto awards_in = dds::make_reader<msg::Award>(participant);
-    auto replies_in = dds::make_addressed_reader<msg::AwardReply>(participant, robot);
+    auto replies_in = dds::make_addressed_reader<msg::AwardReply>(participant, robot, own_class);
     // Peers' liveness from their presence instances, not from their periodic states (which only
     // the request server reads): 80 robots' states each second would wake every agent 80 times.
     auto presence_in = dds::make_reader<msg::RobotPresence>(participant);
@@ -102,9 +103,18 @@ int main(int argc, char** argv) {
     auto clocks = dds::make_reader<msg::Clock>(participant);
     auto events_in = dds::make_reader<msg::TaskEvent>(participant);
     auto calls_out = dds::make_writer<msg::AuctionCall>(participant);
-    auto bids_out = dds::make_writer<msg::Bid>(participant);
+    // Per auctioneer class: a bid or reply goes out in its auctioneer's class partition.
+    std::vector<dds::Writer<msg::Bid>> bids_out;
+    std::vector<dds::Writer<msg::AwardReply>> replies_out;
+    for (int c = 0; c < static_cast<int>(fleet.classes.size()); ++c) {
+      bids_out.push_back(dds::make_writer<msg::Bid>(participant, dds::auctioneer_partition(c)));
+      replies_out.push_back(dds::make_writer<msg::AwardReply>(participant, dds::auctioneer_partition(c)));
+    }
+    const auto class_of = [&](const std::string& auctioneer) -> std::size_t {
+      const auto a = RobotId::parse(auctioneer);
+      return a && fleet.contains(*a) ? static_cast<std::size_t>(a->cls) : 0;
+    };
     auto awards_out = dds::make_writer<msg::Award>(participant);
-    auto replies_out = dds::make_writer<msg::AwardReply>(participant);
     auto events_out = dds::make_writer<msg::TaskEvent>(participant);
     auto state_out = dds::make_writer<msg::RobotState>(participant);
     auto motion_out = dds::make_writer<msg::MotionCommand>(participant);
@@ -167,9 +177,9 @@ int main(int argc, char** argv) {
       core.tick(sim, now_wall, out);
 
       for (const auto& m : out.calls) calls_out.write(m);
-      for (const auto& m : out.bids) bids_out.write(m);
+      for (const auto& m : out.bids) bids_out[class_of(m.auctioneer)].write(m);
       for (const auto& m : out.awards) awards_out.write(m);
-      for (const auto& m : out.replies) replies_out.write(m);
+      for (const auto& m : out.replies) replies_out[class_of(m.auctioneer)].write(m);
       for (const auto& m : out.events) events_out.write(m);
       if (out.motion) {
         const auto& m = *out.motion;

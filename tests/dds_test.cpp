@@ -510,9 +510,11 @@ TEST(DdsWaitSet, TimesOutWhenNothingIsReady) {
 
 TEST(DdsAddressed, AReaderKeepsOnlyWhatIsAddressedToItsRobot) {
   Participant auctioneer(25), bidder(25);
-  auto mine = dds::make_addressed_reader<msg::Bid>(auctioneer, "R1_0");
-  auto every = dds::make_reader<msg::Bid>(auctioneer);
-  auto writer = dds::make_writer<msg::Bid>(bidder);
+  const std::string cl1 = dds::auctioneer_partition(1);
+  auto mine = dds::make_addressed_reader<msg::Bid>(auctioneer, "R1_0", cl1);
+  auto every = dds::make_reader<msg::Bid>(auctioneer, cl1);
+  auto other_class = dds::make_reader<msg::Bid>(auctioneer, dds::auctioneer_partition(2));
+  auto writer = dds::make_writer<msg::Bid>(bidder, cl1);
   ASSERT_TRUE(test::poll_until([&] { return writer.matched_readers() == 2; }));
   writer.write({.request_id = 1, .robot = "R2_0", .auctioneer = "R3_0"});
   writer.write({.request_id = 2, .robot = "R2_0", .auctioneer = "R1_0"});
@@ -524,6 +526,7 @@ TEST(DdsAddressed, AReaderKeepsOnlyWhatIsAddressedToItsRobot) {
   dds::Reader<msg::Bid> moved = std::move(mine);  // the filter's argument moves along
   writer.write({.request_id = 3, .robot = "R2_0", .auctioneer = "R1_0"});
   EXPECT_EQ(test::take_at_least(auctioneer, moved, 1).size(), 1u);
+  EXPECT_TRUE(other_class.take().empty());  // another class's auctioneers never see these bids
 }
 
 // ---- Partitions

@@ -36,6 +36,7 @@ Spec spec(std::type_identity<msg::Clock>) { return {"hmr/clock", stream()}; }
 }  // namespace
 
 std::string robot_partition(const std::string& robot) { return "robot/" + robot; }
+std::string auctioneer_partition(int robot_class) { return "auctioneers/CL" + std::to_string(robot_class); }
 
 template <class M>
 const char* TopicSpec<M>::name() {

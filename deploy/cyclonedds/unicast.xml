@@ -42,5 +42,10 @@
       <LeaseDuration>10 s</LeaseDuration>
       <SPDPInterval>2 s</SPDPInterval>
     </Discovery>
+    <!-- As in multicast.xml: one receive thread, delivery straight into the readers. -->
+    <Internal>
+      <MultipleReceiveThreads>false</MultipleReceiveThreads>
+      <SynchronousDeliveryPriorityThreshold>0</SynchronousDeliveryPriorityThreshold>
+    </Internal>
   </Domain>
 </CycloneDDS>

@@ -34,10 +34,17 @@ Reader<M> make_reader(Participant& participant) {
 // Bids and award replies go to one robot, the auctioneer named in them, yet every agent reads
 // the topic (any may be an auctioneer): an addressed reader keeps only those for `addressee`,
 // so an auction of 80 robots wakes its auctioneer 80 times instead of every agent 80 times.
+// The readers of a class share the partition auctioneer_partition(class), and a bid goes out
+// in its auctioneer's class partition: it reaches that class's agents only, a quarter of the
+// paper's fleets, where the filter drops it but at the auctioneer. Bids are the one message of
+// an auction every robot sends, so this is what makes an auction's traffic grow slower than
+// the square of the fleet.
+std::string auctioneer_partition(int robot_class);  // "auctioneers/CL1"
+
 template <class M>
-Reader<M> make_addressed_reader(Participant& participant, std::string addressee) {
+Reader<M> make_addressed_reader(Participant& participant, std::string addressee, const std::string& partition) {
   Topic<M> topic(participant, TopicSpec<M>::name());  // its own entity: the filter is set on it
-  return Reader<M>(participant, topic, TopicSpec<M>::reader_qos(), std::move(addressee));
+  return Reader<M>(participant, topic, TopicSpec<M>::reader_qos().partition(partition), std::move(addressee));
 }
 
 // One robot's own data (its body's WorldRobot) travels in the robot's partition, so its agent
