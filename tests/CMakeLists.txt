@@ -1,12 +1,18 @@
 include(GoogleTest)
 
 # One GoogleTest executable per concept; ctest sees each TEST as its own case.
+# hmr_add_test(name sources... [PROPERTIES ctest properties...])
 function(hmr_add_test name)
-  add_executable(${name} ${ARGN})
+  cmake_parse_arguments(PARSE_ARGV 1 arg "" "" "PROPERTIES")
+  add_executable(${name} ${arg_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE hmr::common GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE HMR_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
   hmr_warnings(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30)
+  if(arg_PROPERTIES)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30 PROPERTIES ${arg_PROPERTIES})
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30)
+  endif()
 endfunction()
 
 # Map and planning
@@ -82,9 +88,11 @@ target_link_libraries(test_fleet_integration PRIVATE PkgConfig::TEST_HTTPLIB)
 target_compile_definitions(test_fleet_integration PRIVATE HMR_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
                                                           HMR_TEST_RUN_DIR="${CMAKE_CURRENT_BINARY_DIR}/runs")
 add_dependencies(test_fleet_integration sim_world request_server robot_agent)
-# The fleet under stress: concurrent auctions, a request server crash, bad input (own domains and ports).
-hmr_add_test(test_fleet_resilience fleet_resilience_test.cpp)
+# The fleet under stress: the whole 80-robot fleet, concurrent auctions, a request server crash,
+# bad input (own domains and ports). Alone: the whole fleet takes the machine, and the others
+# are timed against the fleet's clock.
+hmr_add_test(test_fleet_resilience fleet_resilience_test.cpp PROPERTIES RUN_SERIAL TRUE)
 target_link_libraries(test_fleet_resilience PRIVATE PkgConfig::TEST_HTTPLIB)
 target_compile_definitions(test_fleet_resilience PRIVATE HMR_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
                                                          HMR_TEST_RUN_DIR="${CMAKE_CURRENT_BINARY_DIR}/runs")
-add_dependencies(test_fleet_resilience sim_world request_server robot_agent)
+add_dependencies(test_fleet_resilience sim_world request_server robot_agent hmr_load)

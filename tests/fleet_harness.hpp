@@ -64,7 +64,10 @@ class RunningFleet {
   RunningFleet& operator=(const RunningFleet&) = delete;
 
   const Fleet& fleet() const { return fleet_; }
+  const std::filesystem::path& fleet_file() const { return fleet_file_; }
   const std::filesystem::path& dir() const { return dir_; }
+  const std::vector<std::string>& env() const { return env_; }  // for more processes on this fleet
+  int port() const { return port_; }
 
   // (Re)starts the request server on this fleet's database, trace file and port. Each start
   // logs to its own file (request_server.log, request_server.2.log, ...), so a restart keeps
