@@ -148,10 +148,10 @@ int main(int argc, char** argv) {
     }
     const auto& stats = sim.stats();
     std::fprintf(stderr,
-                 "sim_world: stopping after %llu steps (%llu emergency stops, %llu give-ways); fell behind x%.1f by "
-                 "%.1f s of simulated time\n",
+                 "sim_world: stopping after %llu steps (%llu emergency stops, %llu give-ways, %llu waits for a "
+                 "charging slot); fell behind x%.1f by %.1f s of simulated time\n",
                  static_cast<unsigned long long>(stats.steps), static_cast<unsigned long long>(stats.emergency_stops),
-                 static_cast<unsigned long long>(stats.give_ways), rtf,
+                 static_cast<unsigned long long>(stats.give_ways), static_cast<unsigned long long>(stats.slot_waits), rtf,
                  static_cast<double>(dropped_steps * step_ms) / 1000.0);
   } catch (const std::exception& e) {
     std::cerr << "sim_world: " << e.what() << "\n";

@@ -183,7 +183,10 @@ TEST(WorldMotion, ChargingRestoresFullEnergyAfterTheChargingTime) {
 
 TEST(WorldMotion, SeveralRobotsChargeAtOneDockOnTheirOwnSlots) {
   // Seven robots charge at Dock2 at once: the first five to ask get its five slots, the other two
-  // charge as near the dock point as the others let them. All charge fully; nobody touches.
+  // wait for one where they are, or pulled over nearby (the dock's connector is the busiest way
+  // across the floor: robots charging beside the slots blocked it). Charged, the first five stay
+  // on their slots until the waiting robots want them, then move off to parking places; the two
+  // charge there in turn. All charge fully; nobody touches.
   const Map& map = hospital();
   const EnergyModel model(er_ua().energy);
   World world(map, er_ua().energy);
@@ -197,28 +200,64 @@ TEST(WorldMotion, SeveralRobotsChargeAtOneDockOnTheirOwnSlots) {
     const RobotId id{static_cast<int>(i % 4), static_cast<int>(i)};
     world.add_robot(id, cls, at(map.location(map.find(from[i])).position), 0.25 * cls.initial_energy_j);
     world.charge(id, map.path(map.find(from[i]), dock), 1);
+    EXPECT_EQ(world.state(id).waiting_for_slot, i >= slots.size()) << id.str();
     ids.push_back(id);
   }
-  const Millis limit = seconds_to_millis(120.0) + model.charging_time();
+  const Millis limit = seconds_to_millis(240.0) + 2 * model.charging_time();
   bool all_done = false;
+  std::vector<double> charged(ids.size(), -1.0);  // the energy when done
   while (!all_done && world.time() < limit) {
     world.step();
     expect_safe(world);
     ASSERT_FALSE(HasFatalFailure());
     all_done = true;
-    for (const RobotId& id : ids) all_done = all_done && world.state(id).done;
-  }
-  ASSERT_TRUE(all_done);
-  for (std::size_t i = 0; i < ids.size(); ++i) {
-    const RobotState& s = world.state(ids[i]);
-    EXPECT_DOUBLE_EQ(s.energy_j, er_ua().classes[i % 4].initial_energy_j) << ids[i].str();
-    if (i < slots.size()) {
-      EXPECT_LT((slots[i] - s.pose.position).norm(), 0.2) << ids[i].str() << " on its slot";
-    } else {
-      EXPECT_LT((map.location(dock).position - s.pose.position).norm(), world.params().crowded_goal_radius_m)
-          << ids[i].str() << " near the dock";
+    for (std::size_t i = 0; i < ids.size(); ++i) {
+      const RobotState& s = world.state(ids[i]);
+      all_done = all_done && s.done;
+      if (s.done && charged[i] < 0.0) charged[i] = s.energy_j;
+      if (s.waiting_for_slot) {  // where it was sent from, or pulled over near it: not at the dock
+        ASSERT_LT((s.pose.position - map.location(map.find(from[i])).position).norm(),
+                  world.params().pull_over_range_m) << ids[i].str();
+        for (const Eigen::Vector2d& q : slots) ASSERT_GT((s.pose.position - q).norm(), 3.0) << ids[i].str();
+      }
     }
   }
+  ASSERT_TRUE(all_done);
+  EXPECT_EQ(world.stats().slot_waits, 2u);
+  int moved_off = 0;
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    const RobotState& s = world.state(ids[i]);
+    EXPECT_DOUBLE_EQ(charged[i], er_ua().classes[i % 4].initial_energy_j) << ids[i].str();
+    double nearest = 1e9;
+    for (const Eigen::Vector2d& q : slots) nearest = std::min(nearest, (q - s.pose.position).norm());
+    if (nearest < 0.2) continue;  // still on its slot
+    EXPECT_LT(i, slots.size()) << ids[i].str() << " charged off the slots";
+    // A parking place: off the lanes, far from the dock's connector.
+    EXPECT_GE(world.walls().clearance(s.pose.position, 2.0), world.params().slots.min_clearance_m - 0.1) << ids[i].str();
+    ++moved_off;
+  }
+  EXPECT_EQ(moved_off, 2);  // for the two that waited
+}
+
+TEST(WorldMotion, ARobotStayingOnItsSlotKeepsItTaken) {
+  // Charged, a robot told to hold stays on its slot (an idle robot does, in the live fleet): the
+  // next robot to charge there gets another slot, and both are done. (The slot used to be given
+  // up with the command: the next robot was sent onto the parked one, and got there only by
+  // pushing it off; in a crowded dock it never did.)
+  const Map& map = hospital();
+  World world(map, er_ua().energy);
+  const LocationId dock = map.find("Dock2");
+  const RobotId a{0, 0}, b{0, 1};
+  world.add_robot(a, er_ua().classes[0], at(map.location(map.find("Lab")).position));
+  world.add_robot(b, er_ua().classes[0], at(map.location(map.find("Radiology")).position));
+  world.charge(a, map.path(map.find("Lab"), dock), 1, 20000);
+  ASSERT_TRUE(run_until_done(world, a, 120.0));
+  world.hold(a, 2);
+  const Eigen::Vector2d parked = world.state(a).pose.position;
+  world.charge(b, map.path(map.find("Radiology"), dock), 1, 20000);
+  ASSERT_TRUE(run_until_done(world, b, 120.0));
+  EXPECT_LT((world.state(a).pose.position - parked).norm(), 0.1);
+  EXPECT_GT((world.state(b).pose.position - parked).norm(), 0.8);
 }
 
 TEST(WorldMotion, ParkingSlotsLeaveTheLanesFree) {

@@ -6,8 +6,20 @@
 
 namespace hmr::world {
 
+namespace {
+
+double segment_distance(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  const Eigen::Vector2d ab = b - a;
+  const double len_sq = ab.squaredNorm();
+  const double t = len_sq > 1e-18 ? std::clamp((p - a).dot(ab) / len_sq, 0.0, 1.0) : 0.0;
+  return (a + t * ab - p).norm();
+}
+
+}  // namespace
+
 std::vector<Eigen::Vector2d> right_lane(const std::vector<Eigen::Vector2d>& path, const Walls& walls,
-                                        const LaneParams& params) {
+                                        const LaneParams& params, const std::vector<Eigen::Vector2d>& keep_out,
+                                        double keep_out_m) {
   if (path.size() < 2 || params.offset_m <= 0.0) return path;
   // Resample, with the direction of the path at every point: at a corner the bisector of the two
   // segments, so the lane turns where the path does.
@@ -45,8 +57,14 @@ std::vector<Eigen::Vector2d> right_lane(const std::vector<Eigen::Vector2d>& path
   constexpr double kStep = 0.05;
   std::vector<double> offset(n, 0.0);
   const auto lane_point = [&](std::size_t i) { return Eigen::Vector2d(points[i] + offset[i] * right[i]); };
+  const auto away = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    for (const Eigen::Vector2d& q : keep_out)
+      if (segment_distance(q, a, b) < keep_out_m) return false;
+    return true;
+  };
   const auto point_clear = [&](std::size_t i) {
-    return offset[i] <= 0.0 || walls.clearance(lane_point(i), params.clearance_m) >= params.clearance_m;
+    return offset[i] <= 0.0 ||
+           (walls.clearance(lane_point(i), params.clearance_m) >= params.clearance_m && away(lane_point(i), lane_point(i)));
   };
   for (std::size_t i = 1; i + 1 < n; ++i) {
     if (right[i].isZero()) continue;  // a sharp turn
@@ -69,7 +87,9 @@ std::vector<Eigen::Vector2d> right_lane(const std::vector<Eigen::Vector2d>& path
       }
     for (std::size_t i = 0; i + 1 < n; ++i) {
       if (offset[i] <= 0.0 && offset[i + 1] <= 0.0) continue;  // the path's own segment
-      if (walls.segment_clear(lane_point(i), lane_point(i + 1), params.segment_clearance_m)) continue;
+      if (walls.segment_clear(lane_point(i), lane_point(i + 1), params.segment_clearance_m) &&
+          away(lane_point(i), lane_point(i + 1)))
+        continue;
       offset[i] = std::max(0.0, offset[i] - kStep);
       offset[i + 1] = std::max(0.0, offset[i + 1] - kStep);
       changed = true;

@@ -98,6 +98,13 @@ PathFollower::Guidance PathFollower::guide(const Eigen::Vector2d& position, doub
   return g;
 }
 
+std::vector<Eigen::Vector2d> PathFollower::ahead() const {
+  std::vector<Eigen::Vector2d> out{point_at(s_)};
+  for (std::size_t k = segment_ + 1; k < path_.size(); ++k)
+    if ((path_[k] - out.back()).norm() > 1e-9) out.push_back(path_[k]);
+  return out;
+}
+
 PathFollower::Nearest PathFollower::nearest_ahead(const Eigen::Vector2d& p, double horizon) const {
   Nearest n;
   n.point = path_.back();

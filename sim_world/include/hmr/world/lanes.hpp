@@ -23,8 +23,10 @@ struct LaneParams {
 
 // `path` moved right (offsets in multiples of 5 cm; an offset is only kept where the lane point and
 // the lane segments around it are clear, so the lane is as safe as the path). The first and last
-// points are unchanged.
+// points are unchanged. Lane points and segments moved off the path also keep `keep_out_m` from
+// every point of `keep_out` (the parking slots, where robots stand still).
 std::vector<Eigen::Vector2d> right_lane(const std::vector<Eigen::Vector2d>& path, const Walls& walls,
-                                        const LaneParams& params = {});
+                                        const LaneParams& params = {},
+                                        const std::vector<Eigen::Vector2d>& keep_out = {}, double keep_out_m = 0.0);
 
 }  // namespace hmr::world

@@ -51,6 +51,8 @@ class PathFollower {
   Nearest nearest_ahead(const Eigen::Vector2d& p, double horizon) const;
 
   const std::vector<Eigen::Vector2d>& path() const { return path_; }
+  // The path ahead of the projection, from the projection on.
+  std::vector<Eigen::Vector2d> ahead() const;
   const Eigen::Vector2d& goal() const { return path_.back(); }
   double length() const { return cumulative_.back(); }
   double progress() const { return s_; }  // path length behind the projection

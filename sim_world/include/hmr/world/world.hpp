@@ -76,6 +76,10 @@ struct WorldParams {
   double yield_s = 4.0;
   double yield_speed_mps = 0.5;
   double yield_responsibility = 1.0;
+  // A leader still stuck after leading for `lead_timeout_s` stands back for `stand_back_s`: it
+  // leads nobody, and any leader may make it give way.
+  double lead_timeout_s = 20.0;
+  double stand_back_s = 10.0;
 
   // Paths are driven in their right lane (lanes.hpp); an offset of 0 drives them as given.
   LaneParams lanes;
@@ -105,6 +109,17 @@ struct WorldParams {
   double station_speed_mps = 0.3;
   double station_deadband_m = 0.05;
   double station_return_m = 0.3;  // further off, it drives back on a path
+
+  // Docks (docks.hpp). A robot sent to a dock whose slots are all taken waits for one where it is
+  // (first come first served), or, standing on a way between named points, at the nearest
+  // parking place within `pull_over_range_m`. A robot standing idle for `dock_idle_s` on a dock
+  // point moves to a slot, and on a slot while others wait for one to a parking place within
+  // `parking_range_m`. Parking places: off the lanes and off the ways between named points,
+  // `parking_spacing_m` from robots, slots and named points, the nearest along the floor.
+  double dock_idle_s = 10.0;
+  double parking_spacing_m = 1.7;
+  double parking_range_m = 25.0;
+  double pull_over_range_m = 12.0;
 };
 
 enum class CommandKind { hold, follow, charge };
@@ -124,6 +139,7 @@ struct RobotState {
                      // for a charge command the charge is over; a hold is done at once
   double remaining_m = 0.0;   // path length left, while driving
   bool stuck = false;         // no progress for stuck_after_s
+  bool waiting_for_slot = false;  // sent to a dock whose slots are all taken: it waits for one
   bool giving_way = false;    // yielding to a stuck robot...
   RobotId giving_way_to;      // ...this one
   Eigen::Vector2d preferred_velocity = Eigen::Vector2d::Zero();  // what it wanted this step
@@ -140,6 +156,8 @@ struct WorldStats {
   std::uint64_t detours = 0;          // plans round a jam
   std::uint64_t give_ways = 0;        // times a robot was told to give way
   std::uint64_t crowded_arrivals = 0;
+  std::uint64_t slot_waits = 0;       // commands that had to wait for a parking slot
+  std::uint64_t parked_off = 0;       // idle robots moved off a dock point or a wanted slot
 };
 
 class World {
@@ -155,14 +173,19 @@ class World {
   // Stay where it is.
   void hold(RobotId id, std::uint64_t command_id);
   // Drive `path` (world metres, from near the robot to the goal) at up to `max_speed_mps` (capped
-  // at the class speed), then stay at the goal. An empty path is done at once.
+  // at the class speed), then stay at the goal. An empty path is done at once. A path ending at a
+  // dock (within one cell of its point) takes a parking slot there as charge() does, or waits for
+  // one; it ends on the dock point while nobody else is at the dock, else on the slot.
   void follow(RobotId id, std::vector<Eigen::Vector2d> path, double max_speed_mps, std::uint64_t command_id);
   // Drive to the dock that `path` ends at (the nearest dock to its last point, or to the robot
   // when it is empty) and charge there for `duration` (default: the charging time). The world
-  // parks the robot on the dock's first free slot, on its own plan to that slot; with every slot
-  // taken it charges as near the dock point as the others let it. The battery fills linearly from
-  // where it is to full over the charging time (the fleet model's fixed charging time, whatever
-  // the level). Throws std::invalid_argument if no dock is within one cell of that point.
+  // parks the robot on the dock's first free slot (its own, if it holds one there already), on
+  // its own plan: along the lane beside the slots, then sideways in. With every slot taken the
+  // robot waits where it is until one is free, first come first served (RobotState::
+  // waiting_for_slot); a dock without slots is charged at as near its point as the others let
+  // it. The battery fills linearly from where it is to full over the charging time (the fleet
+  // model's fixed charging time, whatever the level), from arrival on the slot. Throws
+  // std::invalid_argument if no dock is within one cell of that point.
   void charge(RobotId id, const std::vector<Eigen::Vector2d>& path, std::uint64_t command_id,
               std::optional<Millis> duration = std::nullopt);
   // The load on board (the agent reports pickups and drop-offs): it adds to the metered mass.
@@ -190,6 +213,16 @@ class World {
   std::vector<Eigen::Vector2d> start_positions(const Eigen::Vector2d& point, std::size_t count) const;
 
  private:
+  // A dock's charging area: its slots, who holds them, who waits for one.
+  struct Dock {
+    Eigen::Vector2d point = Eigen::Vector2d::Zero();
+    std::vector<Eigen::Vector2d> slots;               // nearest first
+    std::vector<std::vector<Eigen::Vector2d>> sides;  // per slot: where it is entered and left
+    std::vector<std::vector<Eigen::Vector2d>> lanes;  // the sides across the line of slots
+    std::vector<int> owner;                           // robot index per slot, -1 when free
+    std::vector<std::size_t> queue;                   // robots waiting for a slot, in order of asking
+  };
+
   struct Robot {
     RobotId id;
     double class_speed = 0.0;
@@ -205,9 +238,14 @@ class World {
     PathFollower follower;
     PathFollower::Guidance guidance;
     Eigen::Vector2d station = Eigen::Vector2d::Zero();  // where it stays when not driving
-    // Charging.
-    LocationId dock = kNoLocation;
-    int slot = -1;
+    // Charging, and going to a dock (a charge, or a follow ending at a dock point).
+    LocationId dock = kNoLocation;  // the dock of its command, kNoLocation when none
+    int slot = -1;                  // its slot there, -1 while it has none (waiting, or no slots)
+    bool waiting = false;           // in the dock's queue
+    Millis pull_over_at = 0;        // and looks for a parking place off the ways from then on
+    std::vector<Eigen::Vector2d> dock_path;  // the command's path to the dock
+    double dock_cruise = 0.0;                // and its speed
+    Millis idle_since = -1;         // done and at rest since (-1: busy)
     bool charging = false;
     Millis charge_duration = 0;
     Millis charged = 0;
@@ -222,6 +260,12 @@ class World {
     Millis leg_start = 0;  // when its path was given: the priority in jams
     Millis last_detour = -1000000;
     bool replanned = false;
+    Millis leading_since = -1;  // leading its jam, stuck, since
+    Millis humble_until = 0;    // standing back from leading until then
+    bool parked = false;    // sent to a parking place (update_docks()), until its next path
+    bool anchored = false;  // at rest on a slot: an obstacle to the others (step())
+    bool still = false;     // leaves the avoiding to the others: anchored, parked or waiting
+    std::uint64_t route_version = 0;  // slots_version_ when its way was last checked
     // This step.
     Eigen::Vector2d preferred = Eigen::Vector2d::Zero();
     Eigen::Vector2d chosen = Eigen::Vector2d::Zero();
@@ -233,15 +277,50 @@ class World {
   };
 
   Robot& robot(RobotId id);
+  std::size_t index_of(const Robot& r) const { return static_cast<std::size_t>(&r - robots_.data()); }
   // The path the robot drives for a given one: joined to where it is, shortcut at the start,
   // moved into its right lane.
-  std::vector<Eigen::Vector2d> drivable(std::vector<Eigen::Vector2d> path, const Eigen::Vector2d& from) const;
+  std::vector<Eigen::Vector2d> drivable(std::vector<Eigen::Vector2d> path, const Eigen::Vector2d& from,
+                                        const std::vector<Eigen::Vector2d>& slots) const;
+  // The slots a way of robot r to `goal` must keep off: taken ones, not its own nor its goal.
+  std::vector<Eigen::Vector2d> slots_in_the_way(const Robot& r, const Eigen::Vector2d& goal) const;
+  // Starts driving `path`, drivable as it is (route()).
   void start_path(Robot& r, std::vector<Eigen::Vector2d> path, double cruise);
   std::optional<std::vector<Eigen::Vector2d>> plan_around_jam(const Robot& r) const;
+  GridCell start_cell(OccupancyGrid& grid, const Eigen::Vector2d& from, const std::vector<Eigen::Vector2d>& slots) const;
   // Priority in jams: driving robots before the others, then first come first served (the
   // earliest path given), then RobotId. Old paths outrank new ones, so nobody waits forever.
   static bool outranks(const Robot& a, const Robot& b);
-  void release_slot(Robot& r);
+  // Docks: the dock within one cell of p; which slot p is on; whether a slot is free for robot i.
+  LocationId dock_near(const Eigen::Vector2d& p) const;
+  std::pair<LocationId, int> slot_at(const Eigen::Vector2d& p, double tolerance) const;
+  bool slot_free(const Dock& d, std::size_t slot, std::size_t except) const;
+  // Reserved, or a robot at rest on it: a way must keep off it.
+  bool slot_taken(const Dock& d, std::size_t slot) const;
+  // Gives up its dock (the slot stays taken until its body has left it).
+  void leave_dock(Robot& r);
+  // The robot asks for a slot at `dock`: keeps its own there, takes a free one, or waits.
+  void ask_slot(std::size_t i, LocationId dock);
+  // The robot holds a slot: drives to it (or, on a follow, to the dock point while that is free).
+  void go_to_dock(Robot& r);
+  // Moves a robot to `target` without changing its command (like a return to its station).
+  void move_station(Robot& r, const Eigen::Vector2d& target);
+  // The nearest free parking place to `near` for robot r (see WorldParams).
+  std::optional<Eigen::Vector2d> parking_place(const Eigen::Vector2d& near, const Robot& r, double range) const;
+  bool parking_place_at(const Eigen::Vector2d& q, const Robot& r) const;
+  bool off_the_ways(const Eigen::Vector2d& q) const;  // no path between named points runs near q
+  void update_docks();
+  // A path to `goal` that keeps off the slot lines: out of a slot sideways onto the lane on the
+  // right of the way out, into one from the lane on the right of the way in; `given` (or a plan)
+  // otherwise, made drivable.
+  std::vector<Eigen::Vector2d> route(const Robot& r, const Eigen::Vector2d& goal,
+                                     std::vector<Eigen::Vector2d> given) const;
+  bool clear_of_slots(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const std::vector<Eigen::Vector2d>& slots) const;
+  // Ways past taken slots keep two effective radii from them and have them on the left (the
+  // robots on the two sides of a line of slots go opposite ways, like the lanes of a corridor).
+  bool passes_slots_well(const std::vector<Eigen::Vector2d>& path, const std::vector<Eigen::Vector2d>& slots) const;
+  std::vector<Eigen::Vector2d> plan_beside_slots(const Eigen::Vector2d& from, const Eigen::Vector2d& to,
+                                                 const std::vector<Eigen::Vector2d>& slots) const;
   Eigen::Vector2d station_velocity(const Robot& r) const;
   void guide(Robot& r);
   void resolve_deadlocks();
@@ -262,8 +341,10 @@ class World {
   std::map<RobotId, std::size_t> index_;
   std::vector<std::size_t> priority_order_;  // robot indices by outranks(), re-sorted every step
   std::map<double, std::vector<Eigen::Vector2d>> trackable_;  // polygon by max speed
-  std::map<LocationId, std::vector<Eigen::Vector2d>> slots_;
-  std::map<LocationId, std::vector<int>> slot_owner_;  // robot index per slot, -1 when free
+  std::map<LocationId, Dock> docks_;
+  std::vector<char> slots_taken_;    // per slot of every dock, in order: taken (update_docks())
+  mutable std::vector<char> ways_;   // off_the_ways(): 25 cm cells near the ways, built on first use
+  std::uint64_t slots_version_ = 0;  // changes with slots_taken_: driving robots check their way
   WorldStats stats_;
   // Scratch of step(), kept to reuse its memory.
   std::vector<orca::Line> lines_;
