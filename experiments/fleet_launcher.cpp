@@ -62,7 +62,8 @@ FleetProcesses::FleetProcesses(const FleetOptions& options, const fs::path& bin_
 
   try {
     spawn("sim_world", {(bin_dir / "sim_world").string(), "--fleet", fleet_file_, "--map", options.map_file, "--domain",
-                        domain, "--rtf", std::to_string(options.rtf)});
+                        domain, "--rtf", std::to_string(options.rtf), "--record",
+                        (run_dir_ / "world-commands.jsonl").string()});
     spawn("request_server",
           {(bin_dir / "request_server").string(), "--fleet", fleet_file_, "--map", options.map_file, "--domain", domain,
            "--port", std::to_string(options.port), "--db", (run_dir_ / "requests.db").string(), "--trace",

@@ -12,6 +12,7 @@ add_library(hmr_world STATIC
   src/energy_meter.cpp
   src/docks.cpp
   src/world.cpp
+  src/recording.cpp
 )
 add_library(hmr::world ALIAS hmr_world)
 target_include_directories(hmr_world PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

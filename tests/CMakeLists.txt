@@ -62,7 +62,7 @@ target_compile_definitions(test_dds_multiprocess PRIVATE HMR_DDS_PEER="$<TARGET_
 add_dependencies(test_dds_multiprocess dds_peer)
 
 # World
-foreach(suite body orca motion traffic fleet)
+foreach(suite body orca motion traffic fleet recording)
   hmr_add_test(test_world_${suite} world_${suite}_test.cpp)
   target_link_libraries(test_world_${suite} PRIVATE hmr_world)
 endforeach()

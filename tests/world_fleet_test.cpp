@@ -18,6 +18,7 @@
 #include "hmr/energy.hpp"
 #include "hmr/fleet.hpp"
 #include "hmr/map.hpp"
+#include "hmr/world/recording.hpp"
 #include "hmr/world/world.hpp"
 #include "world_test_support.hpp"
 
@@ -50,22 +51,18 @@ double length_of(const std::vector<Eigen::Vector2d>& path) {
   return length;
 }
 
-const char* kind_name(CommandKind k) {
-  return k == CommandKind::follow ? "follow" : k == CommandKind::charge ? "charge" : "hold";
-}
-
 // A robot and what stands around it, for the failure message.
 std::string describe(const World& world, const RobotState& s) {
   char line[256];
   std::snprintf(line, sizeof line, "%s at (%.2f, %.2f) v %.2f, %.0f J, %s %llu%s%s%s%s, %.1f m left", s.id.str().c_str(),
-                s.pose.position.x(), s.pose.position.y(), s.speed_mps, s.energy_j, kind_name(s.command),
+                s.pose.position.x(), s.pose.position.y(), s.speed_mps, s.energy_j, to_string(s.command),
                 static_cast<unsigned long long>(s.command_id), s.done ? " done" : "", s.charging ? " charging" : "",
                 s.waiting_for_slot ? " waiting for a slot" : "", s.stuck ? " stuck" : "", s.remaining_m);
   std::string text = line;
   for (const RobotState& o : world.states())
     if (o.id != s.id && (o.pose.position - s.pose.position).norm() < 2.0) {
       std::snprintf(line, sizeof line, "\n    near: %s at (%.2f, %.2f) v %.2f %s%s%s%s", o.id.str().c_str(),
-                    o.pose.position.x(), o.pose.position.y(), o.speed_mps, kind_name(o.command),
+                    o.pose.position.x(), o.pose.position.y(), o.speed_mps, to_string(o.command),
                     o.done ? " done" : "", o.charging ? " charging" : "", o.giving_way ? " giving way" : "");
       text += line;
     }
@@ -75,7 +72,8 @@ std::string describe(const World& world, const RobotState& s) {
 // The ER-UA fleet at its docks, for `minutes` of simulated time, as its agents use the world: each
 // robot is sent between random service points along the map's paths (from the point it was last
 // sent to), serves there 0-20 s, and now and then stays idle there 30-120 s (most of the live
-// fleet is idle most of the time: a robot then holds wherever it is, a parking slot included).
+// fleet is idle most of the time: a robot then holds idle, and the world may park it off the
+// ways).
 // It charges at its class's dock every 6-10 errands or below 50 % of its battery: half of the
 // charges as the agents send them now (FOLLOW to the dock, then CHARGE naming the dock), half as
 // one CHARGE along the route.
@@ -118,6 +116,7 @@ FleetRun run_fleet(std::uint64_t seed, double minutes, bool print) {
     EXPECT_EQ(places.size(), 1u);
     if (places.empty()) return {};
     world.add_robot(id, cls, at(places.front(), 0.5 * static_cast<double>(draw(12))));
+    world.hold(id, ++a.command, true);  // idle until its first errand, as an agent starts
     a.charge_every = 6 + static_cast<int>(draw(5));
     a.resume = static_cast<Millis>(draw(120001));  // the first requests come in over two minutes
     agents.push_back(a);
@@ -233,10 +232,12 @@ FleetRun run_fleet(std::uint64_t seed, double minutes, bool print) {
         begin(a, Phase::charge, {});
         continue;
       }
-      world.hold(a.id, ++a.command);  // serving, or idle
+      // Serving there, or idle (an empty HOLD, as the agents send it: the world may park it).
+      const bool idle = draw(4) == 0;
+      world.hold(a.id, ++a.command, idle);
       a.phase = Phase::rest;
       a.resume = world.time() + static_cast<Millis>(draw(20001)) +
-                 (draw(4) == 0 ? seconds_to_millis(30.0) + static_cast<Millis>(draw(90001)) : 0);
+                 (idle ? seconds_to_millis(30.0) + static_cast<Millis>(draw(90001)) : 0);
     }
   }
   std::sort(step_us.begin(), step_us.end());

@@ -215,9 +215,15 @@ void World::leave_dock(Robot& r) {
 std::vector<Eigen::Vector2d> World::drivable(std::vector<Eigen::Vector2d> path, const Eigen::Vector2d& from,
                                              const std::vector<Eigen::Vector2d>& slots) const {
   // Plans start at the robot's cell centre, which may lie behind it: go straight to the first
-  // waypoint in clear sight instead.
-  if (!path.empty() && (path.front() - from).norm() > 1e-9) path.insert(path.begin(), from);
+  // waypoint in clear sight instead. A robot moved off to park since its agent last heard of it
+  // may be out of sight of the path's start: it drives there on the map first.
   const double clearance = effective_radius() + 0.05;
+  if (!path.empty() && (path.front() - from).norm() > 1e-9) {
+    std::optional<std::vector<Eigen::Vector2d>> lead;
+    if (!walls_.segment_clear(from, path.front(), clearance)) lead = map_.plan(from, path.front());
+    if (lead && lead->size() >= 2) path.insert(path.begin(), lead->begin(), lead->end() - 1);
+    else path.insert(path.begin(), from);
+  }
   while (path.size() >= 3 && walls_.segment_clear(path[0], path[2], clearance) && clear_of_slots(path[0], path[2], slots))
     path.erase(path.begin() + 1);
   return right_lane(path, walls_, params_.lanes, slots, 2.0 * effective_radius());
@@ -257,7 +263,7 @@ void World::start_path(Robot& r, std::vector<Eigen::Vector2d> path, double cruis
   r.returning = false;
 }
 
-void World::hold(RobotId id, std::uint64_t command_id) {
+void World::hold(RobotId id, std::uint64_t command_id, bool idle) {
   Robot& r = robot(id);
   leave_dock(r);
   r.kind = CommandKind::hold;
@@ -265,6 +271,8 @@ void World::hold(RobotId id, std::uint64_t command_id) {
   r.driving = false;
   r.done = true;
   r.station = r.body.position();
+  r.parked = false;  // stays here, unless idle and here is in the way (update_docks())
+  r.idle_hold = idle;
   report(r, states_[index_[id]]);
 }
 
@@ -424,12 +432,14 @@ bool World::off_the_ways(const Eigen::Vector2d& q) const {
   return ways_[static_cast<std::size_t>(j) * static_cast<std::size_t>(w) + static_cast<std::size_t>(i)] == 0;
 }
 
-bool World::parking_place_at(const Eigen::Vector2d& q, const Robot& r) const {
+bool World::parking_place_at(const Eigen::Vector2d& q, const Robot& r, bool packed) const {
   // Off the lanes like slots and off the ways between named points (not in a crossing, a door or
   // a room's way in), clear of the slots and of the named points (robots parked there leave them
-  // usable) and of the other robots.
-  const double spacing = params_.parking_spacing_m;
-  if (walls_.clearance(q, params_.slots.min_clearance_m) < params_.slots.min_clearance_m || !off_the_ways(q)) return false;
+  // usable) and of the other robots. Packed: off the ways only, beside walls and closer to each
+  // other (a room's floor away from its way in carries no traffic, so lanes do not matter there).
+  const double spacing = packed ? 2.0 * effective_radius() + 0.2 : params_.parking_spacing_m;
+  const double clearance = packed ? effective_radius() + 0.1 : params_.slots.min_clearance_m;
+  if (walls_.clearance(q, clearance) < clearance || !off_the_ways(q)) return false;
   for (const auto& [id, d] : docks_)
     for (const Eigen::Vector2d& s : d.slots)
       if ((s - q).norm() < spacing) return false;
@@ -443,11 +453,13 @@ bool World::parking_place_at(const Eigen::Vector2d& q, const Robot& r) const {
   return true;
 }
 
-std::optional<Eigen::Vector2d> World::parking_place(const Eigen::Vector2d& near, const Robot& r, double range) const {
+std::optional<Eigen::Vector2d> World::parking_place(const Eigen::Vector2d& near, const Robot& r, double range,
+                                                    bool packed) const {
   SlotParams around = params_.slots;
   around.max_distance_m = range;
+  if (packed) around.min_clearance_m = effective_radius() + 0.1;
   for (const Eigen::Vector2d& q : world::parking_slots(walls_, near, around))
-    if (parking_place_at(q, r)) return q;
+    if (parking_place_at(q, r, packed)) return q;
   return std::nullopt;
 }
 
@@ -506,12 +518,14 @@ void World::update_docks() {
         continue;
       }
     }
+    bool at_a_dock = false;
     for (auto& [id, d] : docks_) {
       if (d.slots.empty()) continue;
       const bool on_point = (p - d.point).norm() < taken;
       bool on_slot = false;
       for (const Eigen::Vector2d& q : d.slots) on_slot = on_slot || (p - q).norm() < taken;
       if (!on_point && !on_slot) continue;
+      at_a_dock = true;
       if (on_slot && !waiting && d.queue.empty()) break;  // nobody wants it
       if (!on_slot && !waiting) {
         if (r.dock == kNoLocation) {  // not sent to this dock: a free slot, if nobody waits
@@ -528,7 +542,16 @@ void World::update_docks() {
           break;
         }
       }
-      if (const std::optional<Eigen::Vector2d> place = parking_place(p, r, params_.parking_range_m)) {
+      // On a slot others wait for with no parking place near: anywhere on the floor, rather than
+      // keep the slot from them for good (seen live: three idle robots, batteries full, held
+      // three of Dock2's five slots while five robots waited, one of them for over an hour with a
+      // request on board). Looking that far is costly: one that found nothing looks again later.
+      if (!waiting && time_ < r.pull_over_at) break;
+      std::optional<Eigen::Vector2d> place = parking_place(p, r, params_.parking_range_m);
+      if (!place && on_slot && !waiting) place = parking_place(p, r, params_.parking_range_m, true);
+      if (!place && on_slot && !waiting) place = parking_place(p, r, 4.0 * params_.parking_range_m, true);
+      if (!place && !waiting) r.pull_over_at = time_ + seconds_to_millis(5.0);
+      if (place) {
         if (!waiting) leave_dock(r);  // its slot is free once it has left it
         move_station(r, *place);
         r.parked = true;
@@ -536,7 +559,28 @@ void World::update_docks() {
       }
       break;
     }
+    // Holding with nothing to do elsewhere, on a way between named points or by one: off to a
+    // parking place. Robots left standing in a ward's door or on its service point (where their
+    // last drop-off was) boxed in the next robots serving it for minutes.
+    if (at_a_dock || waiting || r.parked || r.kind != CommandKind::hold || !r.idle_hold || time_ < r.pull_over_at ||
+        !in_the_way(p))
+      continue;
+    r.pull_over_at = time_ + seconds_to_millis(30.0);  // with no place free, it looks again later
+    std::optional<Eigen::Vector2d> place = parking_place(p, r, params_.parking_range_m);
+    if (!place) place = parking_place(p, r, params_.parking_range_m, true);
+    if (place) {
+      move_station(r, *place);
+      r.parked = true;
+      ++stats_.parked_off;
+    }
   }
+}
+
+bool World::in_the_way(const Eigen::Vector2d& p) const {
+  if (!off_the_ways(p)) return true;
+  for (const NamedLocation& l : map_.locations())
+    if ((l.position - p).norm() < params_.parking_spacing_m) return true;
+  return false;
 }
 
 bool World::clear_of_slots(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const std::vector<Eigen::Vector2d>& slots) const {

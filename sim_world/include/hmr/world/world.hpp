@@ -170,8 +170,9 @@ class World {
   void add_robot(RobotId id, const RobotClass& cls, const Pose& start, std::optional<double> energy_j = std::nullopt);
 
   // Commands replace the robot's current one. Throw std::out_of_range for an unknown robot.
-  // Stay where it is.
-  void hold(RobotId id, std::uint64_t command_id);
+  // Stay where it is. A robot with nothing to do (`idle`) may be moved off to a parking place
+  // when it stands in the way (update_docks()); one waiting to serve stays.
+  void hold(RobotId id, std::uint64_t command_id, bool idle = false);
   // Drive `path` (world metres, from near the robot to the goal) at up to `max_speed_mps` (capped
   // at the class speed), then stay at the goal. An empty path is done at once. A path ending at a
   // dock (within one cell of its point) takes a parking slot there as charge() does, or waits for
@@ -263,6 +264,7 @@ class World {
     Millis leading_since = -1;  // leading its jam, stuck, since
     Millis humble_until = 0;    // standing back from leading until then
     bool parked = false;    // sent to a parking place (update_docks()), until its next path
+    bool idle_hold = false; // holding with nothing to do: may be moved off the ways
     bool anchored = false;  // at rest on a slot: an obstacle to the others (step())
     bool still = false;     // leaves the avoiding to the others: anchored, parked or waiting
     std::uint64_t route_version = 0;  // slots_version_ when its way was last checked
@@ -306,8 +308,12 @@ class World {
   // Moves a robot to `target` without changing its command (like a return to its station).
   void move_station(Robot& r, const Eigen::Vector2d& target);
   // The nearest free parking place to `near` for robot r (see WorldParams).
-  std::optional<Eigen::Vector2d> parking_place(const Eigen::Vector2d& near, const Robot& r, double range) const;
-  bool parking_place_at(const Eigen::Vector2d& q, const Robot& r) const;
+  // Packed: more places, as close as rooms allow (parking_place_at()), when the others are full.
+  std::optional<Eigen::Vector2d> parking_place(const Eigen::Vector2d& near, const Robot& r, double range,
+                                               bool packed = false) const;
+  bool parking_place_at(const Eigen::Vector2d& q, const Robot& r, bool packed = false) const;
+  // On a way between named points, or by a named point: where an idle robot must not stay.
+  bool in_the_way(const Eigen::Vector2d& p) const;
   bool off_the_ways(const Eigen::Vector2d& q) const;  // no path between named points runs near q
   void update_docks();
   // A path to `goal` that keeps off the slot lines: out of a slot sideways onto the lane on the
