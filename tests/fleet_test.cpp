@@ -79,6 +79,15 @@ TEST(Fleet, PlanningSpeedFactorIsOptionalAndKept) {
   EXPECT_DOUBLE_EQ(fleet.classes[1].planning_speed_factor, 0.7);
 }
 
+TEST(Fleet, HardDeadlineMarginIsOptionalAndKept) {
+  nlohmann::json doc = Fleet::load(kErUa).to_json();
+  EXPECT_DOUBLE_EQ(Fleet::from_json(doc).hard_deadline_margin_s, 10.0);  // the shipped live fleet's
+  doc.erase("hard_deadline_margin_s");
+  EXPECT_DOUBLE_EQ(Fleet::from_json(doc).hard_deadline_margin_s, 0.0);  // the paper's
+  doc["hard_deadline_margin_s"] = -2;
+  EXPECT_THROW(Fleet::from_json(doc), ValidationError);
+}
+
 TEST(Fleet, ReportsEveryBadFieldByName) {
   nlohmann::json doc = Fleet::load(kErUa).to_json();
   doc["classes"][1]["speed_mps"] = -1;

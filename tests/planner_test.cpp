@@ -124,6 +124,19 @@ TEST_F(PlannerTest, AnEnergyReserveIsKeptBeyondTheMinimumEnergy) {
   EXPECT_THROW(RobotPlanner(small, 1.0, map, energy, {CapacityRule::whole_list, 1.0}), std::invalid_argument);
 }
 
+TEST_F(PlannerTest, AHardDeadlineMarginMovesOnlyTheHardCheck) {
+  // Delivered at 30 s (pickup waits for 20 s, then 10 s to B).
+  const RobotPlanner margin(cls, 1.0, map, energy, {CapacityRule::whole_list, 0.0, 1.0, 5000});
+  const std::vector<ScheduledRequest> tight = {{request(1, a, b, 5, 20, 34.999, TimeConstraint::hard), false}};
+  EXPECT_EQ(both(margin, {dock1, 0, 10000}, tight, stops_in_list_order(tight)).status, Infeasibility::deadline);
+  const std::vector<ScheduledRequest> room = {{request(1, a, b, 5, 20, 35, TimeConstraint::hard), false}};
+  EXPECT_TRUE(both(margin, {dock1, 0, 10000}, room, stops_in_list_order(room)).feasible());
+  // A soft request's penalty still counts from its deadline.
+  const std::vector<ScheduledRequest> soft = {{request(1, a, b, 5, 20, 25), false}};
+  EXPECT_EQ(both(margin, {dock1, 0, 10000}, soft, stops_in_list_order(soft)).total_penalty, 5000);
+  EXPECT_THROW(RobotPlanner(cls, 1.0, map, energy, {CapacityRule::whole_list, 0.0, 1.0, -1}), std::invalid_argument);
+}
+
 TEST_F(PlannerTest, ASpeedFactorLengthensEveryLeg) {
   const std::vector<ScheduledRequest> srl = {{request(1, a, b, 5, 0, 100), false}};
   const RobotPlanner slow(cls, 1.0, map, energy, {CapacityRule::whole_list, 0.0, 0.8});

@@ -147,6 +147,13 @@ Fleet Fleet::from_json(const json& doc, const std::string& source) {
     }
   }
 
+  if (const json* m = r.member(doc, "", "hard_deadline_margin_s", false)) {
+    if (!m->is_number() || m->get<double>() < 0.0 || m->get<double>() > 3600.0)
+      r.errors.push_back({"hard_deadline_margin_s", "must be a number of seconds in [0, 3600]"});
+    else
+      fleet.hard_deadline_margin_s = m->get<double>();
+  }
+
   if (!fleet.types.empty() && !fleet.classes.empty()) {
     std::uint32_t served = 0;
     for (const auto& c : fleet.classes) served |= c.type_mask;
@@ -188,6 +195,7 @@ json Fleet::to_json() const {
                    {"gravity_mps2", energy.gravity_mps2},
                    {"kinetic_term", energy.kinetic_term},
                    {"charging_time_s", energy.charging_time_s}};
+  doc["hard_deadline_margin_s"] = hard_deadline_margin_s;
   return doc;
 }
 

@@ -16,6 +16,7 @@ RobotPlanner::RobotPlanner(const RobotClass& robot_class, double efficiency, con
     throw std::invalid_argument("energy reserve must be a share of the battery in [0, 1)");
   if (!(options.speed_factor > 0.0 && options.speed_factor <= 1.0))
     throw std::invalid_argument("speed factor must be in (0, 1]");
+  if (options.hard_deadline_margin < 0) throw std::invalid_argument("hard deadline margin must not be negative");
   const std::size_t n = map.size();
   energy_per_kg_.resize(n * n);
   travel_ms_.resize(n * n);
@@ -110,7 +111,7 @@ void RobotPlanner::advance(Cursor& c, const ScheduledRequest& entry, StopKind ki
   const Millis arrival = departure + leg.duration();
   const Millis begin = pickup ? std::max(arrival, req.earliest) : arrival;
   if (!pickup) {
-    if (req.hard() && arrival > req.deadline) c.deadline_missed = true;
+    if (req.hard() && arrival > req.deadline - options_.hard_deadline_margin) c.deadline_missed = true;
     c.penalty += penalty(arrival, req.deadline);
   }
   c.location = target;
@@ -200,7 +201,7 @@ Timeline RobotPlanner::evaluate_stn(const RobotPlanState& state, const std::vect
     if (sequence[i - 1].kind == StopKind::pickup)
       stn.constrain(0, i, req.earliest - state.time, kNever);  // not before the earliest pickup time
     else if (req.hard())
-      stn.constrain(0, i, -kNever, req.deadline - state.time);  // hard deadline
+      stn.constrain(0, i, -kNever, req.deadline - options_.hard_deadline_margin - state.time);  // hard deadline
   }
   if (!stn.solve()) return infeasible(Infeasibility::deadline);
 

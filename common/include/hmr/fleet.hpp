@@ -63,6 +63,9 @@ class Fleet {
   std::vector<RequestType> types;  // T
   std::vector<RobotClass> classes;  // CL_0 .. CL_{m-1}
   EnergyParams energy;
+  // Live fleets only: a hard drop-off is planned to arrive at least this long before its deadline,
+  // for the traffic no plan foresees (PlanningOptions::hard_deadline_margin). The paper's: 0.
+  double hard_deadline_margin_s = 0.0;
 
   // Throws ValidationError listing every bad field.
   static Fleet from_json(const nlohmann::json& doc, const std::string& source = "fleet");

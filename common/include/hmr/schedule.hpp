@@ -47,6 +47,10 @@ struct PlanningOptions {
   // Travel times are planned at this share of the class speed. The paper's robots drive at
   // their speed (1); a body that turns, brakes at corners and gives way arrives later.
   double speed_factor = 1.0;
+  // A hard drop-off must be planned to arrive this long before its deadline at the latest, so
+  // that a robot held up more than planned still delivers in time; penalties still count from the
+  // deadline itself. The paper plans to the deadline (0).
+  Millis hard_deadline_margin = 0;
 };
 
 // Why a schedule or a bid is infeasible; `none` when it is feasible. Ordered: when every
