@@ -9,6 +9,8 @@
 #include <csignal>
 #include <cstdio>
 #include <iostream>
+#include <map>
+#include <optional>
 #include <thread>
 
 #include "hmr/agent/agent_core.hpp"
@@ -37,7 +39,7 @@ int main(int argc, char** argv) {
   std::string capacity = "whole-list", penalty = "total";
   std::uint64_t domain = 0, bid_window = 500, reply_window = 1500, grace = 3000, state_period = 1000;
   bool no_world = false;
-  double rtf = 1.0, energy_reserve = 0.1, speed_factor = 0;
+  double rtf = 1.0, energy_reserve = 0.1, speed_factor = 0, hard_margin = -1, blocked_after = 120;
   hmr::CommandLine cli("robot_agent",
                        "One robot of the fleet: runs and joins auctions over DDS (HMR-ODTA algorithms 1-4),\n"
                        "schedules what it wins with the STN and drives it (algorithm 5).");
@@ -53,6 +55,12 @@ int main(int argc, char** argv) {
   cli.option("speed-factor", "SHARE",
              "Plan travel at this share of the class speed (a body turns, brakes for corners and gives way);\n"
              "      0: the class's planning_speed_factor from the fleet file", speed_factor);
+  cli.option("blocked-after-s", "S",
+             "A body that gets under 1 m further in S simulated seconds of driving is blocked: the robot\n"
+             "      hands back what it has not picked up and bids on nothing until it moves", blocked_after);
+  cli.option("hard-margin-s", "S",
+             "Plan hard drop-offs to arrive at least S simulated seconds before their deadlines;\n"
+             "      negative: the fleet file's hard_deadline_margin_s", hard_margin);
   cli.option("bid-window-ms", "MS", "Wall time an auction waits for bids", bid_window);
   cli.option("reply-window-ms", "MS", "Wall time an offer waits for the winner", reply_window);
   cli.option("discovery-grace-ms", "MS", "Wall time before taking over auctions of robots not seen", grace);
@@ -85,34 +93,66 @@ int main(int argc, char** argv) {
     if (speed_factor < 0 || speed_factor > 1) throw std::runtime_error("--speed-factor must be in [0, 1]");
     config.planning.speed_factor =
         speed_factor > 0 ? speed_factor : fleet.robot_class(id->cls).planning_speed_factor;
+    if (blocked_after <= 0) throw std::runtime_error("--blocked-after-s must be positive");
+    config.blocked_after_ms = static_cast<hmr::Millis>(1000.0 * blocked_after);
+    config.planning.hard_deadline_margin =
+        static_cast<hmr::Millis>(1000.0 * (hard_margin >= 0 ? hard_margin : fleet.hard_deadline_margin_s));
     config.winner.penalty = penalty == "marginal" ? hmr::PenaltyBasis::marginal : hmr::PenaltyBasis::total;
 
     using namespace hmr;
     dds::Participant participant(static_cast<std::uint32_t>(domain));
-    auto requests = dds::make_reader<msg::ServiceRequest>(participant);
+    // Only what needs this robot at once wakes it (docs/protocol.md, "Who wakes for what"): a
+    // request it is algorithm 2's auctioneer of, a call it can bid on, an offer to it. Every agent
+    // woke for every request, call and award before, 4 times per auction with 80 agents on 2
+    // cores. The rest of those topics (complementary filters) it takes whenever it wakes anyway
+    // (clock ticks, 5 a second), for its bookkeeping and failover.
+    const auto designated = [&fleet, self = *id](const msg::ServiceRequest& m) {
+      return m.id >= 0 && auctioneer(m.id, fleet) == self;
+    };
+    const auto can_bid = [&fleet, self = *id, robot](const msg::AuctionCall& m) {
+      const auto type = fleet.find_type(m.request.type);
+      return m.auctioneer != robot && type && fleet.robot_class(self.cls).serves(*type);
+    };
+    const auto offer_to_me = [robot](const msg::Award& m) {
+      return m.state == msg::AwardState::OFFERED && m.robot == robot;
+    };
+    auto own_requests = dds::make_filtered_reader<msg::ServiceRequest>(participant, designated);
+    auto other_requests = dds::make_filtered_reader<msg::ServiceRequest>(
+        participant, [designated](const msg::ServiceRequest& m) { return !designated(m); });
     auto cancels = dds::make_reader<msg::RequestCancel>(participant);
-    auto calls_in = dds::make_reader<msg::AuctionCall>(participant);
-    const std::string own_class = dds::auctioneer_partition(id->cls);
-    auto bids_in = dds::make_addressed_reader<msg::Bid>(participant, robot, own_class);
-    auto awards_in = dds::make_reader<msg::Award>(participant);
-    auto replies_in = dds::make_addressed_reader<msg::AwardReply>(participant, robot, own_class);
+    auto biddable_calls = dds::make_filtered_reader<msg::AuctionCall>(participant, can_bid);
+    auto other_calls = dds::make_filtered_reader<msg::AuctionCall>(
+        participant, [can_bid](const msg::AuctionCall& m) { return !can_bid(m); });
+    const std::string own_group = dds::auctioneer_partition(id->cls, dds::auctioneer_group(id->index));
+    auto bids_in = dds::make_addressed_reader<msg::Bid>(participant, robot, own_group);
+    auto offers_in = dds::make_filtered_reader<msg::Award>(participant, offer_to_me);
+    auto awards_in = dds::make_filtered_reader<msg::Award>(
+        participant, [offer_to_me](const msg::Award& m) { return !offer_to_me(m); });
+    auto replies_in = dds::make_addressed_reader<msg::AwardReply>(participant, robot, dds::auctioneer_partition(id->cls));
     // Peers' liveness from their presence instances, not from their periodic states (which only
     // the request server reads): 80 robots' states each second would wake every agent 80 times.
     auto presence_in = dds::make_reader<msg::RobotPresence>(participant);
     auto bodies = dds::make_reader<msg::WorldRobot>(participant, dds::robot_partition(robot));
     auto clocks = dds::make_reader<msg::Clock>(participant);
-    auto events_in = dds::make_reader<msg::TaskEvent>(participant);
+    auto events_in = dds::make_reader<msg::TaskEvent>(participant);  // every robot's: taken, never waited for
     auto calls_out = dds::make_writer<msg::AuctionCall>(participant);
-    // Per auctioneer class: a bid or reply goes out in its auctioneer's class partition.
-    std::vector<dds::Writer<msg::Bid>> bids_out;
-    std::vector<dds::Writer<msg::AwardReply>> replies_out;
+    // A bid goes out in its auctioneer's group partition, a reply in its class partition
+    // (hmr/topics.hpp), so each reaches only those few processes. Made up front: a writer made on
+    // the first bid would miss the readers it has not matched yet (volatile).
+    std::map<std::pair<int, int>, dds::Writer<msg::Bid>> bids_out;  // by (class, group)
+    std::vector<dds::Writer<msg::AwardReply>> replies_out;           // by class
     for (int c = 0; c < static_cast<int>(fleet.classes.size()); ++c) {
-      bids_out.push_back(dds::make_writer<msg::Bid>(participant, dds::auctioneer_partition(c)));
+      for (int g = 0; g < std::min(dds::kAuctioneerGroups, fleet.robot_class(c).robot_count); ++g)
+        bids_out.emplace(std::pair(c, g), dds::make_writer<msg::Bid>(participant, dds::auctioneer_partition(c, g)));
       replies_out.push_back(dds::make_writer<msg::AwardReply>(participant, dds::auctioneer_partition(c)));
     }
-    const auto class_of = [&](const std::string& auctioneer) -> std::size_t {
-      const auto a = RobotId::parse(auctioneer);
-      return a && fleet.contains(*a) ? static_cast<std::size_t>(a->cls) : 0;
+    // The core answers only calls and offers, whose auctioneer is a robot of the fleet; anything
+    // else (a misconfigured peer) has no partition to answer in.
+    const auto auctioneer_of = [&](const std::string& name) -> std::optional<RobotId> {
+      const auto a = RobotId::parse(name);
+      if (a && fleet.contains(*a)) return a;
+      std::fprintf(stderr, "%s: not answering %s, not in the fleet\n", robot.c_str(), name.c_str());
+      return std::nullopt;
     };
     auto awards_out = dds::make_writer<msg::Award>(participant);
     auto events_out = dds::make_writer<msg::TaskEvent>(participant);
@@ -124,7 +164,7 @@ int main(int argc, char** argv) {
     on_stop_signal([&shutdown](const char*) { shutdown.trigger(); });
     dds::WaitSet waitset(participant);
     for (const dds::ReaderBase* r : std::initializer_list<const dds::ReaderBase*>{
-             &requests, &cancels, &calls_in, &bids_in, &awards_in, &replies_in, &presence_in, &bodies, &clocks, &events_in})
+             &own_requests, &cancels, &biddable_calls, &bids_in, &offers_in, &replies_in, &presence_in, &bodies, &clocks})
       waitset.attach(*r);
     const dds::WaitSet::Id shutdown_id = waitset.attach(shutdown);
 
@@ -165,10 +205,16 @@ int main(int argc, char** argv) {
           if (const auto peer = RobotId::parse(s.data.robot)) core.on_peer(*peer, alive, sim, now_wall, out);
         }
       }
-      for (const auto& m : requests.take()) core.on_request(m, sim, now_wall, out);
+      auto requests = own_requests.take();
+      for (auto& m : other_requests.take()) requests.push_back(std::move(m));
+      for (const auto& m : requests) core.on_request(m, sim, now_wall, out);
       for (const auto& m : cancels.take()) core.on_cancel(m, sim, out);
-      for (const auto& m : awards_in.take()) core.on_award(m, sim, now_wall, out);
-      for (const auto& m : calls_in.take()) core.on_call(m, sim, now_wall, out);
+      auto awards = awards_in.take();
+      for (auto& m : offers_in.take()) awards.push_back(std::move(m));
+      for (const auto& m : awards) core.on_award(m, sim, now_wall, out);
+      auto calls = biddable_calls.take();
+      for (auto& m : other_calls.take()) calls.push_back(std::move(m));
+      for (const auto& m : calls) core.on_call(m, sim, now_wall, out);
       for (const auto& m : bids_in.take()) core.on_bid(m, sim, now_wall, out);
       for (const auto& m : replies_in.take()) core.on_reply(m, sim, now_wall, out);
       for (const auto& m : events_in.take()) core.on_task_event(m, sim, now_wall, out);
@@ -177,9 +223,11 @@ int main(int argc, char** argv) {
       core.tick(sim, now_wall, out);
 
       for (const auto& m : out.calls) calls_out.write(m);
-      for (const auto& m : out.bids) bids_out[class_of(m.auctioneer)].write(m);
+      for (const auto& m : out.bids)
+        if (const auto a = auctioneer_of(m.auctioneer)) bids_out.at({a->cls, dds::auctioneer_group(a->index)}).write(m);
       for (const auto& m : out.awards) awards_out.write(m);
-      for (const auto& m : out.replies) replies_out[class_of(m.auctioneer)].write(m);
+      for (const auto& m : out.replies)
+        if (const auto a = auctioneer_of(m.auctioneer)) replies_out.at(static_cast<std::size_t>(a->cls)).write(m);
       for (const auto& m : out.events) events_out.write(m);
       if (out.motion) {
         const auto& m = *out.motion;

@@ -114,6 +114,7 @@ class Fleetlet {
   std::vector<msg::Award> awards;
   std::vector<msg::AuctionCall> calls;
   std::vector<msg::TaskEvent> events;
+  std::map<RobotId, msg::MotionCommand> motions;  // the last command each robot gave its body
   std::set<RobotId> muted;  // robots whose messages are lost (a silent robot)
 
  private:
@@ -143,6 +144,7 @@ class Fleetlet {
     }
     for (auto& m : out.replies) queue_.push_back({from.id(), m});
     events.insert(events.end(), out.events.begin(), out.events.end());
+    if (out.motion) motions[from.id()] = *out.motion;
   }
 
   const Fleet& fleet_;
@@ -252,19 +254,23 @@ TEST_F(AgentCoreTest, SuccessorTakesOverWhenTheDesignatedAuctioneerIsGone) {
   EXPECT_NE(f.awards.back().robot, "R1_0");
 }
 
-TEST_F(AgentCoreTest, ACallThatOvertakesItsRequestIsAnsweredWhenTheRequestArrives) {
+TEST_F(AgentCoreTest, ACallThatOvertakesItsRequestIsAnsweredAtOnceFromTheRequestItCarries) {
   const auto requests = stream(1, 12, DeadlineConfig::five_to_ten_e);
   AgentConfig config;
   config.self = {3, 0};
   while (!fleet.robot_class(config.self.cls).serves(requests[0].type)) --config.self.cls;  // CL0 serves all
   AgentCore robot(config, fleet, map, 0);
   Outbox out;
-  robot.on_call({requests[0].id, 0, "R1_0", 500}, 0, 0, out);
-  EXPECT_TRUE(out.bids.empty());  // nothing to bid on yet
-  robot.on_request(wire(requests[0]), 0, 3, out);
-  ASSERT_EQ(out.bids.size(), 1u);
+  robot.on_call({requests[0].id, 0, "R1_0", 500, wire(requests[0])}, 0, 0, out);
+  ASSERT_EQ(out.bids.size(), 1u);  // hmr/requests not read yet: the call is enough
   EXPECT_EQ(out.bids[0].request_id, requests[0].id);
   EXPECT_EQ(out.bids[0].robot, config.self.str());
+  robot.on_request(wire(requests[0]), 0, 3, out);  // arriving later, it is known already
+  EXPECT_EQ(out.bids.size(), 1u);
+  EXPECT_TRUE(out.calls.empty());
+  Outbox none;
+  robot.on_call({requests[0].id + 1, 0, "R1_0", 500}, 0, 0, none);  // no request in it, none known
+  EXPECT_TRUE(none.bids.empty());
 }
 
 TEST_F(AgentCoreTest, OnlyRobotsOfClassesServingTheTypeBidAndAreWaitedFor) {
@@ -333,6 +339,48 @@ TEST_F(AgentCoreTest, ADroppedRequestIsAuctionedAgain) {
   std::size_t holders = 0;
   for (auto& a : f.agents()) holders += a->execution().srl().size();
   EXPECT_EQ(holders, 1u);
+}
+
+TEST_F(AgentCoreTest, ABlockedRobotHandsBackWhatItHasNotPickedUpAndBidsOnNothingUntilItMoves) {
+  AgentConfig base;
+  base.driven_by_body = true;
+  Fleetlet f(fleet, map, eight(), 6, base);
+  const auto requests = stream(2, 4, DeadlineConfig::five_to_ten_e);
+  f.post(wire(requests[0]));
+  f.settle();
+  ASSERT_EQ(f.awards.back().state, msg::AwardState::ASSIGNED);
+  const RobotId stuck = *RobotId::parse(f.awards.back().robot);
+  AgentCore& holder = f.agent(stuck);
+  ASSERT_TRUE(f.motions.contains(stuck));
+  const msg::MotionCommand command = f.motions.at(stuck);
+  ASSERT_EQ(command.goal, msg::MotionGoal::FOLLOW);
+  const auto body = [&](Millis t, double x) {
+    return msg::WorldRobot{stuck.str(), t, x, 5.0, 0.0, 0.0, 1000.0, false, static_cast<std::uint32_t>(command.command_id), false};
+  };
+  Outbox out;
+  holder.on_body(body(0, 10.0), 0, out);
+  holder.on_body(body(60000, 10.5), 60000, out);  // slow, but not yet blocked
+  holder.on_body(body(119000, 10.6), 119000, out);
+  EXPECT_FALSE(holder.blocked());
+  EXPECT_TRUE(out.events.empty());
+  holder.on_body(body(121000, 10.6), 121000, out);  // under 1 m in over 120 s
+  EXPECT_TRUE(holder.blocked());
+  ASSERT_EQ(out.events.size(), 1u);
+  EXPECT_EQ(out.events[0].kind, msg::TaskEventKind::DROPPED);
+  EXPECT_EQ(out.events[0].request_id, requests[0].id);
+  EXPECT_TRUE(holder.execution().srl().empty());
+  // The fleet gives it to another robot; a new request does not go to the blocked one either.
+  f.broadcast(out.events[0]);
+  f.settle();
+  EXPECT_EQ(f.awards.back().state, msg::AwardState::ASSIGNED);
+  EXPECT_NE(f.awards.back().robot, stuck.str());
+  f.post(wire(requests[1]));
+  f.settle();
+  EXPECT_NE(f.awards.back().robot, stuck.str());
+  // Moving again, it bids again.
+  Outbox later;
+  holder.on_body(body(125000, 12.0), 125000, later);
+  EXPECT_FALSE(holder.blocked());
 }
 
 std::size_t holders_of(Fleetlet& f, RequestId id, const std::set<RobotId>& except = {}) {

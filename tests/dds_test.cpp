@@ -64,7 +64,11 @@ std::vector<msg::RequestCancel> examples() {
 
 template <>
 std::vector<msg::AuctionCall> examples() {
-  return {{.request_id = 42, .round = 0, .auctioneer = "R1_3", .closes_ms = 5000},
+  return {{.request_id = 42,
+           .round = 0,
+           .auctioneer = "R1_3",
+           .closes_ms = 5000,
+           .request = examples<msg::ServiceRequest>()[0]},
           {.request_id = 42, .round = 4'000'000'000u, .auctioneer = "", .closes_ms = 1}};
 }
 
@@ -510,23 +514,81 @@ TEST(DdsWaitSet, TimesOutWhenNothingIsReady) {
 
 TEST(DdsAddressed, AReaderKeepsOnlyWhatIsAddressedToItsRobot) {
   Participant auctioneer(25), bidder(25);
-  const std::string cl1 = dds::auctioneer_partition(1);
-  auto mine = dds::make_addressed_reader<msg::Bid>(auctioneer, "R1_0", cl1);
-  auto every = dds::make_reader<msg::Bid>(auctioneer, cl1);
-  auto other_class = dds::make_reader<msg::Bid>(auctioneer, dds::auctioneer_partition(2));
-  auto writer = dds::make_writer<msg::Bid>(bidder, cl1);
+  const std::string group = dds::auctioneer_partition(1, 0);
+  auto mine = dds::make_addressed_reader<msg::Bid>(auctioneer, "R1_0", group);
+  auto every = dds::make_reader<msg::Bid>(auctioneer, group);
+  auto other_class = dds::make_reader<msg::Bid>(auctioneer, dds::auctioneer_partition(2, 0));
+  auto writer = dds::make_writer<msg::Bid>(bidder, group);
   ASSERT_TRUE(test::poll_until([&] { return writer.matched_readers() == 2; }));
-  writer.write({.request_id = 1, .robot = "R2_0", .auctioneer = "R3_0"});
+  writer.write({.request_id = 1, .robot = "R2_0", .auctioneer = "R1_4"});
   writer.write({.request_id = 2, .robot = "R2_0", .auctioneer = "R1_0"});
   ASSERT_EQ(test::take_at_least(auctioneer, every, 2).size(), 2u);
   const auto got = test::take_at_least(auctioneer, mine, 1);
   ASSERT_EQ(got.size(), 1u);
   EXPECT_EQ(got[0].request_id, 2);
-  EXPECT_TRUE(mine.take().empty());  // the bid for R3_0 never reached it
+  EXPECT_TRUE(mine.take().empty());  // the bid for R1_4, of the same group, never reached it
   dds::Reader<msg::Bid> moved = std::move(mine);  // the filter's argument moves along
   writer.write({.request_id = 3, .robot = "R2_0", .auctioneer = "R1_0"});
   EXPECT_EQ(test::take_at_least(auctioneer, moved, 1).size(), 1u);
   EXPECT_TRUE(other_class.take().empty());  // another class's auctioneers never see these bids
+}
+
+TEST(DdsAddressed, GroupPartitionsSplitAClassByRobotIndex) {
+  EXPECT_EQ(dds::auctioneer_partition(1, 2), "auctioneers/CL1/G2");
+  ASSERT_EQ(dds::kAuctioneerGroups, 4);  // the paper's 20 robots per class: 5 per group
+  EXPECT_EQ(dds::auctioneer_group(0), 0);
+  EXPECT_EQ(dds::auctioneer_group(3), 3);
+  EXPECT_EQ(dds::auctioneer_group(4), 0);
+  EXPECT_EQ(dds::auctioneer_group(19), 3);
+  for (int i = 0; i < 20; ++i) EXPECT_EQ(dds::auctioneer_group(i), i % dds::kAuctioneerGroups) << i;
+}
+
+// A bid travels only to its auctioneer's group: the other groups of the class, which read the
+// same topic with their own addressed readers, neither receive nor match it.
+TEST(DdsAddressed, ABidReachesItsAuctioneersGroupAndNoOtherOfItsClass) {
+  Participant bidder(27);
+  std::vector<Participant> agents;  // R1_0 .. R1_7, two per group
+  for (int i = 0; i < 8; ++i) agents.emplace_back(27);
+  std::vector<dds::Reader<msg::Bid>> readers;
+  for (int i = 0; i < 8; ++i)
+    readers.push_back(dds::make_addressed_reader<msg::Bid>(agents[static_cast<std::size_t>(i)], "R1_" + std::to_string(i),
+                                                           dds::auctioneer_partition(1, dds::auctioneer_group(i))));
+  std::vector<dds::Writer<msg::Bid>> writers;
+  for (int g = 0; g < dds::kAuctioneerGroups; ++g) writers.push_back(dds::make_writer<msg::Bid>(bidder, dds::auctioneer_partition(1, g)));
+  ASSERT_TRUE(test::poll_until([&] {
+    return std::all_of(writers.begin(), writers.end(), [](const auto& w) { return w.matched_readers() == 2; });
+  }));  // each group's writer matches its two robots' readers only
+  const int target = 6;  // group 2, with R1_2
+  writers[static_cast<std::size_t>(dds::auctioneer_group(target))].write({.request_id = 7, .robot = "R0_0", .auctioneer = "R1_6"});
+  const auto got = test::take_at_least(agents[target], readers[target], 1);
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0].request_id, 7);
+  std::this_thread::sleep_for(50ms);
+  for (int i = 0; i < 8; ++i) {
+    if (i == target) continue;
+    EXPECT_TRUE(readers[static_cast<std::size_t>(i)].take().empty()) << "R1_" << i;
+  }
+}
+
+TEST(DdsFiltered, ComplementaryFiltersSplitATopicAndOnlyTheAttachedHalfWakes) {
+  Participant agent(26), auctioneer(26);
+  const auto to_me = [](const msg::Award& a) { return a.state == msg::AwardState::OFFERED && a.robot == "R0_1"; };
+  auto offers = dds::make_filtered_reader<msg::Award>(agent, to_me);
+  auto rest = dds::make_filtered_reader<msg::Award>(agent, [to_me](const msg::Award& a) { return !to_me(a); });
+  auto writer = dds::make_writer<msg::Award>(auctioneer);
+  ASSERT_TRUE(test::poll_until([&] { return writer.matched_readers() == 2; }));
+  dds::WaitSet waitset(agent);
+  waitset.attach(offers);  // `rest` is only taken, never waited for
+  writer.write({.request_id = 1, .robot = "R0_2", .state = msg::AwardState::OFFERED});
+  writer.write({.request_id = 2, .robot = "R0_1", .state = msg::AwardState::ASSIGNED});
+  ASSERT_EQ(test::take_at_least(agent, rest, 2).size(), 2u);
+  EXPECT_TRUE(waitset.wait(50ms).empty());  // nothing for R0_1 to act on
+  writer.write({.request_id = 3, .robot = "R0_1", .state = msg::AwardState::OFFERED});
+  EXPECT_EQ(waitset.wait(5s).size(), 1u);
+  const auto got = offers.take();
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0].request_id, 3);
+  EXPECT_TRUE(rest.take().empty());  // every sample reached exactly one of the two
 }
 
 // ---- Partitions

@@ -301,7 +301,32 @@ std::int32_t filtered(Topic<M>& topic, std::string* addressee) {
   return Access::handle(topic);
 }
 
+template <class M>
+bool kept_by(const void* sample, void* keep) {
+  try {  // nothing may unwind through Cyclone's C frames: a filter that throws keeps the sample
+    const auto& c = *static_cast<const typename Wire<M>::C*>(sample);
+    return (*static_cast<const std::function<bool(const M&)>*>(keep))(Wire<M>::from_c(c));
+  } catch (...) {
+    return true;
+  }
+}
+
+template <class M>
+std::int32_t filtered(Topic<M>& topic, std::function<bool(const M&)>* keep) {
+  check(dds_set_topic_filter_and_arg(Access::handle(topic), &kept_by<M>, keep), "dds_set_topic_filter_and_arg");
+  return Access::handle(topic);
+}
+
 }  // namespace
+
+template <class M>
+Reader<M>::Reader(Participant& participant, Topic<M>& topic, const Qos& qos, std::function<bool(const M&)> keep)
+    : Reader(participant, topic, qos, std::make_unique<std::function<bool(const M&)>>(std::move(keep))) {}
+
+template <class M>
+Reader<M>::Reader(Participant& participant, Topic<M>& topic, const Qos& qos,
+                  std::unique_ptr<std::function<bool(const M&)>> keep)
+    : ReaderBase(Access::handle(participant), filtered(topic, keep.get()), qos), keep_(std::move(keep)) {}
 
 template <class M>
 Reader<M>::Reader(Participant& participant, Topic<M>& topic, const Qos& qos, std::string addressee)
@@ -314,7 +339,7 @@ Reader<M>::Reader(Participant& participant, Topic<M>& topic, const Qos& qos, std
 // The filter's argument must outlive the reader: delete the reader first.
 template <class M>
 Reader<M>::~Reader() {
-  if (addressee_) destroy();
+  if (addressee_ || keep_) destroy();
 }
 
 template <class M>

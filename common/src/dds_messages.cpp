@@ -67,10 +67,15 @@ void Wire<msg::AuctionCall>::to_c(const msg::AuctionCall& in, C& out) {
   out.round = in.round;
   out.auctioneer = dup(in.auctioneer);
   out.closes_ms = in.closes_ms;
+  Wire<msg::ServiceRequest>::to_c(in.request, out.request);
 }
 
 msg::AuctionCall Wire<msg::AuctionCall>::from_c(const C& in) {
-  return {.request_id = in.request_id, .round = in.round, .auctioneer = str(in.auctioneer), .closes_ms = in.closes_ms};
+  return {.request_id = in.request_id,
+          .round = in.round,
+          .auctioneer = str(in.auctioneer),
+          .closes_ms = in.closes_ms,
+          .request = Wire<msg::ServiceRequest>::from_c(in.request)};
 }
 
 void Wire<msg::Bid>::to_c(const msg::Bid& in, C& out) {

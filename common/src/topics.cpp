@@ -36,7 +36,14 @@ Spec spec(std::type_identity<msg::Clock>) { return {"hmr/clock", stream()}; }
 }  // namespace
 
 std::string robot_partition(const std::string& robot) { return "robot/" + robot; }
+int auctioneer_group(int robot_index) {
+  const int g = robot_index % kAuctioneerGroups;
+  return g < 0 ? g + kAuctioneerGroups : g;
+}
 std::string auctioneer_partition(int robot_class) { return "auctioneers/CL" + std::to_string(robot_class); }
+std::string auctioneer_partition(int robot_class, int group) {
+  return "auctioneers/CL" + std::to_string(robot_class) + "/G" + std::to_string(group);
+}
 
 template <class M>
 const char* TopicSpec<M>::name() {

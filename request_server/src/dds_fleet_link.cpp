@@ -1,5 +1,6 @@
 #include "hmr/server/dds_fleet_link.hpp"
 
+#include <cstdio>
 #include <thread>
 
 #include <chrono>
@@ -150,7 +151,13 @@ void DdsFleetLink::receive(RequestService& service) {
                       {"srl", s.data.srl},
                       {"plan_version", s.data.plan_version}});
       }
-      service.on_robot_state(state);
+      // One state the service cannot take must not stop the server (seen once, under a load
+      // average of 140: an nlohmann type_error 312 from merging a state): logged with the state.
+      try {
+        service.on_robot_state(state);
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "request_server: robot state %s not taken: %s\n", state.dump().c_str(), e.what());
+      }
     }
   }
 }

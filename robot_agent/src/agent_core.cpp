@@ -1,5 +1,7 @@
 #include "hmr/agent/agent_core.hpp"
 
+#include <cmath>
+#include <cstdio>
 #include <algorithm>
 
 #include "hmr/request_messages.hpp"
@@ -50,7 +52,6 @@ void AgentCore::on_request(const msg::ServiceRequest& m, Millis sim, Millis wall
   if (!request) return;
   requests_[m.id].request = *request;
   if (discovered_ && responsible_for(m.id)) open_auction(m.id, sim, wall, out);
-  if (const auto early = early_calls_.extract(m.id)) on_call(early.mapped(), sim, wall, out);
 }
 
 void AgentCore::open_auction(RequestId id, Millis sim, Millis wall, Outbox& out) {
@@ -67,9 +68,10 @@ void AgentCore::open_auction(RequestId id, Millis sim, Millis wall, Outbox& out)
     if (fleet_.robot_class(r.cls).serves(known.request.type)) auction.expected.insert(r);
   auction.bids.clear();
   auction.offered_to.reset();
-  out.calls.push_back({id, auction.round, config_.self.str(), sim + config_.bid_window_ms});
+  out.calls.push_back({id, auction.round, config_.self.str(), sim + config_.bid_window_ms,
+                       to_message(known.request, fleet_, map_.distances())});
   // The auctioneer bids too (algorithm 1), without a round trip.
-  auction.bids[config_.self] = execution_.bid(sim, known.request);
+  auction.bids[config_.self] = own_bid(sim, known.request);
   if (all_bids_in(auction)) close_auction(id, sim, wall, out);
 }
 
@@ -80,12 +82,15 @@ bool AgentCore::all_bids_in(const Auction& auction) const {
 
 void AgentCore::on_call(const msg::AuctionCall& call, Millis sim, Millis wall, Outbox& out) {
   (void)wall;
-  const auto known = requests_.find(call.request_id);
+  auto known = requests_.find(call.request_id);
   if (known == requests_.end()) {
-    // The call overtook the request (different writers, different topics): answer when the
-    // request arrives, rather than leave the auctioneer waiting out its window for our bid.
-    early_calls_[call.request_id] = call;
-    return;
+    // The call carries the request: a robot bids without waiting for hmr/requests, which it
+    // reads only when it wakes anyway (the call may overtake the request, too).
+    const auto request = call.request.id == call.request_id ? from_message(call.request, fleet_, map_.distances())
+                                                            : std::nullopt;
+    if (!request) return;
+    known = requests_.emplace(call.request_id, KnownRequest{}).first;
+    known->second.request = *request;
   }
   known->second.last_round = std::max(known->second.last_round, call.round);
   known->second.seen_round = true;
@@ -97,7 +102,7 @@ void AgentCore::on_call(const msg::AuctionCall& call, Millis sim, Millis wall, O
     out.replies.push_back({call.request_id, call.round, config_.self.str(), true, call.auctioneer});
     return;
   }
-  const Bid bid = execution_.bid(sim, known->second.request);
+  const Bid bid = own_bid(sim, known->second.request);
   out.bids.push_back({call.request_id, call.round, config_.self.str(), to_message(bid.status), bid.penalty,
                       bid.marginal_penalty, bid.completion, bid.efficiency, bid.used_energy_j,
                       bid.remaining_energy_j, static_cast<std::uint32_t>(execution_.plan_version()), call.auctioneer});
@@ -157,7 +162,7 @@ void AgentCore::close_auction(RequestId id, Millis sim, Millis wall, Outbox& out
 bool AgentCore::take_offer(const KnownRequest& known, const std::string& auctioneer, Millis sim, Outbox& out) {
   // The plan may have changed since the bid (another auction won meanwhile): bid again on the
   // plan as it is now, and take the request only if it still fits.
-  const Bid fresh = execution_.bid(sim, known.request);
+  const Bid fresh = own_bid(sim, known.request);
   if (!fresh.feasible()) return false;
   execution_.assign(sim, known.request, fresh);
   held_from_[known.request.id] = {auctioneer, known.last_round};
@@ -313,11 +318,57 @@ void AgentCore::take_over_orphans(Millis sim, Millis wall, Outbox& out) {
   }
 }
 
+Bid AgentCore::own_bid(Millis sim, const ServiceRequest& request) const {
+  if (!blocked_) return execution_.bid(sim, request);
+  Bid none;
+  none.robot = config_.self;
+  none.status = Infeasibility::type;  // the least reason: never the one a rejection names
+  return none;
+}
+
+void AgentCore::watch_progress(const msg::WorldRobot& body, Millis sim, Outbox& out) {
+  const bool driving = commanded_ && commanded_->kind != Segment::Kind::wait && !body.command_done && !body.charging &&
+                       body.command_id == command_id_;
+  const auto moved = [&] {
+    return !progress_at_ || std::hypot(body.x - progress_at_->first, body.y - progress_at_->second) >=
+                                config_.blocked_distance_m;
+  };
+  const auto restart = [&] {
+    progress_at_ = {body.x, body.y};
+    progress_since_ = body.time_ms;
+  };
+  const bool was_blocked = blocked_;
+  if (moved()) {
+    restart();
+    blocked_ = false;
+  } else if (!driving) {
+    // Standing still with nothing to drive is no sign of a jam. A blocked robot left with
+    // nothing to drive (what it handed back was all it had) tries again after a while.
+    if (!blocked_ || body.time_ms - progress_since_ >= config_.blocked_after_ms) {
+      restart();
+      blocked_ = false;
+    }
+  }
+  if (was_blocked && !blocked_) out.notes.push_back("no longer blocked: bidding again");
+  if (!driving || blocked_ || body.time_ms - progress_since_ < config_.blocked_after_ms) return;
+  blocked_ = true;
+  progress_since_ = body.time_ms;  // from here, "after a while" above
+  std::vector<RequestId> unstarted;
+  for (const ScheduledRequest& e : execution_.srl())
+    if (!e.picked_up) unstarted.push_back(e.request.id);
+  char distance[16];
+  std::snprintf(distance, sizeof distance, "%.1f", config_.blocked_distance_m);
+  out.notes.push_back(std::string("blocked: moved less than ") + distance + " m in " +
+                      std::to_string(config_.blocked_after_ms / 1000) + " s of driving; handing back " +
+                      std::to_string(unstarted.size()) + " request(s) not picked up");
+  for (RequestId id : unstarted) drop(id, sim, out);
+}
+
 void AgentCore::on_body(const msg::WorldRobot& body, Millis sim, Outbox& out) {
-  (void)sim;
   body_x_ = body.x;
   body_y_ = body.y;
   body_yaw_ = body.yaw;
+  if (config_.driven_by_body) watch_progress(body, sim, out);
   if (!config_.driven_by_body || body.command_id != command_id_ || !body.command_done || !commanded_) return;
   if (commanded_->kind == Segment::Kind::wait) return;
   const Segment done = *commanded_;
@@ -415,7 +466,11 @@ void AgentCore::command_body(Outbox& out) {
       const Eigen::Vector2d dock = map_.location(front.to).position;
       command.path.push_back({dock.x(), dock.y()});
     } else {
+      // Waiting to serve here: the place is named, so the world keeps the robot on it (an idle
+      // robot, sent an empty hold, may be moved off the ways).
       command.goal = msg::MotionGoal::HOLD;
+      const Eigen::Vector2d here = map_.location(front.to).position;
+      command.path.push_back({here.x(), here.y()});
     }
   }
   out.motion = std::move(command);

@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <stdexcept>
 #include <memory>
@@ -190,6 +191,10 @@ class Reader : public ReaderBase {
   // the others before they reach the reader, so they neither wake nor cost the process more
   // than their reception. `topic` must be this reader's own topic entity, made for it.
   Reader(Participant& participant, Topic<M>& topic, const Qos& qos, std::string addressee);
+  // Keeps only the samples `keep` accepts, as above; `keep` runs on Cyclone's receive thread and
+  // must be pure. A pair of readers with complementary filters splits a topic in two, e.g. what
+  // must wake a process at once (attached to its WaitSet) and what it takes when it wakes anyway.
+  Reader(Participant& participant, Topic<M>& topic, const Qos& qos, std::function<bool(const M&)> keep);
   Reader(Reader&&) noexcept = default;
   Reader& operator=(Reader&&) noexcept = default;
   ~Reader();
@@ -201,7 +206,9 @@ class Reader : public ReaderBase {
 
  private:
   Reader(Participant& participant, Topic<M>& topic, const Qos& qos, std::unique_ptr<std::string> addressee);
+  Reader(Participant& participant, Topic<M>& topic, const Qos& qos, std::unique_ptr<std::function<bool(const M&)>> keep);
   std::unique_ptr<std::string> addressee_;  // the filter's argument, while the reader lives
+  std::unique_ptr<std::function<bool(const M&)>> keep_;  // likewise
 };
 
 // Triggered by hand, from any thread: wakes a WaitSet for shutdown, timers, ... Not from a

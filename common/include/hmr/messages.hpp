@@ -38,6 +38,7 @@ struct AuctionCall {
   std::uint32_t round = 0;      // key
   std::string auctioneer{};
   std::int64_t closes_ms = 0;
+  ServiceRequest request{};  // the request auctioned, so that a robot can bid on the call alone
 
   bool operator==(const AuctionCall&) const = default;
 };

@@ -34,17 +34,31 @@ Reader<M> make_reader(Participant& participant) {
 // Bids and award replies go to one robot, the auctioneer named in them, yet every agent reads
 // the topic (any may be an auctioneer): an addressed reader keeps only those for `addressee`,
 // so an auction of 80 robots wakes its auctioneer 80 times instead of every agent 80 times.
-// The readers of a class share the partition auctioneer_partition(class), and a bid goes out
-// in its auctioneer's class partition: it reaches that class's agents only, a quarter of the
-// paper's fleets, where the filter drops it but at the auctioneer. Bids are the one message of
-// an auction every robot sends, so this is what makes an auction's traffic grow slower than
-// the square of the fleet.
-std::string auctioneer_partition(int robot_class);  // "auctioneers/CL1"
+// The filter runs at the receiver, though: every process whose reader matches the writer still
+// receives, parses and acknowledges the sample. So readers are split by partition too. Bids,
+// the one message of an auction every robot sends, go out in the auctioneer's group partition,
+// one per small group of its class (robot index mod kAuctioneerGroups): with the paper's 20
+// robots per class a bid reaches 5 processes, not the class's 20, where the filter drops it but
+// at the auctioneer. Each agent keeps a bid writer per class and group, so more groups mean more
+// endpoints to discover and hold (memory) in every process. Replies, one per auction, go out
+// in the auctioneer's class partition.
+inline constexpr int kAuctioneerGroups = 4;
+int auctioneer_group(int robot_index);  // robot_index mod kAuctioneerGroups
+std::string auctioneer_partition(int robot_class, int group);  // bids: "auctioneers/CL1/G2"
+std::string auctioneer_partition(int robot_class);             // replies: "auctioneers/CL1"
 
 template <class M>
 Reader<M> make_addressed_reader(Participant& participant, std::string addressee, const std::string& partition) {
   Topic<M> topic(participant, TopicSpec<M>::name());  // its own entity: the filter is set on it
   return Reader<M>(participant, topic, TopicSpec<M>::reader_qos().partition(partition), std::move(addressee));
+}
+
+// A reader of M's topic that keeps only what `keep` accepts (a pure function of the sample, run on
+// Cyclone's receive thread). Each gets its own Topic entity, which carries the filter.
+template <class M>
+Reader<M> make_filtered_reader(Participant& participant, std::function<bool(const M&)> keep) {
+  Topic<M> topic(participant, TopicSpec<M>::name());
+  return Reader<M>(participant, topic, TopicSpec<M>::reader_qos(), std::move(keep));
 }
 
 // One robot's own data (its body's WorldRobot) travels in the robot's partition, so its agent

@@ -31,6 +31,11 @@ struct AgentConfig {
   // not take over auctions: its view of who is alive is still filling.
   Millis discovery_grace_ms = 3000;
   bool driven_by_body = false;    // a world (or real body) reports arrivals; else plan time rules
+  // A body that drives a command yet moves less than `blocked_distance_m` in `blocked_after_ms`
+  // of simulated time is blocked (a jam, a queue for a charging slot): the robot hands back the
+  // requests it has not picked up, and bids on nothing until it moves again.
+  Millis blocked_after_ms = 120000;
+  double blocked_distance_m = 1.0;
   WinnerRule winner;
   PlanningOptions planning;
   ExecutionOptions execution;
@@ -66,6 +71,7 @@ class AgentCore {
   // This robot lets a request go that it has not picked up (it can no longer do it): it says
   // so (DROPPED) and the fleet auctions it again. False if it does not hold it or has it on board.
   bool drop(RequestId id, Millis sim, Outbox& out);
+  bool blocked() const { return blocked_; }
   // A robot let a request go (DROPPED): it is auctioned again. Pickups and deliveries tell
   // which requests a robot that fails takes with it.
   void on_task_event(const msg::TaskEvent& event, Millis sim, Millis wall, Outbox& out);
@@ -88,6 +94,9 @@ class AgentCore {
   std::size_t auctions_running() const { return auctions_.size(); }
 
  private:
+  // This robot's bid, or none while it is blocked (an infeasible one, of the least reason).
+  Bid own_bid(Millis sim, const ServiceRequest& request) const;
+  void watch_progress(const msg::WorldRobot& body, Millis sim, Outbox& out);
   enum class Resolution { open, assigned, rejected, cancelled, delivered };
   struct KnownRequest {
     ServiceRequest request;
@@ -128,7 +137,6 @@ class AgentCore {
   std::set<RobotId> alive_;
   std::map<RequestId, KnownRequest> requests_;
   std::map<RequestId, Auction> auctions_;  // the ones this robot runs
-  std::map<RequestId, msg::AuctionCall> early_calls_;  // calls for requests not yet received
   struct Held {
     std::string auctioneer;  // who offered it
     unsigned round = 0;      // in which round
@@ -145,6 +153,10 @@ class AgentCore {
   bool took_over_ = false;
   std::optional<double> body_x_, body_y_;
   double body_yaw_ = 0;
+  // Progress of the body on its command: where and when it last moved blocked_distance_m.
+  std::optional<std::pair<double, double>> progress_at_;
+  Millis progress_since_ = 0;
+  bool blocked_ = false;
 };
 
 }  // namespace hmr::agent
