@@ -88,9 +88,7 @@ FleetRun run_fleet(std::uint64_t seed, double minutes, bool print) {
   World world(map, fleet.energy);
   std::mt19937_64 rng(seed);
   const auto draw = [&](std::size_t n) { return static_cast<std::size_t>(rng() % n); };
-  std::vector<LocationId> services;
-  for (LocationId l = 0; l < map.locations().size(); ++l)
-    if (map.location(l).kind == LocationKind::service) services.push_back(l);
+  const std::vector<LocationId> services = test::service_locations(map);
 
   enum class Phase { errand, to_dock, charge, rest };
   struct Agent {

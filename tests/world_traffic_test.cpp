@@ -168,9 +168,7 @@ void criss_cross(std::uint64_t seed, bool print) {
   World world(map, fleet.energy);
   std::mt19937_64 rng(seed);
   const auto draw = [&](std::size_t n) { return static_cast<std::size_t>(rng() % n); };
-  std::vector<LocationId> services;
-  for (LocationId l = 0; l < map.locations().size(); ++l)
-    if (map.location(l).kind == LocationKind::service) services.push_back(l);
+  const std::vector<LocationId> services = test::service_locations(map);
   std::vector<std::vector<Eigen::Vector2d>> slots;
   SlotParams around;  // places to start from, around each service point: anywhere clear
   around.min_clearance_m = world.effective_radius() + 0.05;
@@ -278,9 +276,7 @@ TEST(WorldTraffic, TheFleetLeavesItsDocks) {
   const Fleet& fleet = er_ua();
   World world(map, fleet.energy);
   std::mt19937_64 rng(11);
-  std::vector<LocationId> services;
-  for (LocationId l = 0; l < map.locations().size(); ++l)
-    if (map.location(l).kind == LocationKind::service) services.push_back(l);
+  const std::vector<LocationId> services = test::service_locations(map);
   for (RobotId id : fleet.robots()) {
     const RobotClass& cls = fleet.robot_class(id.cls);
     const std::vector<Eigen::Vector2d> places =
