@@ -102,32 +102,34 @@ int main(int argc, char** argv) {
     using namespace hmr;
     dds::Participant participant(static_cast<std::uint32_t>(domain));
     // Only what needs this robot at once wakes it (docs/protocol.md, "Who wakes for what"): a
-    // request it is algorithm 2's auctioneer of, a call it can bid on, an offer to it. Every agent
-    // woke for every request, call and award before, 4 times per auction with 80 agents on 2
-    // cores. The rest of those topics (complementary filters) it takes whenever it wakes anyway
-    // (clock ticks, 5 a second), for its bookkeeping and failover.
-    const auto designated = [&fleet, self = *id](const msg::ServiceRequest& m) {
-      return m.id >= 0 && auctioneer(m.id, fleet) == self;
+    // request it is algorithm 2's auctioneer of or bids on in the first stage, a call it is asked
+    // by, an offer to it. Every agent woke for every request,
+    // call and award before, 4 times per auction with 80 agents on 2 cores. The rest of those
+    // topics (complementary filters) it takes whenever it wakes anyway (clock ticks, 5 a
+    // second), for its bookkeeping and failover.
+    const auto in_stage = [&fleet, self = *id](const std::string& type_name, unsigned stage) {
+      const auto type = fleet.find_type(type_name);
+      if (!type) return false;
+      const auto classes = bidding_classes(fleet, *type, stage);
+      return std::find(classes.begin(), classes.end(), self.cls) != classes.end();
     };
-    const auto can_bid = [&fleet, self = *id, robot](const msg::AuctionCall& m) {
-      const auto type = fleet.find_type(m.request.type);
-      return m.auctioneer != robot && type && fleet.robot_class(self.cls).serves(*type);
+    const auto wakes_for = [&fleet, self = *id, in_stage](const msg::ServiceRequest& m) {
+      return m.id >= 0 && (auctioneer(m.id, fleet) == self || in_stage(m.type, 0));
     };
-    const auto offer_to_me = [robot](const msg::Award& m) {
-      return m.state == msg::AwardState::OFFERED && m.robot == robot;
+    const auto asked = [robot, in_stage](const msg::AuctionCall& m) {
+      return m.auctioneer != robot && in_stage(m.request.type, m.stage);
     };
-    auto own_requests = dds::make_filtered_reader<msg::ServiceRequest>(participant, designated);
+    auto own_requests = dds::make_filtered_reader<msg::ServiceRequest>(participant, wakes_for);
     auto other_requests = dds::make_filtered_reader<msg::ServiceRequest>(
-        participant, [designated](const msg::ServiceRequest& m) { return !designated(m); });
+        participant, [wakes_for](const msg::ServiceRequest& m) { return !wakes_for(m); });
     auto cancels = dds::make_reader<msg::RequestCancel>(participant);
-    auto biddable_calls = dds::make_filtered_reader<msg::AuctionCall>(participant, can_bid);
+    auto biddable_calls = dds::make_filtered_reader<msg::AuctionCall>(participant, asked);
     auto other_calls = dds::make_filtered_reader<msg::AuctionCall>(
-        participant, [can_bid](const msg::AuctionCall& m) { return !can_bid(m); });
+        participant, [asked](const msg::AuctionCall& m) { return !asked(m); });
     const std::string own_group = dds::auctioneer_partition(id->cls, dds::auctioneer_group(id->index));
     auto bids_in = dds::make_addressed_reader<msg::Bid>(participant, robot, own_group);
-    auto offers_in = dds::make_filtered_reader<msg::Award>(participant, offer_to_me);
-    auto awards_in = dds::make_filtered_reader<msg::Award>(
-        participant, [offer_to_me](const msg::Award& m) { return !offer_to_me(m); });
+    auto offers_in = dds::make_addressed_reader<msg::Offer>(participant, robot, dds::auctioneer_partition(id->cls));
+    auto awards_in = dds::make_reader<msg::Award>(participant);  // taken, never waited for
     auto replies_in = dds::make_addressed_reader<msg::AwardReply>(participant, robot, dds::auctioneer_partition(id->cls));
     // Peers' liveness from their presence instances, not from their periodic states (which only
     // the request server reads): 80 robots' states each second would wake every agent 80 times.
@@ -141,14 +143,16 @@ int main(int argc, char** argv) {
     // the first bid would miss the readers it has not matched yet (volatile).
     std::map<std::pair<int, int>, dds::Writer<msg::Bid>> bids_out;  // by (class, group)
     std::vector<dds::Writer<msg::AwardReply>> replies_out;           // by class
+    std::vector<dds::Writer<msg::Offer>> offers_out;                 // by class
     for (int c = 0; c < static_cast<int>(fleet.classes.size()); ++c) {
       for (int g = 0; g < std::min(dds::kAuctioneerGroups, fleet.robot_class(c).robot_count); ++g)
         bids_out.emplace(std::pair(c, g), dds::make_writer<msg::Bid>(participant, dds::auctioneer_partition(c, g)));
       replies_out.push_back(dds::make_writer<msg::AwardReply>(participant, dds::auctioneer_partition(c)));
+      offers_out.push_back(dds::make_writer<msg::Offer>(participant, dds::auctioneer_partition(c)));
     }
-    // The core answers only calls and offers, whose auctioneer is a robot of the fleet; anything
-    // else (a misconfigured peer) has no partition to answer in.
-    const auto auctioneer_of = [&](const std::string& name) -> std::optional<RobotId> {
+    // Bids, replies and offers go to a robot of the fleet, in its partition; anything else (a
+    // misconfigured peer) has no partition to be answered in.
+    const auto fleet_robot = [&](const std::string& name) -> std::optional<RobotId> {
       const auto a = RobotId::parse(name);
       if (a && fleet.contains(*a)) return a;
       std::fprintf(stderr, "%s: not answering %s, not in the fleet\n", robot.c_str(), name.c_str());
@@ -172,6 +176,11 @@ int main(int argc, char** argv) {
     // Without a world the clock is the agent's own; with one, wait for its first tick so plans
     // start at the fleet's time. However long that takes (a world started later, a machine busy
     // with 80 agents' discovery): say so every minute, and stop only when told to.
+    // Its own waitset: the main one would return at once, and keep returning, for any peer's
+    // presence or other sample that arrives meanwhile and is not taken here, spinning a core.
+    dds::WaitSet clock_wait(participant);
+    clock_wait.attach(clocks);
+    clock_wait.attach(shutdown);
     const Millis start_wall = wall_ms();
     Millis next_note = start_wall + 60000;
     while (!no_world) {
@@ -183,7 +192,7 @@ int main(int argc, char** argv) {
                      static_cast<unsigned long long>(domain), static_cast<long long>((wall_ms() - start_wall) / 1000));
         next_note += 60000;
       }
-      waitset.wait(std::chrono::milliseconds(200));
+      clock_wait.wait(std::chrono::milliseconds(200));
     }
     agent::AgentCore core(config, fleet, map, clock.now(wall_ms()));
     presence_out.write({robot, clock.now(wall_ms())});
@@ -215,9 +224,8 @@ int main(int argc, char** argv) {
       for (auto& m : other_requests.take()) requests.push_back(std::move(m));
       for (const auto& m : requests) core.on_request(m, sim, now_wall, out);
       for (const auto& m : cancels.take()) core.on_cancel(m, sim, out);
-      auto awards = awards_in.take();
-      for (auto& m : offers_in.take()) awards.push_back(std::move(m));
-      for (const auto& m : awards) core.on_award(m, sim, now_wall, out);
+      for (const auto& m : awards_in.take()) core.on_award(m, sim, now_wall, out);
+      for (const auto& m : offers_in.take()) core.on_offer(m, sim, out);
       auto calls = biddable_calls.take();
       for (auto& m : other_calls.take()) calls.push_back(std::move(m));
       for (const auto& m : calls) core.on_call(m, sim, now_wall, out);
@@ -230,10 +238,12 @@ int main(int argc, char** argv) {
 
       for (const auto& m : out.calls) calls_out.write(m);
       for (const auto& m : out.bids)
-        if (const auto a = auctioneer_of(m.auctioneer)) bids_out.at({a->cls, dds::auctioneer_group(a->index)}).write(m);
+        if (const auto a = fleet_robot(m.auctioneer)) bids_out.at({a->cls, dds::auctioneer_group(a->index)}).write(m);
+      for (const auto& m : out.offers)
+        if (const auto w = fleet_robot(m.robot)) offers_out.at(static_cast<std::size_t>(w->cls)).write(m);
       for (const auto& m : out.awards) awards_out.write(m);
       for (const auto& m : out.replies)
-        if (const auto a = auctioneer_of(m.auctioneer)) replies_out.at(static_cast<std::size_t>(a->cls)).write(m);
+        if (const auto a = fleet_robot(m.auctioneer)) replies_out.at(static_cast<std::size_t>(a->cls)).write(m);
       for (const auto& m : out.events) events_out.write(m);
       if (out.motion) {
         const auto& m = *out.motion;

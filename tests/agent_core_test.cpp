@@ -20,7 +20,7 @@ namespace {
 // This drives the protocol logic alone; the DDS integration tests run the real processes.
 class Fleetlet {
  public:
-  using Message = std::variant<msg::AuctionCall, msg::Bid, msg::Award, msg::AwardReply>;
+  using Message = std::variant<msg::AuctionCall, msg::Bid, msg::Offer, msg::Award, msg::AwardReply>;
 
   Fleetlet(const Fleet& fleet, const Map& map, std::vector<RobotId> robots, std::uint64_t seed,
            AgentConfig base = {})
@@ -113,6 +113,8 @@ class Fleetlet {
 
   std::vector<msg::Award> awards;
   std::vector<msg::AuctionCall> calls;
+  std::vector<msg::Bid> bids;
+  std::vector<msg::Offer> offers;
   std::vector<msg::TaskEvent> events;
   std::map<RobotId, msg::MotionCommand> motions;  // the last command each robot gave its body
   std::set<RobotId> muted;  // robots whose messages are lost (a silent robot)
@@ -120,6 +122,7 @@ class Fleetlet {
  private:
   void deliver(AgentCore& a, const msg::AuctionCall& m, Outbox& out) { a.on_call(m, sim_, wall_, out); }
   void deliver(AgentCore& a, const msg::Bid& m, Outbox& out) { a.on_bid(m, sim_, wall_, out); }
+  void deliver(AgentCore& a, const msg::Offer& m, Outbox& out) { a.on_offer(m, sim_, out); }
   void deliver(AgentCore& a, const msg::Award& m, Outbox& out) { a.on_award(m, sim_, wall_, out); }
   void deliver(AgentCore& a, const msg::AwardReply& m, Outbox& out) { a.on_reply(m, sim_, wall_, out); }
 
@@ -137,7 +140,14 @@ class Fleetlet {
       calls.push_back(m);
       queue_.push_back({from.id(), m});
     }
-    for (auto& m : out.bids) queue_.push_back({from.id(), m});
+    for (auto& m : out.bids) {
+      bids.push_back(m);
+      queue_.push_back({from.id(), m});
+    }
+    for (auto& m : out.offers) {
+      offers.push_back(m);
+      queue_.push_back({from.id(), m});
+    }
     for (auto& m : out.awards) {
       awards.push_back(m);
       queue_.push_back({from.id(), m});
@@ -210,13 +220,59 @@ TEST_F(AgentCoreTest, TheDesignatedAuctioneerAwardsTheBestBid) {
   const auto requests = stream(1, 4, DeadlineConfig::five_to_ten_e);
   f.post(wire(requests[0]));
   f.settle();
-  // j = 1: class 1 mod 4 = 1, robot ⌊1/4⌋ mod 20 = 0 → R1_0 runs the auction.
-  ASSERT_EQ(f.calls.size(), 1u);
-  EXPECT_EQ(f.calls[0].auctioneer, "R1_0");
+  // j = 1: class 1 mod 4 = 1, robot ⌊1/4⌋ mod 20 = 0 → R1_0 runs the auction; round 0's first
+  // stage bids on the request itself, without a call.
+  for (const auto& c : f.calls) EXPECT_EQ(c.stage, 1u) << "round 0, stage 0 needs no call";
+  for (const auto& b : f.bids) EXPECT_EQ(b.auctioneer, "R1_0");
   ASSERT_FALSE(f.awards.empty());
   const msg::Award& last = f.awards.back();
   EXPECT_EQ(last.state, msg::AwardState::ASSIGNED);
+  EXPECT_EQ(last.auctioneer, "R1_0");
   expect_settled(f, requests);
+}
+
+// Bidding stages change who is asked, never who wins: the winner is algorithm 4's pick from
+// the bids of every robot whose class serves the type, on fleets already busy with other work.
+TEST_F(AgentCoreTest, BiddingStagesPickAlgorithm4sWinnerFromEveryServingRobot) {
+  int settled_in_first_stage = 0, widened = 0;
+  for (std::uint64_t seed = 1; seed <= 24; ++seed) {
+    Fleetlet f(fleet, map, eight(), seed);
+    const auto requests = stream(9, 100 + seed, seed % 2 ? DeadlineConfig::e : DeadlineConfig::mixed);
+    for (std::size_t i = 0; i + 1 < requests.size(); ++i) f.post(wire(requests[i]));
+    f.settle();
+    f.run_timers(600, 30);
+    const ServiceRequest& probe = requests.back();
+    std::vector<Bid> every;
+    for (auto& a : f.agents())
+      if (fleet.robot_class(a->id().cls).serves(probe.type)) every.push_back(a->execution().bid(0, probe));
+    const auto best = select_winner(every);
+    const std::size_t bids_before = f.bids.size(), calls_before = f.calls.size();
+    f.post(wire(probe));
+    f.settle();
+    f.run_timers(600, 3);
+    std::optional<msg::Award> outcome;
+    for (const auto& a : f.awards)
+      if (a.request_id == probe.id) outcome = a;
+    ASSERT_TRUE(outcome) << "seed " << seed;
+    if (!best) {
+      EXPECT_EQ(outcome->state, msg::AwardState::REJECTED) << "seed " << seed;
+      continue;
+    }
+    ASSERT_EQ(outcome->state, msg::AwardState::ASSIGNED) << "seed " << seed;
+    EXPECT_EQ(outcome->round, 0u) << "seed " << seed;
+    EXPECT_EQ(outcome->robot, every[*best].robot.str()) << "seed " << seed;
+    const bool second_stage = std::any_of(f.calls.begin() + static_cast<std::ptrdiff_t>(calls_before), f.calls.end(),
+                                          [&](const auto& c) { return c.request_id == probe.id && c.stage == 1; });
+    (second_stage ? widened : settled_in_first_stage) += 1;
+    if (!second_stage) {  // only the first stage's robots bid (the auctioneer's own bid needs no message)
+      for (std::size_t i = bids_before; i < f.bids.size(); ++i) {
+        if (f.bids[i].request_id != probe.id) continue;
+        EXPECT_EQ(bidding_classes(fleet, probe.type, 0).front(), RobotId::parse(f.bids[i].robot)->cls);
+      }
+    }
+  }
+  EXPECT_GT(settled_in_first_stage, 0);  // both paths were taken
+  EXPECT_GT(widened, 0);
 }
 
 TEST_F(AgentCoreTest, ConcurrentAuctionsNeverOverCommitNorDoubleAssign) {
@@ -234,7 +290,7 @@ TEST_F(AgentCoreTest, ConcurrentAuctionsNeverOverCommitNorDoubleAssign) {
       EXPECT_TRUE(t.feasible()) << a->id().str() << " over-committed: " << to_string(t.status) << " seed " << seed;
     }
     std::set<std::string> auctioneers;
-    for (const auto& c : f.calls) auctioneers.insert(c.auctioneer);
+    for (const auto& o : f.offers) auctioneers.insert(o.auctioneer);
     EXPECT_GT(auctioneers.size(), 4u);  // really concurrent: many robots auctioning at once
     for (const auto& c : f.calls) rebid_rounds += c.round > 0;
   }
@@ -248,8 +304,8 @@ TEST_F(AgentCoreTest, SuccessorTakesOverWhenTheDesignatedAuctioneerIsGone) {
   const auto requests = stream(1, 4, DeadlineConfig::five_to_ten_e);
   f.post(wire(requests[0]));
   f.settle();
-  ASSERT_EQ(f.calls.size(), 1u);
-  EXPECT_EQ(f.calls[0].auctioneer, "R1_1");  // next in algorithm 2's order
+  EXPECT_EQ(f.awards.back().auctioneer, "R1_1");  // next in algorithm 2's order
+  for (const auto& b : f.bids) EXPECT_EQ(b.auctioneer, "R1_1");
   EXPECT_EQ(f.awards.back().state, msg::AwardState::ASSIGNED);
   EXPECT_NE(f.awards.back().robot, "R1_0");
 }
@@ -260,8 +316,10 @@ TEST_F(AgentCoreTest, ACallThatOvertakesItsRequestIsAnsweredAtOnceFromTheRequest
   config.self = {3, 0};
   while (!fleet.robot_class(config.self.cls).serves(requests[0].type)) --config.self.cls;  // CL0 serves all
   AgentCore robot(config, fleet, map, 0);
+  const auto first = bidding_classes(fleet, requests[0].type, 0);
+  const unsigned stage = std::find(first.begin(), first.end(), config.self.cls) != first.end() ? 0 : 1;
   Outbox out;
-  robot.on_call({requests[0].id, 0, "R1_0", 500, wire(requests[0])}, 0, 0, out);
+  robot.on_call({requests[0].id, 0, stage, "R1_0", 500, wire(requests[0])}, 0, 0, out);
   ASSERT_EQ(out.bids.size(), 1u);  // hmr/requests not read yet: the call is enough
   EXPECT_EQ(out.bids[0].request_id, requests[0].id);
   EXPECT_EQ(out.bids[0].robot, config.self.str());
@@ -269,8 +327,36 @@ TEST_F(AgentCoreTest, ACallThatOvertakesItsRequestIsAnsweredAtOnceFromTheRequest
   EXPECT_EQ(out.bids.size(), 1u);
   EXPECT_TRUE(out.calls.empty());
   Outbox none;
-  robot.on_call({requests[0].id + 1, 0, "R1_0", 500}, 0, 0, none);  // no request in it, none known
+  robot.on_call({requests[0].id + 1, 0, stage, "R1_0", 500}, 0, 0, none);  // no request in it, none known
   EXPECT_TRUE(none.bids.empty());
+}
+
+// An offer that comes after its auctioneer moved on: declined once a later round is known, and
+// let go when a later round ends without a robot (the fleet rejected it).
+TEST_F(AgentCoreTest, ALateOfferIsDeclinedOrLetGoOnceALaterRoundSettledIt) {
+  const auto requests = stream(2, 15, DeadlineConfig::five_to_ten_e);
+  AgentConfig config;
+  config.self = {0, 1};  // CL0 serves every type
+  AgentCore robot(config, fleet, map, 0);
+  Outbox out;
+  for (const auto& r : requests) robot.on_request(wire(r), 0, 0, out);
+  const RequestId late = requests[0].id, rejected = requests[1].id;
+  // A call of round 1 is known: round 0's offer is stale.
+  robot.on_call({late, 1, 1, "R1_0", 500, wire(requests[0])}, 0, 0, out);
+  Outbox first;
+  robot.on_offer({late, 0, "R1_0", "R0_1", 0}, 0, first);
+  ASSERT_EQ(first.replies.size(), 1u);
+  EXPECT_FALSE(first.replies[0].accepted);
+  EXPECT_TRUE(robot.execution().srl().empty());
+  // Round 0's offer taken; round 1 then rejected by the fleet: the robot lets it go.
+  Outbox second;
+  robot.on_offer({rejected, 0, "R2_0", "R0_1", 0}, 0, second);
+  ASSERT_EQ(second.replies.size(), 1u);
+  ASSERT_TRUE(second.replies[0].accepted);
+  ASSERT_EQ(robot.execution().srl().size(), 1u);
+  Outbox third;
+  robot.on_award({rejected, 1, "R2_0", "", msg::AwardState::REJECTED, msg::Infeasibility::CAPACITY, 0}, 0, 0, third);
+  EXPECT_TRUE(robot.execution().srl().empty());
 }
 
 TEST_F(AgentCoreTest, OnlyRobotsOfClassesServingTheTypeBidAndAreWaitedFor) {
@@ -281,7 +367,7 @@ TEST_F(AgentCoreTest, OnlyRobotsOfClassesServingTheTypeBidAndAreWaitedFor) {
   Outbox out;
   AgentCore& cl3 = f.agent({3, 0});
   cl3.on_request(wire(requests[0]), 0, 0, out);
-  cl3.on_call({requests[0].id, 0, "R1_0", 500}, 0, 0, out);
+  for (unsigned stage = 0; stage < kBiddingStages; ++stage) cl3.on_call({requests[0].id, 0, stage, "R1_0", 500}, 0, 0, out);
   EXPECT_TRUE(out.bids.empty());
   f.post(wire(requests[0]));
   f.settle();  // closes on the CL0 bids alone, without waiting out the window
@@ -293,7 +379,7 @@ TEST_F(AgentCoreTest, OnlyRobotsOfClassesServingTheTypeBidAndAreWaitedFor) {
 TEST_F(AgentCoreTest, AnAuctionDoesNotWaitForeverForASilentRobot) {
   Fleetlet f(fleet, map, eight(), 3);
   const auto requests = stream(1, 5, DeadlineConfig::five_to_ten_e);
-  const RobotId silent{0, 1};  // CL0 serves every type: it is waited for
+  const RobotId silent{bidding_classes(fleet, requests[0].type, 0).front(), 1};  // asked first: waited for
   ASSERT_NE(auctioneer_succession(requests[0].id, fleet).front(), silent);
   f.muted.insert(silent);  // alive as far as anyone knows, but its bids are lost
   f.post(wire(requests[0]));
@@ -409,9 +495,11 @@ TEST_F(AgentCoreTest, WhatAFailedRobotHadNotPickedUpIsAuctionedAgain) {
   const std::size_t calls_before = f.calls.size();
   f.kill(dead);
   f.settle();
-  ASSERT_EQ(f.calls.size(), calls_before + 1) << "exactly the waiting request is auctioned again";
-  EXPECT_EQ(f.calls.back().request_id, waiting);
-  EXPECT_GE(f.calls.back().round, 1u);
+  ASSERT_GT(f.calls.size(), calls_before) << "the waiting request is auctioned again";
+  for (std::size_t i = calls_before; i < f.calls.size(); ++i) {
+    EXPECT_EQ(f.calls[i].request_id, waiting) << "only the waiting request is auctioned again";
+    EXPECT_GE(f.calls[i].round, 1u);
+  }
   ASSERT_EQ(f.awards.back().state, msg::AwardState::ASSIGNED);
   EXPECT_EQ(f.awards.back().request_id, waiting);
   EXPECT_NE(f.awards.back().robot, dead.str());
@@ -435,6 +523,9 @@ TEST_F(AgentCoreTest, ARobotTakenForFailedLetsGoWhatTheFleetGaveAnother) {
   ASSERT_EQ(f.awards.back().state, msg::AwardState::ASSIGNED);
   const RobotId holder = *RobotId::parse(f.awards.back().robot);
   f.presume_dead(holder);  // its presence lapsed under load; it runs on and hears the new round
+  // ... but is not heard: had its "I hold it" answer to the new round's call come through, the
+  // auctioneer would rightly have given it back (one holder either way).
+  f.muted.insert(holder);
   f.settle();
   f.run_timers(600, 6);
   ASSERT_EQ(f.awards.back().state, msg::AwardState::ASSIGNED);

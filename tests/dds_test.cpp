@@ -66,6 +66,7 @@ template <>
 std::vector<msg::AuctionCall> examples() {
   return {{.request_id = 42,
            .round = 0,
+           .stage = 1,
            .auctioneer = "R1_3",
            .closes_ms = 5000,
            .request = examples<msg::ServiceRequest>()[0]},
@@ -87,6 +88,12 @@ std::vector<msg::Bid> examples() {
            .plan_version = 9,
            .auctioneer = "R0_12"},
           {.request_id = 42, .round = 2, .robot = "R2_2", .status = msg::Infeasibility::DEADLINE}};
+}
+
+template <>
+std::vector<msg::Offer> examples() {
+  return {{.request_id = 42, .round = 2, .auctioneer = "R1_0", .robot = "R3_4", .time_ms = 4242},
+          {.request_id = -1, .round = 0, .auctioneer = "", .robot = ""}};
 }
 
 template <>
@@ -203,6 +210,7 @@ TEST(DdsRoundTrip, ServiceRequest) { expect_round_trip<msg::ServiceRequest>(); }
 TEST(DdsRoundTrip, RequestCancel) { expect_round_trip<msg::RequestCancel>(); }
 TEST(DdsRoundTrip, AuctionCall) { expect_round_trip<msg::AuctionCall>(); }
 TEST(DdsRoundTrip, Bid) { expect_round_trip<msg::Bid>(); }
+TEST(DdsRoundTrip, Offer) { expect_round_trip<msg::Offer>(); }
 TEST(DdsRoundTrip, Award) { expect_round_trip<msg::Award>(); }
 TEST(DdsRoundTrip, AwardReply) { expect_round_trip<msg::AwardReply>(); }
 TEST(DdsRoundTrip, TaskEvent) { expect_round_trip<msg::TaskEvent>(); }
@@ -236,6 +244,7 @@ TEST(DdsTopics, NamesAndQosAreTheDocumentedOnes) {
   expect(dds::TopicSpec<msg::RequestCancel>{}, "hmr/cancels", R::reliable, D::transient_local, 1);
   expect(dds::TopicSpec<msg::AuctionCall>{}, "hmr/auction_calls", R::reliable, D::volatile_, 1);
   expect(dds::TopicSpec<msg::Bid>{}, "hmr/bids", R::reliable, D::volatile_, 1);
+  expect(dds::TopicSpec<msg::Offer>{}, "hmr/offers", R::reliable, D::volatile_, 1);
   expect(dds::TopicSpec<msg::Award>{}, "hmr/awards", R::reliable, D::transient_local, 1);
   expect(dds::TopicSpec<msg::AwardReply>{}, "hmr/award_replies", R::reliable, D::volatile_, 1);
   expect(dds::TopicSpec<msg::TaskEvent>{}, "hmr/task_events", R::reliable, D::transient_local, 256);
@@ -571,24 +580,46 @@ TEST(DdsAddressed, ABidReachesItsAuctioneersGroupAndNoOtherOfItsClass) {
 }
 
 TEST(DdsFiltered, ComplementaryFiltersSplitATopicAndOnlyTheAttachedHalfWakes) {
-  Participant agent(26), auctioneer(26);
-  const auto to_me = [](const msg::Award& a) { return a.state == msg::AwardState::OFFERED && a.robot == "R0_1"; };
-  auto offers = dds::make_filtered_reader<msg::Award>(agent, to_me);
-  auto rest = dds::make_filtered_reader<msg::Award>(agent, [to_me](const msg::Award& a) { return !to_me(a); });
-  auto writer = dds::make_writer<msg::Award>(auctioneer);
+  Participant agent(26), winner(26);
+  // Awards of R0_1's auctions with a winner wake it; every other award it takes when it wakes anyway.
+  const auto accepts_mine = [](const msg::Award& a) {
+    return a.state == msg::AwardState::ASSIGNED && a.auctioneer == "R0_1" && a.robot != "R0_1";
+  };
+  auto accepted = dds::make_filtered_reader<msg::Award>(agent, accepts_mine);
+  auto rest = dds::make_filtered_reader<msg::Award>(agent, [accepts_mine](const msg::Award& a) { return !accepts_mine(a); });
+  auto writer = dds::make_writer<msg::Award>(winner);
   ASSERT_TRUE(test::poll_until([&] { return writer.matched_readers() == 2; }));
   dds::WaitSet waitset(agent);
-  waitset.attach(offers);  // `rest` is only taken, never waited for
-  writer.write({.request_id = 1, .robot = "R0_2", .state = msg::AwardState::OFFERED});
-  writer.write({.request_id = 2, .robot = "R0_1", .state = msg::AwardState::ASSIGNED});
+  waitset.attach(accepted);  // `rest` is only taken, never waited for
+  writer.write({.request_id = 1, .auctioneer = "R0_2", .robot = "R0_3", .state = msg::AwardState::ASSIGNED});
+  writer.write({.request_id = 2, .auctioneer = "R0_1", .robot = "", .state = msg::AwardState::REJECTED});
   ASSERT_EQ(test::take_at_least(agent, rest, 2).size(), 2u);
   EXPECT_TRUE(waitset.wait(50ms).empty());  // nothing for R0_1 to act on
-  writer.write({.request_id = 3, .robot = "R0_1", .state = msg::AwardState::OFFERED});
+  writer.write({.request_id = 3, .auctioneer = "R0_1", .robot = "R0_3", .state = msg::AwardState::ASSIGNED});
   EXPECT_EQ(waitset.wait(5s).size(), 1u);
-  const auto got = offers.take();
+  const auto got = accepted.take();
   ASSERT_EQ(got.size(), 1u);
   EXPECT_EQ(got[0].request_id, 3);
   EXPECT_TRUE(rest.take().empty());  // every sample reached exactly one of the two
+}
+
+// An offer is for its winner alone: the other robots of the winner's class, in the same
+// partition, drop it on reception.
+TEST(DdsAddressed, AnOfferReachesItsWinnerOnly) {
+  Participant auctioneer(29), winner(29), neighbour(29);
+  auto to_winner = dds::make_addressed_reader<msg::Offer>(winner, "R2_1", dds::auctioneer_partition(2));
+  auto to_neighbour = dds::make_addressed_reader<msg::Offer>(neighbour, "R2_2", dds::auctioneer_partition(2));
+  auto writer = dds::make_writer<msg::Offer>(auctioneer, dds::auctioneer_partition(2));
+  ASSERT_TRUE(test::poll_until([&] { return writer.matched_readers() == 2; }));
+  writer.write({.request_id = 5, .round = 1, .auctioneer = "R0_0", .robot = "R2_1"});
+  const auto got = test::take_at_least(winner, to_winner, 1);
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0].request_id, 5);
+  writer.write({.request_id = 6, .round = 0, .auctioneer = "R0_0", .robot = "R2_2"});
+  const auto theirs = test::take_at_least(neighbour, to_neighbour, 1);
+  ASSERT_EQ(theirs.size(), 1u);
+  EXPECT_EQ(theirs[0].request_id, 6) << "the neighbour never got the winner's offer";
+  EXPECT_TRUE(to_winner.take().empty());
 }
 
 // ---- Partitions

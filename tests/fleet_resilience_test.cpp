@@ -251,12 +251,14 @@ TEST(FleetResilience, ConcurrentAuctionsNeverGiveARequestTwiceNorOverloadARobot)
 // (RUN_SERIAL): 82 processes take the machine.
 TEST(FleetResilience, TheWholeFleetServesFortyRequestsWithinEveryRule) {
   RunningFleet fleet("whole_fleet", 55, 18955, 20, 10.0);  // x10: a starved agent's reaction costs half the simulated time
-  ASSERT_TRUE(fleet.up(240s)) << fleet.logs();
+  // 82 processes discovering each other by unicast is CPU-bound: 60-100 s on a quick 2-core
+  // machine, over 240 s on a slow one (measured before and after the same change).
+  ASSERT_TRUE(fleet.up(600s)) << fleet.logs();
   test::ChildProcess load({(test::bin_dir() / "hmr_load").string(), "--server",
                            "http://127.0.0.1:" + std::to_string(fleet.port()), "--fleet", fleet.fleet_file().string(),
-                           "--requests", "40", "--seed", "3", "--deadlines", "E-10E", "--timeout", "300"},
+                           "--requests", "40", "--seed", "3", "--deadlines", "E-10E", "--timeout", "600"},
                           fleet.dir() / "hmr_load.log", fleet.env());
-  const auto status = load.wait(420s);
+  const auto status = load.wait(900s);  // a slow machine's fleet at x10 falls behind its clock
   ASSERT_TRUE(status) << "hmr_load did not finish\n" << load.log();
   EXPECT_EQ(*status, 0) << load.log();
 

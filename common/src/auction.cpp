@@ -1,5 +1,6 @@
 #include "hmr/auction.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 #include <tuple>
 
@@ -21,6 +22,23 @@ std::optional<std::size_t> select_winner(const std::vector<Bid>& bids, const Win
     if (!best || outbids(bids[i], bids[*best], rule)) best = i;
   }
   return best;
+}
+
+std::vector<int> bidding_classes(const Fleet& fleet, TypeId type, unsigned stage) {
+  std::optional<double> least;
+  for (int c = 0; c < static_cast<int>(fleet.classes.size()); ++c)
+    if (fleet.robot_class(c).serves(type)) least = std::min(least.value_or(fleet.efficiency(c)), fleet.efficiency(c));
+  std::vector<int> classes;
+  for (int c = 0; c < static_cast<int>(fleet.classes.size()); ++c)
+    if (fleet.robot_class(c).serves(type) && (fleet.efficiency(c) == *least) == (stage == 0)) classes.push_back(c);
+  return classes;
+}
+
+bool settles_first_stage(const Bid& best, const Fleet& fleet, TypeId type, const WinnerRule& rule) {
+  // What a request adds to a schedule has no such floor shown: marginal auctions ask everyone.
+  if (rule.penalty != PenaltyBasis::total || !best.feasible() || best.penalty > 0) return false;
+  const auto first = bidding_classes(fleet, type, 0);
+  return std::find(first.begin(), first.end(), best.robot.cls) != first.end();
 }
 
 RobotId auctioneer(RequestId j, const Fleet& fleet) {

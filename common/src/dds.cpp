@@ -280,11 +280,16 @@ Reader<M>::Reader(Participant& participant, Topic<M>& topic, const Qos& qos)
 
 namespace {
 
+// Whom a sample is for: an offer's winner, a bid's or a reply's auctioneer.
+const char* addressee_of(const hmr_msg_Offer& c) { return c.robot; }
+template <class C>
+const char* addressee_of(const C& c) { return c.auctioneer; }
+
 template <class M>
 bool addressed_to(const void* sample, void* addressee) {
   using C = typename Wire<M>::C;
   if constexpr (requires(const C& c) { c.auctioneer; }) {
-    const char* to = static_cast<const C*>(sample)->auctioneer;
+    const char* to = addressee_of(*static_cast<const C*>(sample));
     return to != nullptr && *static_cast<const std::string*>(addressee) == to;
   } else {
     return true;
@@ -435,6 +440,7 @@ HMR_DDS_INSTANTIATE(ServiceRequest)
 HMR_DDS_INSTANTIATE(RequestCancel)
 HMR_DDS_INSTANTIATE(AuctionCall)
 HMR_DDS_INSTANTIATE(Bid)
+HMR_DDS_INSTANTIATE(Offer)
 HMR_DDS_INSTANTIATE(Award)
 HMR_DDS_INSTANTIATE(AwardReply)
 HMR_DDS_INSTANTIATE(TaskEvent)

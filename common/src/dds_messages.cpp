@@ -65,6 +65,7 @@ msg::RequestCancel Wire<msg::RequestCancel>::from_c(const C& in) {
 void Wire<msg::AuctionCall>::to_c(const msg::AuctionCall& in, C& out) {
   out.request_id = in.request_id;
   out.round = in.round;
+  out.stage = in.stage;
   out.auctioneer = dup(in.auctioneer);
   out.closes_ms = in.closes_ms;
   Wire<msg::ServiceRequest>::to_c(in.request, out.request);
@@ -73,6 +74,7 @@ void Wire<msg::AuctionCall>::to_c(const msg::AuctionCall& in, C& out) {
 msg::AuctionCall Wire<msg::AuctionCall>::from_c(const C& in) {
   return {.request_id = in.request_id,
           .round = in.round,
+          .stage = in.stage,
           .auctioneer = str(in.auctioneer),
           .closes_ms = in.closes_ms,
           .request = Wire<msg::ServiceRequest>::from_c(in.request)};
@@ -106,6 +108,22 @@ msg::Bid Wire<msg::Bid>::from_c(const C& in) {
           .remaining_energy_j = in.remaining_energy_j,
           .plan_version = in.plan_version,
           .auctioneer = str(in.auctioneer)};
+}
+
+void Wire<msg::Offer>::to_c(const msg::Offer& in, C& out) {
+  out.request_id = in.request_id;
+  out.round = in.round;
+  out.auctioneer = dup(in.auctioneer);
+  out.robot = dup(in.robot);
+  out.time_ms = in.time_ms;
+}
+
+msg::Offer Wire<msg::Offer>::from_c(const C& in) {
+  return {.request_id = in.request_id,
+          .round = in.round,
+          .auctioneer = str(in.auctioneer),
+          .robot = str(in.robot),
+          .time_ms = in.time_ms};
 }
 
 void Wire<msg::Award>::to_c(const msg::Award& in, C& out) {

@@ -22,6 +22,7 @@ Spec spec(std::type_identity<msg::ServiceRequest>) { return {"hmr/requests", dur
 Spec spec(std::type_identity<msg::RequestCancel>) { return {"hmr/cancels", durable()}; }
 Spec spec(std::type_identity<msg::AuctionCall>) { return {"hmr/auction_calls", transient()}; }
 Spec spec(std::type_identity<msg::Bid>) { return {"hmr/bids", transient()}; }
+Spec spec(std::type_identity<msg::Offer>) { return {"hmr/offers", transient()}; }
 Spec spec(std::type_identity<msg::Award>) { return {"hmr/awards", durable()}; }
 Spec spec(std::type_identity<msg::AwardReply>) { return {"hmr/award_replies", transient()}; }
 Spec spec(std::type_identity<msg::TaskEvent>) { return {"hmr/task_events", durable().keep_last(256)}; }
@@ -66,6 +67,7 @@ template struct TopicSpec<msg::ServiceRequest>;
 template struct TopicSpec<msg::RequestCancel>;
 template struct TopicSpec<msg::AuctionCall>;
 template struct TopicSpec<msg::Bid>;
+template struct TopicSpec<msg::Offer>;
 template struct TopicSpec<msg::Award>;
 template struct TopicSpec<msg::AwardReply>;
 template struct TopicSpec<msg::TaskEvent>;

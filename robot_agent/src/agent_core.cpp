@@ -40,39 +40,90 @@ AgentCore::AgentCore(AgentConfig config, const Fleet& fleet, const Map& map, Mil
   alive_.insert(config.self);
 }
 
-bool AgentCore::responsible_for(RequestId id) const {
+std::optional<RobotId> AgentCore::responsible(RequestId id) const {
   for (const RobotId& candidate : auctioneer_succession(id, fleet_))
-    if (alive_.contains(candidate)) return candidate == config_.self;
-  return false;
+    if (alive_.contains(candidate)) return candidate;
+  return std::nullopt;
+}
+
+bool AgentCore::responsible_for(RequestId id) const { return responsible(id) == config_.self; }
+
+bool AgentCore::bids_in_stage(const ServiceRequest& request, unsigned stage) const {
+  const auto classes = bidding_classes(fleet_, request.type, stage);
+  return std::find(classes.begin(), classes.end(), config_.self.cls) != classes.end();
 }
 
 void AgentCore::on_request(const msg::ServiceRequest& m, Millis sim, Millis wall, Outbox& out) {
   if (requests_.contains(m.id)) return;  // re-published after a server restart: known already
   const auto request = from_message(m, fleet_, map_.distances());
   if (!request) return;
-  requests_[m.id].request = *request;
-  if (discovered_ && responsible_for(m.id)) open_auction(m.id, sim, wall, out);
+  KnownRequest& known = requests_[m.id];
+  known.request = *request;
+  if (discovered_ && responsible_for(m.id)) {
+    open_auction(m.id, sim, wall, out, false);
+    return;
+  }
+  // Round 0's first stage needs no call: every robot knows who runs the auction (algorithm 2
+  // among the live robots) and answers the request itself, a message hop sooner.
+  const auto auctioneer = responsible(m.id);
+  if (auctioneer && *auctioneer != config_.self && bids_in_stage(known.request, 0))
+    answer(known, 0, auctioneer->str(), sim, out);
 }
 
-void AgentCore::open_auction(RequestId id, Millis sim, Millis wall, Outbox& out) {
+void AgentCore::open_auction(RequestId id, Millis sim, Millis wall, Outbox& out, bool announce) {
   KnownRequest& known = requests_.at(id);
   Auction& auction = auctions_[id];
   auction.round = known.seen_round ? known.last_round + 1 : 0;
   known.last_round = auction.round;
   known.seen_round = true;
+  auction.stage = 0;
   auction.opened_wall = wall;
   // Robots of a class that does not serve the type would only answer "infinite" (algorithm 3):
-  // they stay silent and nobody waits for them, which spares every auction their messages.
+  // they stay silent and nobody waits for them, which spares every auction their messages. Of
+  // the others, the first stage's (hmr/auction.hpp).
   auction.expected.clear();
   for (const RobotId& r : alive_)
-    if (fleet_.robot_class(r.cls).serves(known.request.type)) auction.expected.insert(r);
+    if (const auto first = bidding_classes(fleet_, known.request.type, 0);
+        std::find(first.begin(), first.end(), r.cls) != first.end())
+      auction.expected.insert(r);
   auction.bids.clear();
   auction.offered_to.reset();
-  out.calls.push_back({id, auction.round, config_.self.str(), sim + config_.bid_window_ms,
-                       to_message(known.request, fleet_, map_.distances())});
+  if (announce)
+    out.calls.push_back({id, auction.round, 0, config_.self.str(), sim + config_.bid_window_ms,
+                         to_message(known.request, fleet_, map_.distances())});
+  if (const auto early = early_bids_.find({id, auction.round}); early != early_bids_.end()) {
+    auction.bids = std::move(early->second.bids);
+    early_bids_.erase(early);
+  }
   // The auctioneer bids too (algorithm 1), without a round trip.
   auction.bids[config_.self] = own_bid(sim, known.request);
-  if (all_bids_in(auction)) close_auction(id, sim, wall, out);
+  if (all_bids_in(auction)) end_stage(id, sim, wall, out);
+}
+
+void AgentCore::end_stage(RequestId id, Millis sim, Millis wall, Outbox& out) {
+  Auction& auction = auctions_.at(id);
+  const KnownRequest& known = requests_.at(id);
+  if (auction.stage == 0) {
+    std::vector<Bid> bids;
+    for (const auto& [robot, bid] : auction.bids) bids.push_back(bid);
+    const auto best = select_winner(bids, config_.winner);
+    if (!best || !settles_first_stage(bids[*best], fleet_, known.request.type, config_.winner)) {
+      std::set<RobotId> more;
+      for (const RobotId& r : alive_)
+        if (const auto second = bidding_classes(fleet_, known.request.type, 1);
+            std::find(second.begin(), second.end(), r.cls) != second.end() && !auction.bids.contains(r))
+          more.insert(r);
+      if (!more.empty()) {
+        auction.stage = 1;
+        auction.opened_wall = wall;
+        auction.expected.insert(more.begin(), more.end());
+        out.calls.push_back({id, auction.round, 1, config_.self.str(), sim + config_.bid_window_ms,
+                             to_message(known.request, fleet_, map_.distances())});
+        return;
+      }
+    }
+  }
+  close_auction(id, sim, wall, out);
 }
 
 bool AgentCore::all_bids_in(const Auction& auction) const {
@@ -95,24 +146,31 @@ void AgentCore::on_call(const msg::AuctionCall& call, Millis sim, Millis wall, O
   known->second.last_round = std::max(known->second.last_round, call.round);
   known->second.seen_round = true;
   if (call.auctioneer == config_.self.str()) return;
-  if (!planner_.robot_class().serves(known->second.request.type)) return;  // not expected to bid
+  if (!bids_in_stage(known->second.request, call.stage)) return;  // not asked
+  answer(known->second, call.round, call.auctioneer, sim, out);
+}
+
+void AgentCore::answer(const KnownRequest& known, unsigned round, const std::string& auctioneer, Millis sim,
+                       Outbox& out) {
+  const RequestId id = known.request.id;
   const auto& srl = execution_.srl();
-  if (std::any_of(srl.begin(), srl.end(), [&](const auto& e) { return e.request.id == call.request_id; })) {
+  if (std::any_of(srl.begin(), srl.end(), [&](const auto& e) { return e.request.id == id; })) {
     // A new auctioneer took over a request this robot already holds: say so instead of bidding.
-    out.replies.push_back({call.request_id, call.round, config_.self.str(), true, call.auctioneer});
+    out.replies.push_back({id, round, config_.self.str(), true, auctioneer});
     return;
   }
-  const Bid bid = own_bid(sim, known->second.request);
-  out.bids.push_back({call.request_id, call.round, config_.self.str(), to_message(bid.status), bid.penalty,
-                      bid.marginal_penalty, bid.completion, bid.efficiency, bid.used_energy_j,
-                      bid.remaining_energy_j, static_cast<std::uint32_t>(execution_.plan_version()), call.auctioneer});
+  const Bid bid = own_bid(sim, known.request);
+  out.bids.push_back({id, round, config_.self.str(), to_message(bid.status), bid.penalty, bid.marginal_penalty,
+                      bid.completion, bid.efficiency, bid.used_energy_j, bid.remaining_energy_j,
+                      static_cast<std::uint32_t>(execution_.plan_version()), auctioneer});
 }
 
 void AgentCore::on_bid(const msg::Bid& m, Millis sim, Millis wall, Outbox& out) {
-  const auto it = auctions_.find(m.request_id);
-  if (it == auctions_.end() || it->second.round != m.round || it->second.offered_to) return;
   const auto robot = RobotId::parse(m.robot);
   if (!robot || !fleet_.contains(*robot)) return;
+  const auto it = auctions_.find(m.request_id);
+  const bool early = it == auctions_.end() || it->second.round < m.round;
+  if (!early && (it->second.round != m.round || it->second.offered_to)) return;
   Bid bid;
   bid.robot = *robot;
   bid.status = from_message(m.status);
@@ -122,8 +180,16 @@ void AgentCore::on_bid(const msg::Bid& m, Millis sim, Millis wall, Outbox& out) 
   bid.efficiency = m.efficiency;
   bid.used_energy_j = m.used_energy_j;
   bid.remaining_energy_j = m.remaining_energy_j;
+  if (early) {
+    const auto known = requests_.find(m.request_id);
+    if (known != requests_.end() && known->second.resolution != Resolution::open) return;  // settled
+    auto [slot, fresh] = early_bids_.try_emplace({m.request_id, m.round});
+    if (fresh) slot->second.first_wall = wall;
+    slot->second.bids[*robot] = bid;
+    return;
+  }
   it->second.bids[*robot] = bid;
-  if (all_bids_in(it->second)) close_auction(m.request_id, sim, wall, out);
+  if (all_bids_in(it->second)) end_stage(m.request_id, sim, wall, out);
 }
 
 void AgentCore::close_auction(RequestId id, Millis sim, Millis wall, Outbox& out) {
@@ -155,8 +221,7 @@ void AgentCore::close_auction(RequestId id, Millis sim, Millis wall, Outbox& out
   }
   auction.offered_to = chosen;
   auction.offered_wall = wall;
-  out.awards.push_back({id, auction.round, config_.self.str(), chosen.str(), msg::AwardState::OFFERED,
-                        msg::Infeasibility::FEASIBLE, sim});
+  out.offers.push_back({id, auction.round, config_.self.str(), chosen.str(), sim});
 }
 
 bool AgentCore::take_offer(const KnownRequest& known, const std::string& auctioneer, Millis sim, Outbox& out) {
@@ -189,6 +254,32 @@ void AgentCore::accept(RequestId id, const RobotId& robot, Millis sim, Outbox& o
   auctions_.erase(id);
 }
 
+void AgentCore::on_offer(const msg::Offer& offer, Millis sim, Outbox& out) {
+  if (offer.robot != config_.self.str()) return;
+  const auto it = requests_.find(offer.request_id);
+  if (it == requests_.end()) return;  // never bid on it: the auctioneer's reply window runs out
+  KnownRequest& known = it->second;
+  const std::string what = "offer of request " + std::to_string(offer.request_id) + " round " +
+                           std::to_string(offer.round) + " from " + offer.auctioneer;
+  if (known.resolution != Resolution::open) {
+    out.notes.push_back(what + " ignored: already resolved");
+    return;
+  }
+  if (known.seen_round && offer.round < known.last_round) {  // a later round is on: this one is over
+    out.notes.push_back(what + ": declined, round " + std::to_string(known.last_round) + " is on");
+    out.replies.push_back({offer.request_id, offer.round, config_.self.str(), false, offer.auctioneer});
+    return;
+  }
+  known.last_round = offer.round;
+  known.seen_round = true;
+  // The auctioneer turns the answer into the award: it alone writes its auction's outcome, so
+  // an acceptance that comes after it moved on (a slow winner, a new round) is simply ignored
+  // there, and the winner lets the request go when it hears the later round's award.
+  const bool accepted = take_offer(known, offer.auctioneer, sim, out);
+  out.notes.push_back(what + (accepted ? ": accepted" : ": declined"));
+  out.replies.push_back({offer.request_id, offer.round, config_.self.str(), accepted, offer.auctioneer});
+}
+
 void AgentCore::on_award(const msg::Award& award, Millis sim, Millis wall, Outbox& out) {
   (void)wall;
   const auto it = requests_.find(award.request_id);
@@ -198,17 +289,6 @@ void AgentCore::on_award(const msg::Award& award, Millis sim, Millis wall, Outbo
   known.seen_round = true;
   if (award.auctioneer == config_.self.str()) return;  // our own decision, already applied
   switch (award.state) {
-    case msg::AwardState::OFFERED:
-      if (award.robot == config_.self.str() && known.resolution == Resolution::open) {
-        const bool accepted = take_offer(known, award.auctioneer, sim, out);
-        out.notes.push_back("offer of request " + std::to_string(award.request_id) + " round " +
-                            std::to_string(award.round) + " from " + award.auctioneer +
-                            (accepted ? ": accepted" : ": declined"));
-        out.replies.push_back({award.request_id, award.round, config_.self.str(), accepted, award.auctioneer});
-      } else if (award.robot == config_.self.str()) {
-        out.notes.push_back("offer of request " + std::to_string(award.request_id) + " ignored: already resolved");
-      }
-      break;
     case msg::AwardState::ASSIGNED: {
       // Two auctioneers may have raced when views of liveness differed for a moment: the one
       // earlier in algorithm 2's order wins, and a robot holding the request from the other
@@ -231,10 +311,19 @@ void AgentCore::on_award(const msg::Award& award, Millis sim, Millis wall, Outbo
       auctions_.erase(award.request_id);  // someone else settled it (a take-over raced ours)
       break;
     }
-    case msg::AwardState::REJECTED:
+    case msg::AwardState::REJECTED: {
+      // A later round found no robot: one that accepted an earlier round's offer too late lets go.
+      const auto held = held_from_.find(award.request_id);
+      if (held != held_from_.end() && award.round > held->second.round && execution_.cancel(sim, award.request_id)) {
+        held_from_.erase(held);
+        out.notes.push_back("request " + std::to_string(award.request_id) + " rejected in round " +
+                            std::to_string(award.round) + ": let go");
+        command_body(out);
+      }
       known.resolution = Resolution::rejected;
       auctions_.erase(award.request_id);
       break;
+    }
   }
 }
 
@@ -307,7 +396,7 @@ void AgentCore::on_peer(RobotId robot, bool alive, Millis sim, Millis wall, Outb
   }
   for (RequestId id : to_reopen) open_auction(id, sim, wall, out);
   for (RequestId id : to_close)
-    if (auctions_.contains(id) && !auctions_.at(id).offered_to) close_auction(id, sim, wall, out);
+    if (auctions_.contains(id) && !auctions_.at(id).offered_to) end_stage(id, sim, wall, out);
   if (discovered_) take_over_orphans(sim, wall, out);
 }
 
@@ -399,7 +488,9 @@ void AgentCore::tick(Millis sim, Millis wall, Outbox& out) {
     if (auction.offered_to && wall - auction.offered_wall >= config_.reply_window_ms) due_reoffer.push_back(id);
   }
   for (RequestId id : due_close)
-    if (auctions_.contains(id)) close_auction(id, sim, wall, out);
+    if (auctions_.contains(id)) end_stage(id, sim, wall, out);
+  // Early bids whose auction never opened here (another robot ran it, or it was settled).
+  std::erase_if(early_bids_, [&](const auto& e) { return wall - e.second.first_wall >= 4 * config_.bid_window_ms; });
   for (RequestId id : due_reoffer)
     if (auctions_.contains(id)) {
       auctions_.at(id).declined.insert(*auctions_.at(id).offered_to);

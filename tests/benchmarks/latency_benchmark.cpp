@@ -109,7 +109,6 @@ class AwardWatch {
       {
         std::lock_guard lock(mutex_);
         for (const auto& a : awards) {
-          if (a.state == hmr::msg::AwardState::OFFERED) continue;
           // The first final award counts: a second auctioneer that briefly ran the same request
           // (docs/protocol.md) only repeats the outcome later.
           any |= finals_.try_emplace(a.request_id, Final{received, a.state == hmr::msg::AwardState::ASSIGNED}).second;
@@ -277,7 +276,7 @@ std::optional<double> resident_mb(pid_t pid) {
 struct Options {
   hmr::launch::FleetOptions launch;
   std::string run_dir = "hmr-latency-run";
-  std::uint64_t latency_requests = 100, spacing_ms = 300;
+  std::uint64_t warmup_requests = 20, latency_requests = 100, spacing_ms = 300;
   std::uint64_t burst_requests = 200, burst_clients = 8;
   std::uint64_t seed = 1;
   double window_s = 1800, up_timeout_s = 300, grace_s = 5, award_timeout_s = 60;
@@ -285,9 +284,10 @@ struct Options {
 
 // Phase 1: one at a time. The next request goes when `spacing` has passed and the previous one
 // has its final award (or the award timeout passed), so auctions do not overlap.
-std::vector<Posted> latency_phase(const Options& o, const std::vector<RequestDraw>& draws, httplib::Client& http,
-                                  const AwardWatch& awards, hmr::launch::FleetProcesses& fleet, Progress& progress) {
-  std::printf("latency: %zu requests, one at a time, at least %llu ms apart\n", draws.size(),
+std::vector<Posted> latency_phase(const std::string& phase, const Options& o, const std::vector<RequestDraw>& draws,
+                                  httplib::Client& http, const AwardWatch& awards, hmr::launch::FleetProcesses& fleet,
+                                  Progress& progress) {
+  std::printf("%s: %zu requests, one at a time, at least %llu ms apart\n", phase.c_str(), draws.size(),
               static_cast<unsigned long long>(o.spacing_ms));
   const Clock::duration award_timeout = wall_seconds(o.award_timeout_s);
   std::vector<Posted> posted;
@@ -305,7 +305,7 @@ std::vector<Posted> latency_phase(const Options& o, const std::vector<RequestDra
     const auto award = awards.final_award(p.id);
     const Outcome so_far = outcome(posted, awards);
     auto ms_text = [](double ms) { return std::to_string(static_cast<long>(std::lround(ms))) + " ms"; };
-    progress.show("latency " + std::to_string(i + 1) + "/" + std::to_string(draws.size()) + "  " + counts(so_far) +
+    progress.show(phase + " " + std::to_string(i + 1) + "/" + std::to_string(draws.size()) + "  " + counts(so_far) +
                       "  last " + (award ? ms_text(ms_between(p.answered, award->received)) : std::string("none")) +
                       "  p50 " + ms_text(percentile(so_far.latencies_ms, 0.5)),
                   i + 1 == draws.size());
@@ -447,12 +447,19 @@ int run(const Options& o) {
   for (const json& l : map.at("locations"))
     if (l.value("kind", "") == "service") places.push_back(l.at("name").get<std::string>());
   if (places.size() < 2) throw Abort("the map has fewer than two service locations");
-  const auto draws =
-      draw_requests(o.latency_requests + o.burst_requests, o.seed, places, hmr::Fleet::load(fleet.fleet_file()));
-  const auto burst_draws = draws.begin() + static_cast<std::ptrdiff_t>(o.latency_requests);
+  const auto draws = draw_requests(o.warmup_requests + o.latency_requests + o.burst_requests, o.seed, places,
+                                   hmr::Fleet::load(fleet.fleet_file()));
+  const auto latency_draws = draws.begin() + static_cast<std::ptrdiff_t>(o.warmup_requests);
+  const auto burst_draws = latency_draws + static_cast<std::ptrdiff_t>(o.latency_requests);
 
+  // The fleet's first auctions run while Cyclone still matches the endpoints of 82 processes
+  // (every pair, every topic), so they measure start-up, not allocation: reported on their own.
+  const std::vector<Posted> first =
+      o.warmup_requests ? latency_phase("warm-up", o, {draws.begin(), latency_draws}, *http, awards, fleet, progress)
+                        : std::vector<Posted>{};
+  const Outcome warmup = outcome(first, awards);
   const std::vector<Posted> single =
-      o.latency_requests ? latency_phase(o, {draws.begin(), burst_draws}, *http, awards, fleet, progress)
+      o.latency_requests ? latency_phase("latency", o, {latency_draws, burst_draws}, *http, awards, fleet, progress)
                          : std::vector<Posted>{};
   const Outcome latency = outcome(single, awards);
   const Burst burst = o.burst_requests ? burst_phase(o, {burst_draws, draws.end()}, *http, awards, fleet, progress) : Burst{};
@@ -473,14 +480,18 @@ int run(const Options& o) {
                                : std::string("the whole fleet");
   std::printf("\n%zu robot agents (%s), %s discovery, x%.0f, seed %llu\n", agents, size.c_str(),
               o.launch.discovery.c_str(), o.launch.rtf, static_cast<unsigned long long>(o.seed));
-  if (!single.empty()) {
+  if (!single.empty() || !first.empty()) {
     std::printf("\nallocation latency, HTTP 201 to final award on hmr/awards (one request at a time, >= %llu ms apart)\n",
                 static_cast<unsigned long long>(o.spacing_ms));
-    std::printf("  %8s %9s %9s %10s %9s %9s %9s %9s\n", "requests", "assigned", "rejected", "unawarded", "p50 (ms)",
-                "p90 (ms)", "p99 (ms)", "max (ms)");
-    std::printf("  %8zu %9zu %9zu %10zu %9.1f %9.1f %9.1f %9.1f\n", single.size(), latency.assigned, latency.rejected,
-                latency.unawarded, percentile(latency.latencies_ms, 0.5), percentile(latency.latencies_ms, 0.9),
-                percentile(latency.latencies_ms, 0.99), percentile(latency.latencies_ms, 1.0));
+    std::printf("  %-9s %8s %9s %9s %10s %9s %9s %9s %9s\n", "phase", "requests", "assigned", "rejected", "unawarded",
+                "p50 (ms)", "p90 (ms)", "p99 (ms)", "max (ms)");
+    const auto row = [](const char* phase, std::size_t n, const Outcome& r) {
+      std::printf("  %-9s %8zu %9zu %9zu %10zu %9.1f %9.1f %9.1f %9.1f\n", phase, n, r.assigned, r.rejected, r.unawarded,
+                  percentile(r.latencies_ms, 0.5), percentile(r.latencies_ms, 0.9), percentile(r.latencies_ms, 0.99),
+                  percentile(r.latencies_ms, 1.0));
+    };
+    if (!first.empty()) row("warm-up", first.size(), warmup);
+    if (!single.empty()) row("measured", single.size(), latency);
   }
   if (!burst.posted.empty()) {
     const double post_s = ms_between(burst.started, burst.last_answer) / 1000;
@@ -502,12 +513,12 @@ int run(const Options& o) {
   for (const auto& [name, mb] : other_mb) std::printf("; %s %.1f MB", name.c_str(), mb);
   std::printf("\n");
 
-  if (const std::size_t overtaken = latency.award_before_answer + throughput.award_before_answer)
+  if (const std::size_t overtaken = warmup.award_before_answer + latency.award_before_answer + throughput.award_before_answer)
     std::printf("\nnote: %zu final awards arrived before their request's 201 (negative latencies, kept as measured)\n",
                 overtaken);
-  if (latency.unawarded + throughput.unawarded > 0) {
+  if (const std::size_t unawarded = warmup.unawarded + latency.unawarded + throughput.unawarded) {
     std::fprintf(stderr, "hmr_latency_benchmark: %zu requests had no final award after %.0f s (logs in %s)\n",
-                 latency.unawarded + throughput.unawarded, o.award_timeout_s, o.run_dir.c_str());
+                 unawarded, o.award_timeout_s, o.run_dir.c_str());
     return 1;
   }
   return 0;
@@ -533,6 +544,9 @@ int main(int argc, char** argv) {
   cli.option("port", "N", "HTTP port of the request server", o.launch.port);
   cli.choice("discovery", {"multicast", "unicast"}, "Cyclone DDS discovery config (deploy/cyclonedds)", o.launch.discovery);
   cli.option("run-dir", "DIR", "Folder for logs, the database and the trace", o.run_dir);
+  cli.option("warmup-requests", "N",
+             "Requests posted one at a time first, while the fleet's endpoint discovery settles; reported apart",
+             o.warmup_requests);
   cli.option("latency-requests", "N", "Requests of the latency phase, posted one at a time", o.latency_requests);
   cli.option("spacing-ms", "MS", "Least wall time between two requests of the latency phase", o.spacing_ms);
   cli.option("burst-requests", "K", "Requests of the throughput phase, posted as fast as possible", o.burst_requests);

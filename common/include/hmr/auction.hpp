@@ -27,6 +27,17 @@ bool outbids(const Bid& a, const Bid& b, const WinnerRule& rule = {});
 // Index of the winning bid, or nothing when every bid is infinite (the request is rejected).
 std::optional<std::size_t> select_winner(const std::vector<Bid>& bids, const WinnerRule& rule = {});
 
+// Bidding stages, so that an auction hears from fewer robots without changing its winner.
+// Algorithm 4 ranks feasible bids by penalty, then by eta, and no total penalty is below 0
+// (docs/model.md). So when the best bid from the serving classes of least eta (stage 0) is
+// feasible and has no penalty, no robot of another class can beat it; only otherwise are the
+// other serving classes (stage 1) asked. With PenaltyBasis::marginal stage 1 is always asked.
+inline constexpr unsigned kBiddingStages = 2;
+std::vector<int> bidding_classes(const Fleet& fleet, TypeId type, unsigned stage);
+// Whether `best`, the best bid of stage 0 and whatever else came in, beats every bid stage 1
+// could bring.
+bool settles_first_stage(const Bid& best, const Fleet& fleet, TypeId type, const WinnerRule& rule = {});
+
 // Algorithm 2: class X = j mod m, robot Y = ⌊j / m⌋ mod |R_X|.
 RobotId auctioneer(RequestId j, const Fleet& fleet);
 

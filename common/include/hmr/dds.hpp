@@ -187,7 +187,8 @@ template <class M>
 class Reader : public ReaderBase {
  public:
   Reader(Participant& participant, Topic<M>& topic, const Qos& qos);
-  // Keeps only the samples whose `auctioneer` is `addressee` (Bid and AwardReply): Cyclone drops
+  // Keeps only the samples addressed to `addressee` (the `auctioneer` of a Bid or AwardReply, the
+  // `robot` of an Offer): Cyclone drops
   // the others before they reach the reader, so they neither wake nor cost the process more
   // than their reception. `topic` must be this reader's own topic entity, made for it.
   Reader(Participant& participant, Topic<M>& topic, const Qos& qos, std::string addressee);
@@ -250,6 +251,7 @@ HMR_DDS_EXTERN(ServiceRequest)
 HMR_DDS_EXTERN(RequestCancel)
 HMR_DDS_EXTERN(AuctionCall)
 HMR_DDS_EXTERN(Bid)
+HMR_DDS_EXTERN(Offer)
 HMR_DDS_EXTERN(Award)
 HMR_DDS_EXTERN(AwardReply)
 HMR_DDS_EXTERN(TaskEvent)

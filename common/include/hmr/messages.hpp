@@ -36,6 +36,7 @@ struct RequestCancel {
 struct AuctionCall {
   std::int64_t request_id = 0;  // key
   std::uint32_t round = 0;      // key
+  std::uint32_t stage = 0;      // key
   std::string auctioneer{};
   std::int64_t closes_ms = 0;
   ServiceRequest request{};  // the request auctioned, so that a robot can bid on the call alone
@@ -62,14 +63,24 @@ struct Bid {
   bool operator==(const Bid&) const = default;
 };
 
-enum class AwardState { OFFERED, ASSIGNED, REJECTED };
+struct Offer {
+  std::int64_t request_id = 0;  // key
+  std::uint32_t round = 0;      // key
+  std::string auctioneer{};
+  std::string robot{};  // addressee: see dds::make_addressed_reader
+  std::int64_t time_ms = 0;
+
+  bool operator==(const Offer&) const = default;
+};
+
+enum class AwardState { ASSIGNED, REJECTED };
 
 struct Award {
   std::int64_t request_id = 0;  // key
   std::uint32_t round = 0;
   std::string auctioneer{};
   std::string robot{};
-  AwardState state = AwardState::OFFERED;
+  AwardState state = AwardState::ASSIGNED;
   Infeasibility reason = Infeasibility::FEASIBLE;
   std::int64_t time_ms = 0;
 

@@ -40,12 +40,12 @@ Reader<M> make_reader(Participant& participant) {
 // one per small group of its class (robot index mod kAuctioneerGroups): with the paper's 20
 // robots per class a bid reaches 5 processes, not the class's 20, where the filter drops it but
 // at the auctioneer. Each agent keeps a bid writer per class and group, so more groups mean more
-// endpoints to discover and hold (memory) in every process. Replies, one per auction, go out
-// in the auctioneer's class partition.
+// endpoints to discover and hold (memory) in every process. Offers and replies, one of each per
+// auction, go out in their addressee's class partition (the winner's, the auctioneer's).
 inline constexpr int kAuctioneerGroups = 4;
 int auctioneer_group(int robot_index);  // robot_index mod kAuctioneerGroups
 std::string auctioneer_partition(int robot_class, int group);  // bids: "auctioneers/CL1/G2"
-std::string auctioneer_partition(int robot_class);             // replies: "auctioneers/CL1"
+std::string auctioneer_partition(int robot_class);             // offers, replies: "auctioneers/CL1"
 
 template <class M>
 Reader<M> make_addressed_reader(Participant& participant, std::string addressee, const std::string& partition) {
@@ -83,6 +83,7 @@ extern template struct TopicSpec<msg::ServiceRequest>;
 extern template struct TopicSpec<msg::RequestCancel>;
 extern template struct TopicSpec<msg::AuctionCall>;
 extern template struct TopicSpec<msg::Bid>;
+extern template struct TopicSpec<msg::Offer>;
 extern template struct TopicSpec<msg::Award>;
 extern template struct TopicSpec<msg::AwardReply>;
 extern template struct TopicSpec<msg::TaskEvent>;

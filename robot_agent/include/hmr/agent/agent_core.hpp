@@ -1,7 +1,7 @@
 // One robot's side of HMR-ODTA over the fleet's messages: auctioneer determination with
-// failover (algorithm 2), running auctions (algorithms 1 and 4), bidding (algorithm 3), the
-// offer/accept handshake that keeps concurrent auctions from over-committing a robot or giving a
-// request twice, and driving its schedule (algorithm 5). Pure: messages in, messages out, times
+// failover (algorithm 2), running auctions (algorithms 1 and 4) in bidding stages, bidding
+// (algorithm 3), the offer/accept handshake that keeps concurrent auctions from over-committing
+// a robot or giving a request twice, and driving its schedule (algorithm 5). Pure: messages in, messages out, times
 // given by the caller (docs/protocol.md, "Auction protocol"), so tests drive it directly.
 #pragma once
 
@@ -45,6 +45,7 @@ struct AgentConfig {
 struct Outbox {
   std::vector<msg::AuctionCall> calls;
   std::vector<msg::Bid> bids;
+  std::vector<msg::Offer> offers;
   std::vector<msg::Award> awards;
   std::vector<msg::AwardReply> replies;
   std::vector<msg::TaskEvent> events;
@@ -66,6 +67,7 @@ class AgentCore {
   void on_cancel(const msg::RequestCancel& cancel, Millis sim, Outbox& out);
   void on_call(const msg::AuctionCall& call, Millis sim, Millis wall, Outbox& out);
   void on_bid(const msg::Bid& bid, Millis sim, Millis wall, Outbox& out);
+  void on_offer(const msg::Offer& offer, Millis sim, Outbox& out);
   void on_award(const msg::Award& award, Millis sim, Millis wall, Outbox& out);
   void on_reply(const msg::AwardReply& reply, Millis sim, Millis wall, Outbox& out);
   // This robot lets a request go that it has not picked up (it can no longer do it): it says
@@ -108,18 +110,25 @@ class AgentCore {
   };
   struct Auction {
     unsigned round = 0;
-    Millis opened_wall = 0;
-    std::set<RobotId> expected;  // live robots when the call went out
+    unsigned stage = 0;          // bidding stage (hmr/auction.hpp)
+    Millis opened_wall = 0;      // of the stage
+    std::set<RobotId> expected;  // live robots of the stages asked, when asked
     std::map<RobotId, Bid> bids;
     std::optional<RobotId> offered_to;
     Millis offered_wall = 0;
     std::set<RobotId> declined;  // robots that declined in earlier rounds
   };
 
+  std::optional<RobotId> responsible(RequestId id) const;  // the first live robot of algorithm 2's order
   bool responsible_for(RequestId id) const;
   bool all_bids_in(const Auction& auction) const;  // from every expected robot still alive
-  void open_auction(RequestId id, Millis sim, Millis wall, Outbox& out);
+  // `announce` false: round 0 of a request just published, whose first-stage robots bid on the
+  // request itself; any other round or stage is asked for with a call.
+  void open_auction(RequestId id, Millis sim, Millis wall, Outbox& out, bool announce = true);
+  void end_stage(RequestId id, Millis sim, Millis wall, Outbox& out);  // widen to stage 1, or close
   void close_auction(RequestId id, Millis sim, Millis wall, Outbox& out);
+  void answer(const KnownRequest& known, unsigned round, const std::string& auctioneer, Millis sim, Outbox& out);
+  bool bids_in_stage(const ServiceRequest& request, unsigned stage) const;
   bool take_offer(const KnownRequest& known, const std::string& auctioneer, Millis sim, Outbox& out);
   std::size_t rank(RequestId id, const std::string& auctioneer) const;
   void accept(RequestId id, const RobotId& robot, Millis sim, Outbox& out);
@@ -137,6 +146,13 @@ class AgentCore {
   std::set<RobotId> alive_;
   std::map<RequestId, KnownRequest> requests_;
   std::map<RequestId, Auction> auctions_;  // the ones this robot runs
+  // Bids that came before their auction opened here (a robot bids on a request as soon as it
+  // sees it, and may be faster than its auctioneer): kept briefly for the round they name.
+  struct EarlyBids {
+    Millis first_wall = 0;
+    std::map<RobotId, Bid> bids;
+  };
+  std::map<std::pair<RequestId, unsigned>, EarlyBids> early_bids_;
   struct Held {
     std::string auctioneer;  // who offered it
     unsigned round = 0;      // in which round
