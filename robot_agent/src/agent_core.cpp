@@ -82,10 +82,9 @@ void AgentCore::open_auction(RequestId id, Millis sim, Millis wall, Outbox& out,
   // they stay silent and nobody waits for them, which spares every auction their messages. Of
   // the others, the first stage's (hmr/auction.hpp).
   auction.expected.clear();
+  const auto first = bidding_classes(fleet_, known.request.type, 0);
   for (const RobotId& r : alive_)
-    if (const auto first = bidding_classes(fleet_, known.request.type, 0);
-        std::find(first.begin(), first.end(), r.cls) != first.end())
-      auction.expected.insert(r);
+    if (std::find(first.begin(), first.end(), r.cls) != first.end()) auction.expected.insert(r);
   auction.bids.clear();
   auction.offered_to.reset();
   if (announce)
@@ -109,10 +108,9 @@ void AgentCore::end_stage(RequestId id, Millis sim, Millis wall, Outbox& out) {
     const auto best = select_winner(bids, config_.winner);
     if (!best || !settles_first_stage(bids[*best], fleet_, known.request.type, config_.winner)) {
       std::set<RobotId> more;
+      const auto second = bidding_classes(fleet_, known.request.type, 1);
       for (const RobotId& r : alive_)
-        if (const auto second = bidding_classes(fleet_, known.request.type, 1);
-            std::find(second.begin(), second.end(), r.cls) != second.end() && !auction.bids.contains(r))
-          more.insert(r);
+        if (std::find(second.begin(), second.end(), r.cls) != second.end() && !auction.bids.contains(r)) more.insert(r);
       if (!more.empty()) {
         auction.stage = 1;
         auction.opened_wall = wall;
