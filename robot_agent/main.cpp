@@ -109,9 +109,7 @@ int main(int argc, char** argv) {
     // second), for its bookkeeping and failover.
     const auto in_stage = [&fleet, self = *id](const std::string& type_name, unsigned stage) {
       const auto type = fleet.find_type(type_name);
-      if (!type) return false;
-      const auto classes = bidding_classes(fleet, *type, stage);
-      return std::find(classes.begin(), classes.end(), self.cls) != classes.end();
+      return type && bids_in_stage(fleet, *type, self.cls, stage);
     };
     const auto wakes_for = [&fleet, self = *id, in_stage](const msg::ServiceRequest& m) {
       return m.id >= 0 && (auctioneer(m.id, fleet) == self || in_stage(m.type, 0));

@@ -34,11 +34,15 @@ std::vector<int> bidding_classes(const Fleet& fleet, TypeId type, unsigned stage
   return classes;
 }
 
+bool bids_in_stage(const Fleet& fleet, TypeId type, int robot_class, unsigned stage) {
+  const auto classes = bidding_classes(fleet, type, stage);
+  return std::find(classes.begin(), classes.end(), robot_class) != classes.end();
+}
+
 bool settles_first_stage(const Bid& best, const Fleet& fleet, TypeId type, const WinnerRule& rule) {
   // What a request adds to a schedule has no such floor shown: marginal auctions ask everyone.
   if (rule.penalty != PenaltyBasis::total || !best.feasible() || best.penalty > 0) return false;
-  const auto first = bidding_classes(fleet, type, 0);
-  return std::find(first.begin(), first.end(), best.robot.cls) != first.end();
+  return bids_in_stage(fleet, type, best.robot.cls, 0);
 }
 
 RobotId auctioneer(RequestId j, const Fleet& fleet) {

@@ -48,11 +48,6 @@ std::optional<RobotId> AgentCore::responsible(RequestId id) const {
 
 bool AgentCore::responsible_for(RequestId id) const { return responsible(id) == config_.self; }
 
-bool AgentCore::bids_in_stage(const ServiceRequest& request, unsigned stage) const {
-  const auto classes = bidding_classes(fleet_, request.type, stage);
-  return std::find(classes.begin(), classes.end(), config_.self.cls) != classes.end();
-}
-
 void AgentCore::on_request(const msg::ServiceRequest& m, Millis sim, Millis wall, Outbox& out) {
   if (requests_.contains(m.id)) return;  // re-published after a server restart: known already
   const auto request = from_message(m, fleet_, map_.distances());
@@ -66,7 +61,7 @@ void AgentCore::on_request(const msg::ServiceRequest& m, Millis sim, Millis wall
   // Round 0's first stage needs no call: every robot knows who runs the auction (algorithm 2
   // among the live robots) and answers the request itself, a message hop sooner.
   const auto auctioneer = responsible(m.id);
-  if (auctioneer && *auctioneer != config_.self && bids_in_stage(known.request, 0))
+  if (auctioneer && *auctioneer != config_.self && bids_in_stage(fleet_, known.request.type, config_.self.cls, 0))
     answer(known, 0, auctioneer->str(), sim, out);
 }
 
@@ -144,7 +139,7 @@ void AgentCore::on_call(const msg::AuctionCall& call, Millis sim, Millis wall, O
   known->second.last_round = std::max(known->second.last_round, call.round);
   known->second.seen_round = true;
   if (call.auctioneer == config_.self.str()) return;
-  if (!bids_in_stage(known->second.request, call.stage)) return;  // not asked
+  if (!bids_in_stage(fleet_, known->second.request.type, config_.self.cls, call.stage)) return;  // not asked
   answer(known->second, call.round, call.auctioneer, sim, out);
 }
 

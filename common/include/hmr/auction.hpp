@@ -34,6 +34,7 @@ std::optional<std::size_t> select_winner(const std::vector<Bid>& bids, const Win
 // other serving classes (stage 1) asked. With PenaltyBasis::marginal stage 1 is always asked.
 inline constexpr unsigned kBiddingStages = 2;
 std::vector<int> bidding_classes(const Fleet& fleet, TypeId type, unsigned stage);
+bool bids_in_stage(const Fleet& fleet, TypeId type, int robot_class, unsigned stage);
 // Whether `best`, the best bid of stage 0 and whatever else came in, beats every bid stage 1
 // could bring.
 bool settles_first_stage(const Bid& best, const Fleet& fleet, TypeId type, const WinnerRule& rule = {});

@@ -128,7 +128,6 @@ class AgentCore {
   void end_stage(RequestId id, Millis sim, Millis wall, Outbox& out);  // widen to stage 1, or close
   void close_auction(RequestId id, Millis sim, Millis wall, Outbox& out);
   void answer(const KnownRequest& known, unsigned round, const std::string& auctioneer, Millis sim, Outbox& out);
-  bool bids_in_stage(const ServiceRequest& request, unsigned stage) const;
   bool take_offer(const KnownRequest& known, const std::string& auctioneer, Millis sim, Outbox& out);
   std::size_t rank(RequestId id, const std::string& auctioneer) const;
   void accept(RequestId id, const RobotId& robot, Millis sim, Outbox& out);
