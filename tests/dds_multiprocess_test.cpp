@@ -1,11 +1,8 @@
 // The shipped Cyclone configs between real processes on this machine: 15 dds_peer processes
 // must all discover each other (past the 9 Cyclone's default participant-index limit allows), by
 // unicast and by multicast, and a killed process's robot must turn no_writers within its lease.
-#include <netinet/in.h>
-#include <poll.h>
 #include <signal.h>
 #include <spawn.h>
-#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -20,6 +17,7 @@
 #include <gtest/gtest.h>
 
 #include "dds_test_support.hpp"
+#include "multicast_probe.hpp"
 #include "hmr/dds.hpp"
 #include "hmr/topics.hpp"
 
@@ -120,45 +118,8 @@ void expect_full_discovery(long domain, const std::string& uri, int n) {
 
 TEST(DdsMultiProcess, UnicastDiscoveryPastNineProcesses) { expect_full_discovery(21, kUnicast, 15); }
 
-// Sends one datagram to Cyclone's SPDP group and waits for it to come back over the loopback of
-// the interface the kernel picks for multicast: if it does not, neither does Cyclone's discovery.
-std::string multicast_unavailable() {
-  const int rx = socket(AF_INET, SOCK_DGRAM, 0);
-  const int tx = socket(AF_INET, SOCK_DGRAM, 0);
-  std::string why;
-  sockaddr_in addr{};
-  socklen_t len = sizeof addr;
-  addr.sin_family = AF_INET;
-  addr.sin_addr.s_addr = htonl(INADDR_ANY);
-  ip_mreq group{};
-  group.imr_multiaddr.s_addr = htonl(0xEFFF0001);  // 239.255.0.1
-  group.imr_interface.s_addr = htonl(INADDR_ANY);
-  const unsigned char loop = 1;
-  const char probe[] = "hmr-multicast-probe";
-  char got[sizeof probe] = {};
-  pollfd fd{rx, POLLIN, 0};
-  if (rx < 0 || tx < 0 || bind(rx, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 ||
-      getsockname(rx, reinterpret_cast<sockaddr*>(&addr), &len) != 0)
-    why = std::string("no UDP socket: ") + std::strerror(errno);
-  else if (setsockopt(rx, IPPROTO_IP, IP_ADD_MEMBERSHIP, &group, sizeof group) != 0)
-    why = std::string("cannot join 239.255.0.1: ") + std::strerror(errno);
-  else if (setsockopt(tx, IPPROTO_IP, IP_MULTICAST_LOOP, &loop, sizeof loop) != 0)
-    why = std::string("no multicast loopback: ") + std::strerror(errno);
-  else {
-    addr.sin_addr = group.imr_multiaddr;
-    if (sendto(tx, probe, sizeof probe, 0, reinterpret_cast<sockaddr*>(&addr), sizeof addr) < 0)
-      why = std::string("cannot send to 239.255.0.1: ") + std::strerror(errno);
-    else if (poll(&fd, 1, 2000) != 1 || recv(rx, got, sizeof got, 0) != static_cast<ssize_t>(sizeof probe) ||
-             std::memcmp(got, probe, sizeof probe) != 0)
-      why = "a datagram sent to 239.255.0.1 did not come back within 2 s";
-  }
-  if (rx >= 0) close(rx);
-  if (tx >= 0) close(tx);
-  return why;
-}
-
 TEST(DdsMultiProcess, MulticastDiscovery) {
-  if (const std::string why = multicast_unavailable(); !why.empty())
+  if (const std::string why = test::multicast_unavailable(); !why.empty())
     GTEST_SKIP() << "multicast does not work on this machine (" << why << "); deploy/cyclonedds/multicast.xml "
                  << "needs it, unicast.xml does not";
   expect_full_discovery(22, kMulticast, 15);

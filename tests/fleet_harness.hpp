@@ -1,6 +1,7 @@
 // A whole fleet for tests: sim_world, request_server and one robot_agent process per robot, over
-// real Cyclone DDS (the test's own domain, unicast discovery on loopback) and real HTTP (the
-// test's own port). Shared by the fleet test suites so that they start the fleet one way.
+// real Cyclone DDS (the test's own domain; unicast discovery on loopback, or multicast where it
+// works) and real HTTP (the test's own port). Shared by the fleet test suites so that they start
+// the fleet one way.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -8,12 +9,14 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "hmr/fleet.hpp"
+#include "multicast_probe.hpp"
 #include "process_harness.hpp"
 
 // After Eigen-free headers only: httplib pulls in <resolv.h> (see experiments/hmr_load.cpp).
@@ -31,18 +34,36 @@ inline std::filesystem::path small_fleet(const std::filesystem::path& dir, int p
   return path;
 }
 
+// Which of deploy/cyclonedds's configs a test fleet discovers itself with.
+enum class Discovery {
+  // unicast.xml: loopback only, so the test meets no other fleet on this machine or network.
+  unicast,
+  // multicast.xml, as README command 1 runs the fleet, where the kernel passes multicast; else
+  // unicast.xml. For the 80-agent fleet: on a slow 2-core machine its 82 processes found each
+  // other by multicast in about a minute, by unicast in under two (every announcement, heartbeat
+  // and acknowledgement goes to each peer apart; docs/protocol.md, "Discovery configs").
+  multicast_where_it_works,
+};
+
 class RunningFleet {
  public:
   using json = nlohmann::json;
 
   // `agent_args`: more options for every robot_agent (e.g. its planning settings).
   RunningFleet(const std::string& name, int domain, int port, int per_class, double rtf,
-               const std::vector<std::string>& agent_args = {})
+               const std::vector<std::string>& agent_args = {}, Discovery discovery = Discovery::unicast)
       : port_(port), domain_(std::to_string(domain)) {
     dir_ = test_dir(name);
     fleet_file_ = small_fleet(dir_, per_class);
-    // Loopback only, so the test meets no other fleet on this machine.
-    env_ = {"CYCLONEDDS_URI=file://" + std::string(HMR_DATA_DIR) + "/cyclonedds/unicast.xml"};
+    std::string config = "unicast.xml";
+    if (discovery == Discovery::multicast_where_it_works) {
+      if (const std::string why = multicast_unavailable(); why.empty())
+        config = "multicast.xml";
+      else
+        std::cout << name << ": multicast does not work here (" << why << "), discovery by unicast\n";
+    }
+    discovery_config_ = config;
+    env_ = {"CYCLONEDDS_URI=file://" + std::string(HMR_DATA_DIR) + "/cyclonedds/" + config};
     const auto bin = bin_dir();
     world_ = std::make_unique<ChildProcess>(
         std::vector<std::string>{(bin / "sim_world").string(), "--fleet", fleet_file_.string(), "--domain", domain_,
@@ -71,6 +92,7 @@ class RunningFleet {
   const std::filesystem::path& dir() const { return dir_; }
   const std::vector<std::string>& env() const { return env_; }  // for more processes on this fleet
   int port() const { return port_; }
+  const std::string& discovery_config() const { return discovery_config_; }  // unicast.xml or multicast.xml
 
   // (Re)starts the request server on this fleet's database, trace file and port. Each start
   // logs to its own file (request_server.log, request_server.2.log, ...), so a restart keeps
@@ -171,6 +193,7 @@ class RunningFleet {
   int port_;
   std::string domain_;
   std::filesystem::path dir_, fleet_file_;
+  std::string discovery_config_;
   std::vector<std::string> env_;
   Fleet fleet_;
   std::unique_ptr<ChildProcess> world_, server_;

@@ -250,9 +250,10 @@ TEST(FleetResilience, ConcurrentAuctionsNeverGiveARequestTwiceNorOverloadARobot)
 // robot carries more than its capacity, and no hard request is delivered late. Run alone
 // (RUN_SERIAL): 82 processes take the machine.
 TEST(FleetResilience, TheWholeFleetServesFortyRequestsWithinEveryRule) {
-  RunningFleet fleet("whole_fleet", 55, 18955, 20, 10.0);  // x10: a starved agent's reaction costs half the simulated time
-  // 82 processes discovering each other by unicast is CPU-bound: 60-100 s on a quick 2-core
-  // machine, over 240 s on a slow one (measured before and after the same change).
+  // x10: a starved agent's reaction costs half the simulated time. Multicast where it works, as
+  // README command 1 runs the fleet.
+  RunningFleet fleet("whole_fleet", 55, 18955, 20, 10.0, {}, test::Discovery::multicast_where_it_works);
+  std::cout << "80 agents discovering each other with " << fleet.discovery_config() << "\n";
   ASSERT_TRUE(fleet.up(600s)) << fleet.logs();
   test::ChildProcess load({(test::bin_dir() / "hmr_load").string(), "--server",
                            "http://127.0.0.1:" + std::to_string(fleet.port()), "--fleet", fleet.fleet_file().string(),

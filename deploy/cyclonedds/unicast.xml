@@ -46,6 +46,15 @@
     <Internal>
       <MultipleReceiveThreads>false</MultipleReceiveThreads>
       <SynchronousDeliveryPriorityThreshold>0</SynchronousDeliveryPriorityThreshold>
+      <!-- Periodic heartbeats every 500 ms instead of Cyclone's 100 ms. Without multicast, a
+           reliable writer heartbeats each matched reader apart and each answers with an
+           acknowledgement: while 82 processes on 2 cores discover each other, the discovery
+           writers' heartbeats and their acknowledgements were 98% of ~90 000 datagrams a second
+           (tshark), receive buffers overflowed, participants' leases ran out and discovery began
+           again (305 lease expiries seen by one agent). 80 agents up in 88 s instead of 522 s
+           (docs/protocol.md, "Discovery configs"). A lost sample is still asked for as soon as
+           the writer's next sample shows the gap; only a last sample lost waits for a heartbeat. -->
+      <HeartbeatInterval min="20 ms" minsched="500 ms" max="8 s">500 ms</HeartbeatInterval>
     </Internal>
   </Domain>
 </CycloneDDS>
