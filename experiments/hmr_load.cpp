@@ -32,6 +32,7 @@ struct Options {
   std::uint64_t requests = 120, seed = 1;
   std::string deadlines = "E-10E";
   double timeout_s = 600;
+  double up_timeout_s = 300;
   std::uint64_t wait_robots = 0;
 };
 
@@ -104,6 +105,7 @@ int main(int argc, char** argv) {
   cli.choice("deadlines", {"E", "2E", "5E-10E", "E-10E"}, "Deadline configuration of generated requests", o.deadlines);
   cli.option("timeout", "S", "Give up waiting for outcomes after this many wall seconds", o.timeout_s);
   cli.option("wait-robots", "N", "Before playing, wait until the server sees this many robots", o.wait_robots);
+  cli.option("up-timeout", "S", "Give up waiting for those robots after this many wall seconds", o.up_timeout_s);
   cli.parse_or_exit(argc, argv);
 
   try {
@@ -125,8 +127,11 @@ int main(int argc, char** argv) {
     http.set_keep_alive(true);
     http.set_tcp_nodelay(true);
     http.set_connection_timeout(5);
-    // The server and the robots start alongside: wait for them, with a deadline.
-    const auto ready_by = Clock::now() + std::chrono::seconds(120);
+    // The server and the robots start alongside: wait for them, with a deadline. 82 processes
+    // discovering each other on 2 cores took 30 s on a quick day and 80 s on a slow one.
+    const auto waiting_since = Clock::now();
+    const auto ready_by = waiting_since + std::chrono::duration<double>(o.up_timeout_s);
+    auto next_note = waiting_since + std::chrono::seconds(10);
     while (true) {
       const auto health = http.Get("/healthz");
       std::size_t seen = 0;
@@ -135,12 +140,22 @@ int main(int argc, char** argv) {
         if (robots && robots->status == 200) seen = json::parse(robots->body).size();
         if (seen >= o.wait_robots) break;
       }
-      if (Clock::now() > ready_by)
-        throw std::runtime_error("the fleet is not up after 120 s (" + std::to_string(seen) + " of " +
-                                 std::to_string(o.wait_robots) + " robots seen)");
+      const auto now = Clock::now();
+      if (now > ready_by) {
+        char what[160];
+        std::snprintf(what, sizeof what, "the fleet is not up after %.0f s (%zu of %llu robots seen; --up-timeout)",
+                      o.up_timeout_s, seen, static_cast<unsigned long long>(o.wait_robots));
+        throw std::runtime_error(what);
+      }
       if (isatty(STDOUT_FILENO)) {
         std::printf("\r  waiting for the fleet: %zu of %llu robots", seen, static_cast<unsigned long long>(o.wait_robots));
         std::fflush(stdout);
+      } else if (now >= next_note) {  // a log or a pipe: a line every 10 s rather than none
+        std::printf("  waiting for the fleet: %zu of %llu robots after %.0f s\n", seen,
+                    static_cast<unsigned long long>(o.wait_robots),
+                    std::chrono::duration<double>(now - waiting_since).count());
+        std::fflush(stdout);
+        next_note += std::chrono::seconds(10);
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(250));
     }
