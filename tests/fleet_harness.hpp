@@ -45,18 +45,23 @@ enum class Discovery {
   multicast_where_it_works,
 };
 
+// How a test fleet starts, beyond its size and clock.
+struct FleetOptions {
+  std::vector<std::string> agent_args = {};  // more options for every robot_agent (its planning settings, say)
+  Discovery discovery = Discovery::unicast;
+  bool world_later = false;  // sim_world only on start_world(): the agents wait for its clock
+};
+
 class RunningFleet {
  public:
   using json = nlohmann::json;
 
-  // `agent_args`: more options for every robot_agent (e.g. its planning settings).
-  RunningFleet(const std::string& name, int domain, int port, int per_class, double rtf,
-               const std::vector<std::string>& agent_args = {}, Discovery discovery = Discovery::unicast)
-      : port_(port), domain_(std::to_string(domain)) {
+  RunningFleet(const std::string& name, int domain, int port, int per_class, double rtf, FleetOptions options = {})
+      : port_(port), domain_(std::to_string(domain)), rtf_(rtf) {
     dir_ = test_dir(name);
     fleet_file_ = small_fleet(dir_, per_class);
     std::string config = "unicast.xml";
-    if (discovery == Discovery::multicast_where_it_works) {
+    if (options.discovery == Discovery::multicast_where_it_works) {
       if (const std::string why = multicast_unavailable(); why.empty())
         config = "multicast.xml";
       else
@@ -65,16 +70,13 @@ class RunningFleet {
     discovery_config_ = config;
     env_ = {"CYCLONEDDS_URI=file://" + std::string(HMR_DATA_DIR) + "/cyclonedds/" + config};
     const auto bin = bin_dir();
-    world_ = std::make_unique<ChildProcess>(
-        std::vector<std::string>{(bin / "sim_world").string(), "--fleet", fleet_file_.string(), "--domain", domain_,
-                                 "--rtf", std::to_string(rtf)},
-        dir_ / "sim_world.log", env_);
+    if (!options.world_later) start_world();
     start_server();
     fleet_ = Fleet::load(fleet_file_);
     for (const RobotId& id : fleet_.robots()) {
       std::vector<std::string> argv{(bin / "robot_agent").string(), "--robot", id.str(), "--fleet", fleet_file_.string(),
                                     "--domain", domain_};
-      argv.insert(argv.end(), agent_args.begin(), agent_args.end());
+      argv.insert(argv.end(), options.agent_args.begin(), options.agent_args.end());
       agents_.push_back(std::make_unique<ChildProcess>(argv, dir_ / (id.str() + ".log"), env_));
     }
   }
@@ -93,6 +95,19 @@ class RunningFleet {
   const std::vector<std::string>& env() const { return env_; }  // for more processes on this fleet
   int port() const { return port_; }
   const std::string& discovery_config() const { return discovery_config_; }  // unicast.xml or multicast.xml
+  // The agents' process ids, in the fleet's robot order.
+  std::vector<pid_t> agent_pids() const {
+    std::vector<pid_t> pids;
+    for (const auto& a : agents_) pids.push_back(a->pid());
+    return pids;
+  }
+
+  void start_world() {
+    world_ = std::make_unique<ChildProcess>(
+        std::vector<std::string>{(bin_dir() / "sim_world").string(), "--fleet", fleet_file_.string(), "--domain",
+                                 domain_, "--rtf", std::to_string(rtf_)},
+        dir_ / "sim_world.log", env_);
+  }
 
   // (Re)starts the request server on this fleet's database, trace file and port. Each start
   // logs to its own file (request_server.log, request_server.2.log, ...), so a restart keeps
@@ -171,14 +186,14 @@ class RunningFleet {
   // Names of the fleet's processes that have exited (none should, unless a test stops them).
   std::vector<std::string> exited() {
     std::vector<std::string> gone;
-    if (!world_->running()) gone.push_back("sim_world");
+    if (world_ && !world_->running()) gone.push_back("sim_world");
     if (!server_->running()) gone.push_back("request_server");
     for (std::size_t i = 0; i < agents_.size(); ++i)
       if (!agents_[i]->running()) gone.push_back(fleet_.robots()[i].str());
     return gone;
   }
   std::string logs() const {
-    std::string all = "--- sim_world\n" + world_->log();
+    std::string all = "--- sim_world\n" + (world_ ? world_->log() : "(not started)\n");
     for (const auto& path : server_logs_) {
       std::ifstream in(path);
       std::stringstream s;
@@ -192,6 +207,7 @@ class RunningFleet {
  private:
   int port_;
   std::string domain_;
+  double rtf_;
   std::filesystem::path dir_, fleet_file_;
   std::string discovery_config_;
   std::vector<std::string> env_;

@@ -3,8 +3,15 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <unistd.h>
+
+#include <chrono>
+#include <fstream>
+#include <iterator>
 #include <map>
 #include <set>
+#include <sstream>
+#include <thread>
 
 #include "hmr/fleet.hpp"
 #include "fleet_harness.hpp"  // last: it includes httplib
@@ -78,6 +85,56 @@ TEST(FleetIntegration, ASmallFleetServesScriptedRequestsEndToEnd) {
   for (auto id : ids)
     EXPECT_EQ(events[id], (std::vector<std::string>{"received", "awarded", "picked_up", "delivered"})) << id;
   EXPECT_EQ(events[rejected_id], (std::vector<std::string>{"received", "rejected"}));
+}
+
+// CPU time (user + system, all threads) a process has used so far, from /proc.
+std::chrono::milliseconds cpu_time(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string stat((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::istringstream fields(stat.substr(stat.rfind(')') + 2));  // after "pid (comm) "
+  std::string field;
+  long long utime = 0, stime = 0;
+  for (int i = 3; i <= 15 && fields >> field; ++i) {  // fields 14 and 15 of proc(5)
+    if (i == 14) utime = std::stoll(field);
+    if (i == 15) stime = std::stoll(field);
+  }
+  return std::chrono::milliseconds((utime + stime) * 1000 / sysconf(_SC_CLK_TCK));
+}
+
+// Agents started before the world (a robot booted before the simulator, or the systemd units in
+// any order) wait for its clock without spinning, even with data for them arriving meanwhile (a
+// request posted before the world is up), and serve that request once the world is there.
+TEST(FleetIntegration, AgentsStartedBeforeTheWorldWaitIdleForItsClockThenServe) {
+  RunningFleet fleet("world_later", 58, 18958, 1, 20.0, {.world_later = true});
+  ASSERT_TRUE(fleet.server_ready(30s)) << fleet.logs();
+  auto http = fleet.client();
+  const double now = fleet.get("/healthz").value("time_s", 0.0);
+  const json body = {{"pickup", "Pharmacy"}, {"dropoff", "GeneralWard2"}, {"type", "T1"},     {"demand_kg", 5},
+                     {"deadline", now + 3000}, {"constraint", "soft"}};
+  const auto r = http.Post("/api/v1/requests", body.dump(), "application/json");
+  ASSERT_TRUE(r && r->status == 201) << (r ? r->body : "no answer");
+  const std::int64_t id = json::parse(r->body)["id"];
+
+  // Over 3 s of waiting, with the request on hmr/requests for every agent to read: an agent that
+  // spun on its waitset would use most of a core; a waiting one uses Cyclone's timers only.
+  const auto pids = fleet.agent_pids();
+  std::vector<std::chrono::milliseconds> before;
+  for (const pid_t pid : pids) before.push_back(cpu_time(pid));
+  const auto window = 3000ms;
+  std::this_thread::sleep_for(window);  // a measurement window, not a synchronisation
+  for (std::size_t i = 0; i < pids.size(); ++i) {
+    const auto used = cpu_time(pids[i]) - before[i];
+    EXPECT_LT(used, window / 4) << fleet.fleet().robots()[i].str() << " used " << used.count() << " ms of CPU waiting";
+  }
+  EXPECT_EQ(fleet.get("/api/v1/requests/" + std::to_string(id)).value("status", ""), "pending");
+
+  fleet.start_world();
+  ASSERT_TRUE(fleet.up(90s)) << fleet.logs();
+  EXPECT_TRUE(test::eventually(
+      [&] { return fleet.get("/api/v1/requests/" + std::to_string(id)).value("status", "") == "completed"; }, 180s,
+      500ms))
+      << fleet.logs();
+  EXPECT_TRUE(fleet.exited().empty()) << fleet.exited().front();
 }
 
 }  // namespace

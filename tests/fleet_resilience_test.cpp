@@ -252,7 +252,7 @@ TEST(FleetResilience, ConcurrentAuctionsNeverGiveARequestTwiceNorOverloadARobot)
 TEST(FleetResilience, TheWholeFleetServesFortyRequestsWithinEveryRule) {
   // x10: a starved agent's reaction costs half the simulated time. Multicast where it works, as
   // README command 1 runs the fleet.
-  RunningFleet fleet("whole_fleet", 55, 18955, 20, 10.0, {}, test::Discovery::multicast_where_it_works);
+  RunningFleet fleet("whole_fleet", 55, 18955, 20, 10.0, {.discovery = test::Discovery::multicast_where_it_works});
   std::cout << "80 agents discovering each other with " << fleet.discovery_config() << "\n";
   ASSERT_TRUE(fleet.up(600s)) << fleet.logs();
   test::ChildProcess load({(test::bin_dir() / "hmr_load").string(), "--server",
