@@ -85,6 +85,11 @@ add_test(NAME hmr_sim.reports_a_bad_fleet COMMAND hmr_sim --fleet ${CMAKE_CURREN
 set_tests_properties(hmr_sim.reports_a_bad_fleet PROPERTIES PASS_REGULAR_EXPRESSION "is not valid JSON")
 add_test(NAME hmr_map.summarises_the_hospital COMMAND hmr_map ${HMR_DATA_DIR}/maps/hospital.map)
 set_tests_properties(hmr_map.summarises_the_hospital PROPERTIES PASS_REGULAR_EXPRESSION "21 service locations, 3 docks")
+# Nothing answers on this port: hmr_load waits --up-timeout for the fleet, then says so (exit 1).
+add_test(NAME hmr_load.gives_up_on_a_fleet_that_is_not_up
+         COMMAND hmr_load --server http://127.0.0.1:18959 --wait-robots 1 --up-timeout 1)
+set_tests_properties(hmr_load.gives_up_on_a_fleet_that_is_not_up PROPERTIES
+  PASS_REGULAR_EXPRESSION "hmr_load: the fleet is not up after 1 s \\(0 of 1 robots seen; --up-timeout\\)")
 # A live 80-robot run's world log (seed 2) in which eight robots sent to Washroom1 jammed for good in
 # the small room; replayed, the world now resolves it, and reports short stalls when asked to.
 add_test(NAME sim_world.replay_resolves_the_washroom_jam

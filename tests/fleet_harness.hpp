@@ -60,15 +60,14 @@ class RunningFleet {
       : port_(port), domain_(std::to_string(domain)), rtf_(rtf) {
     dir_ = test_dir(name);
     fleet_file_ = small_fleet(dir_, per_class);
-    std::string config = "unicast.xml";
+    discovery_config_ = "unicast.xml";
     if (options.discovery == Discovery::multicast_where_it_works) {
       if (const std::string why = multicast_unavailable(); why.empty())
-        config = "multicast.xml";
+        discovery_config_ = "multicast.xml";
       else
         std::cout << name << ": multicast does not work here (" << why << "), discovery by unicast\n";
     }
-    discovery_config_ = config;
-    env_ = {"CYCLONEDDS_URI=file://" + std::string(HMR_DATA_DIR) + "/cyclonedds/" + config};
+    env_ = {"CYCLONEDDS_URI=file://" + std::string(HMR_DATA_DIR) + "/cyclonedds/" + discovery_config_};
     const auto bin = bin_dir();
     if (!options.world_later) start_world();
     start_server();
@@ -102,6 +101,7 @@ class RunningFleet {
     return pids;
   }
 
+  // Called by the constructor unless FleetOptions::world_later.
   void start_world() {
     world_ = std::make_unique<ChildProcess>(
         std::vector<std::string>{(bin_dir() / "sim_world").string(), "--fleet", fleet_file_.string(), "--domain",
