@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <iostream>
 #include <map>
+#include <mutex>
 #include <optional>
 #include <thread>
 
@@ -101,6 +102,12 @@ int main(int argc, char** argv) {
 
     using namespace hmr;
     dds::Participant participant(static_cast<std::uint32_t>(domain));
+    // The core is driven from two threads: this one (clock, body, presence, timers) and Cyclone's
+    // receive thread, which runs the auction messages' listeners. Recursive: a write may deliver
+    // to one of this process's own listening readers on the spot, on the writing thread. Made
+    // before the readers, whose listeners use it, and `serving` only while the core exists.
+    std::recursive_mutex core_mutex;
+    bool serving = false;
     // Only what needs this robot at once wakes it (docs/protocol.md, "Who wakes for what"): a
     // request it is algorithm 2's auctioneer of or bids on in the first stage, a call it is asked
     // by, an offer to it. Every agent woke for every request,
@@ -117,14 +124,20 @@ int main(int argc, char** argv) {
     const auto asked = [robot, in_stage](const msg::AuctionCall& m) {
       return m.auctioneer != robot && in_stage(m.request.type, m.stage);
     };
-    auto own_requests = dds::make_filtered_reader<msg::ServiceRequest>(participant, wakes_for);
-    auto other_requests = dds::make_filtered_reader<msg::ServiceRequest>(
-        participant, [wakes_for](const msg::ServiceRequest& m) { return !wakes_for(m); });
+    // A new request comes as a notice, to the classes of its first stage (class partition) and
+    // to its auctioneer (group partition); the whole fleet reads hmr/requests once it is
+    // allocated (docs/protocol.md, "hmr/request_notices"). The filter keeps what is for us
+    // (the group's other robots drop the auctioneer's notice).
+    const std::string own_group = dds::auctioneer_partition(id->cls, dds::auctioneer_group(id->index));
+    const auto notice_for_us = [wakes_for](const msg::RequestNotice& m) { return wakes_for(m.request); };
+    auto class_notices = dds::make_filtered_reader<msg::RequestNotice>(participant, dds::auctioneer_partition(id->cls),
+                                                                       notice_for_us);
+    auto group_notices = dds::make_filtered_reader<msg::RequestNotice>(participant, own_group, notice_for_us);
+    auto requests_in = dds::make_reader<msg::ServiceRequest>(participant);  // taken, never waited for
     auto cancels = dds::make_reader<msg::RequestCancel>(participant);
     auto biddable_calls = dds::make_filtered_reader<msg::AuctionCall>(participant, asked);
     auto other_calls = dds::make_filtered_reader<msg::AuctionCall>(
         participant, [asked](const msg::AuctionCall& m) { return !asked(m); });
-    const std::string own_group = dds::auctioneer_partition(id->cls, dds::auctioneer_group(id->index));
     auto bids_in = dds::make_addressed_reader<msg::Bid>(participant, robot, own_group);
     auto offers_in = dds::make_addressed_reader<msg::Offer>(participant, robot, dds::auctioneer_partition(id->cls));
     auto awards_in = dds::make_reader<msg::Award>(participant);  // taken, never waited for
@@ -165,10 +178,13 @@ int main(int argc, char** argv) {
     dds::GuardCondition shutdown(participant);
     on_stop_signal([&shutdown](const char*) { shutdown.trigger(); });
     dds::WaitSet waitset(participant);
-    for (const dds::ReaderBase* r : std::initializer_list<const dds::ReaderBase*>{
-             &own_requests, &cancels, &biddable_calls, &bids_in, &offers_in, &replies_in, &presence_in, &bodies, &clocks})
+    for (const dds::ReaderBase* r :
+         std::initializer_list<const dds::ReaderBase*>{&cancels, &presence_in, &bodies, &clocks})
       waitset.attach(*r);
     const dds::WaitSet::Id shutdown_id = waitset.attach(shutdown);
+    // A listener that starts an earlier timer than the one this thread sleeps toward wakes it.
+    dds::GuardCondition timers_changed(participant);
+    waitset.attach(timers_changed);
 
     FleetClock clock(wall_ms(), rtf);
     // Without a world the clock is the agent's own; with one, wait for its first tick so plans
@@ -194,46 +210,8 @@ int main(int argc, char** argv) {
     }
     agent::AgentCore core(config, fleet, map, clock.now(wall_ms()));
     presence_out.write({robot, clock.now(wall_ms())});
-    std::fprintf(stderr, "%s: up on domain %llu (%s)\n", robot.c_str(), static_cast<unsigned long long>(domain),
-                 no_world ? "own clock" : "following sim_world");
 
-    std::map<std::string, bool> peers;  // robot -> alive, as last seen
-    while (true) {
-      const Millis wall = wall_ms();
-      Millis timeout = std::clamp<Millis>(core.next_timer(wall) - wall, 1, 250);
-      if (const Millis due = core.next_sim_timer(); due != agent::AgentCore::kNever)
-        timeout = std::clamp<Millis>(clock.wall_until(due, wall), 1, timeout);
-      const auto ready = waitset.wait(std::chrono::milliseconds(timeout));
-      if (std::find(ready.begin(), ready.end(), shutdown_id) != ready.end()) break;
-
-      agent::Outbox out;
-      auto now_wall = wall_ms();
-      for (const auto& c : clocks.take()) clock.on_clock(c, now_wall);
-      const Millis sim = clock.now(now_wall);
-      for (const auto& s : presence_in.take_samples()) {
-        const bool alive = s.instance_state == dds::InstanceState::alive;
-        auto [it, fresh] = peers.try_emplace(s.data.robot, !alive);
-        if (fresh || it->second != alive) {
-          it->second = alive;
-          if (const auto peer = RobotId::parse(s.data.robot)) core.on_peer(*peer, alive, sim, now_wall, out);
-        }
-      }
-      auto requests = own_requests.take();
-      for (auto& m : other_requests.take()) requests.push_back(std::move(m));
-      for (const auto& m : requests) core.on_request(m, sim, now_wall, out);
-      for (const auto& m : cancels.take()) core.on_cancel(m, sim, out);
-      for (const auto& m : awards_in.take()) core.on_award(m, sim, now_wall, out);
-      for (const auto& m : offers_in.take()) core.on_offer(m, sim, out);
-      auto calls = biddable_calls.take();
-      for (auto& m : other_calls.take()) calls.push_back(std::move(m));
-      for (const auto& m : calls) core.on_call(m, sim, now_wall, out);
-      for (const auto& m : bids_in.take()) core.on_bid(m, sim, now_wall, out);
-      for (const auto& m : replies_in.take()) core.on_reply(m, sim, now_wall, out);
-      for (const auto& m : events_in.take()) core.on_task_event(m, sim, now_wall, out);
-      for (const auto& m : bodies.take())
-        if (m.robot == robot) core.on_body(m, sim, out);
-      core.tick(sim, now_wall, out);
-
+    const auto publish = [&](const agent::Outbox& out, Millis sim) {
       for (const auto& m : out.calls) calls_out.write(m);
       for (const auto& m : out.bids)
         if (const auto a = fleet_robot(m.auctioneer)) bids_out.at({a->cls, dds::auctioneer_group(a->index)}).write(m);
@@ -255,7 +233,93 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "%s: t=%.1f event %d request %lld at %s\n", robot.c_str(), millis_to_seconds(e.time_ms),
                      static_cast<int>(e.kind), static_cast<long long>(e.request_id), e.location.c_str());
       if (out.state) state_out.write(*out.state);
+    };
+    // The wall time this thread sleeps until, and the next timers it computed that from.
+    Millis main_wakes_at = 0;
+    // The auction messages are handled where they arrive, on the receive thread (the readers'
+    // listeners): each would otherwise wait there for this thread to be scheduled, once per
+    // message hop of an auction. `handle` feeds what one reader holds to the core and writes
+    // the answers at once.
+    const auto listen = [&](auto& reader, auto feed) {
+      reader.on_data_available([&, feed] {
+        std::lock_guard lock(core_mutex);
+        if (!serving) return;
+        const Millis wall = wall_ms();
+        const Millis sim = clock.now(wall);
+        agent::Outbox out;
+        for (const auto& m : reader.take()) feed(m, sim, wall, out);
+        publish(out, sim);
+        Millis due = core.next_timer(wall);
+        if (const Millis sim_due = core.next_sim_timer(); sim_due != agent::AgentCore::kNever)
+          due = std::min(due, wall + clock.wall_until(sim_due, wall));
+        if (due < main_wakes_at) timers_changed.trigger();
+      });
+    };
+    listen(class_notices, [&](const msg::RequestNotice& m, Millis sim, Millis wall, agent::Outbox& out) {
+      core.on_request(m.request, sim, wall, out);
+    });
+    listen(group_notices, [&](const msg::RequestNotice& m, Millis sim, Millis wall, agent::Outbox& out) {
+      core.on_request(m.request, sim, wall, out);
+    });
+    listen(biddable_calls, [&](const msg::AuctionCall& m, Millis sim, Millis wall, agent::Outbox& out) {
+      core.on_call(m, sim, wall, out);
+    });
+    listen(bids_in, [&](const msg::Bid& m, Millis sim, Millis wall, agent::Outbox& out) { core.on_bid(m, sim, wall, out); });
+    listen(offers_in, [&](const msg::Offer& m, Millis sim, Millis, agent::Outbox& out) { core.on_offer(m, sim, out); });
+    listen(replies_in, [&](const msg::AwardReply& m, Millis sim, Millis wall, agent::Outbox& out) {
+      core.on_reply(m, sim, wall, out);
+    });
+    std::fprintf(stderr, "%s: up on domain %llu (%s)\n", robot.c_str(), static_cast<unsigned long long>(domain),
+                 no_world ? "own clock" : "following sim_world");
+
+    std::map<std::string, bool> peers;  // robot -> alive, as last seen
+    std::unique_lock lock(core_mutex);
+    serving = true;  // what the listening readers got before is taken below, on the first pass
+    while (true) {
+      const Millis wall = wall_ms();
+      Millis timeout = std::clamp<Millis>(core.next_timer(wall) - wall, 1, 250);
+      if (const Millis due = core.next_sim_timer(); due != agent::AgentCore::kNever)
+        timeout = std::clamp<Millis>(clock.wall_until(due, wall), 1, timeout);
+      main_wakes_at = wall + timeout;
+      lock.unlock();
+      const auto ready = waitset.wait(std::chrono::milliseconds(timeout));
+      lock.lock();
+      timers_changed.reset();
+      if (std::find(ready.begin(), ready.end(), shutdown_id) != ready.end()) break;
+
+      agent::Outbox out;
+      auto now_wall = wall_ms();
+      for (const auto& c : clocks.take()) clock.on_clock(c, now_wall);
+      const Millis sim = clock.now(now_wall);
+      for (const auto& s : presence_in.take_samples()) {
+        const bool alive = s.instance_state == dds::InstanceState::alive;
+        auto [it, fresh] = peers.try_emplace(s.data.robot, !alive);
+        if (fresh || it->second != alive) {
+          it->second = alive;
+          if (const auto peer = RobotId::parse(s.data.robot)) core.on_peer(*peer, alive, sim, now_wall, out);
+        }
+      }
+      std::vector<msg::ServiceRequest> requests;
+      for (auto* notices : {&class_notices, &group_notices})
+        for (auto& m : notices->take()) requests.push_back(std::move(m.request));
+      for (auto& m : requests_in.take()) requests.push_back(std::move(m));
+      for (const auto& m : requests) core.on_request(m, sim, now_wall, out);
+      for (const auto& m : cancels.take()) core.on_cancel(m, sim, out);
+      for (const auto& m : awards_in.take()) core.on_award(m, sim, now_wall, out);
+      for (const auto& m : offers_in.take()) core.on_offer(m, sim, out);
+      auto calls = biddable_calls.take();
+      for (auto& m : other_calls.take()) calls.push_back(std::move(m));
+      for (const auto& m : calls) core.on_call(m, sim, now_wall, out);
+      for (const auto& m : bids_in.take()) core.on_bid(m, sim, now_wall, out);
+      for (const auto& m : replies_in.take()) core.on_reply(m, sim, now_wall, out);
+      for (const auto& m : events_in.take()) core.on_task_event(m, sim, now_wall, out);
+      for (const auto& m : bodies.take())
+        if (m.robot == robot) core.on_body(m, sim, out);
+      core.tick(sim, now_wall, out);
+      publish(out, sim);
     }
+    serving = false;  // under the lock: no listener touches the core from here on
+    lock.unlock();
     std::fprintf(stderr, "%s: stopping\n", robot.c_str());
   } catch (const std::exception& e) {
     std::cerr << "robot_agent " << robot << ": " << e.what() << "\n";

@@ -196,11 +196,15 @@ class AgentCoreTest : public ::testing::Test {
 };
 
 // Every request ends assigned to exactly one robot, which holds it, or rejected; never both,
-// never two robots (eq. 8).
+// never two robots (eq. 8). Its outcome is that of its latest round (awards are applied in
+// round order: a winner that accepted late writes an older round's award).
 void expect_settled(Fleetlet& f, const std::vector<ServiceRequest>& requests) {
   std::map<RequestId, std::set<std::string>> assigned, holders;
   std::set<RequestId> rejected;
+  std::map<RequestId, std::uint32_t> last_round;
+  for (const auto& a : f.awards) last_round[a.request_id] = std::max(last_round[a.request_id], a.round);
   for (const auto& a : f.awards) {
+    if (a.round != last_round[a.request_id]) continue;
     if (a.state == msg::AwardState::ASSIGNED) assigned[a.request_id].insert(a.robot);
     if (a.state == msg::AwardState::REJECTED) rejected.insert(a.request_id);
   }
@@ -354,9 +358,45 @@ TEST_F(AgentCoreTest, ALateOfferIsDeclinedOrLetGoOnceALaterRoundSettledIt) {
   ASSERT_EQ(second.replies.size(), 1u);
   ASSERT_TRUE(second.replies[0].accepted);
   ASSERT_EQ(robot.execution().srl().size(), 1u);
+  // The winner writes the award of the round it accepted itself, naming the auction's auctioneer.
+  ASSERT_EQ(second.awards.size(), 1u);
+  EXPECT_EQ(second.awards[0].state, msg::AwardState::ASSIGNED);
+  EXPECT_EQ(second.awards[0].round, 0u);
+  EXPECT_EQ(second.awards[0].robot, "R0_1");
+  EXPECT_EQ(second.awards[0].auctioneer, "R2_0");
   Outbox third;
   robot.on_award({rejected, 1, "R2_0", "", msg::AwardState::REJECTED, msg::Infeasibility::CAPACITY, 0}, 0, 0, third);
   EXPECT_TRUE(robot.execution().srl().empty());
+}
+
+// The winner's own award of a round its auctioneer had given up on: the later round, given to
+// another robot, supersedes it, whichever of the two awards comes first.
+TEST_F(AgentCoreTest, ALateWinnersAwardGivesWayToTheLaterRoundsWhicheverComesFirst) {
+  const auto requests = stream(2, 16, DeadlineConfig::five_to_ten_e);
+  for (const bool later_first : {false, true}) {
+    AgentConfig config;
+    config.self = {0, 1};
+    AgentCore robot(config, fleet, map, 0);
+    Outbox out;
+    const RequestId id = requests[0].id;
+    robot.on_request(wire(requests[0]), 0, 0, out);
+    const msg::Award later{id, 1, "R1_0", "R0_2", msg::AwardState::ASSIGNED, msg::Infeasibility::FEASIBLE, 0};
+    Outbox accepted;
+    if (later_first) {
+      robot.on_award(later, 0, 0, out);
+      robot.on_offer({id, 0, "R1_0", "R0_1", 0}, 0, accepted);  // resolved: ignored
+      EXPECT_TRUE(accepted.awards.empty());
+    } else {
+      robot.on_offer({id, 0, "R1_0", "R0_1", 0}, 0, accepted);
+      ASSERT_EQ(accepted.awards.size(), 1u);
+      ASSERT_EQ(robot.execution().srl().size(), 1u);
+      robot.on_award(accepted.awards[0], 0, 0, out);  // its own award, heard back
+      EXPECT_EQ(robot.execution().srl().size(), 1u);
+      robot.on_award(later, 0, 0, out);
+    }
+    robot.on_award({id, 0, "R1_0", "R0_1", msg::AwardState::ASSIGNED, msg::Infeasibility::FEASIBLE, 0}, 0, 0, out);
+    EXPECT_TRUE(robot.execution().srl().empty()) << (later_first ? "later round first" : "late acceptance first");
+  }
 }
 
 TEST_F(AgentCoreTest, OnlyRobotsOfClassesServingTheTypeBidAndAreWaitedFor) {
@@ -386,6 +426,24 @@ TEST_F(AgentCoreTest, AnAuctionDoesNotWaitForeverForASilentRobot) {
   f.settle();
   EXPECT_TRUE(f.awards.empty());  // still waiting for it
   f.run_timers(600, 3);           // the bid window closes
+  ASSERT_FALSE(f.awards.empty());
+  expect_settled(f, requests);
+}
+
+// Every robot asked is silent (an overloaded fleet, not one dead robot): the auctioneer waits
+// more windows before it decides without them, rather than at once rejecting for want of bids.
+TEST_F(AgentCoreTest, WhenNoRobotAskedHasAnsweredTheAuctionWaitsMoreWindows) {
+  Fleetlet f(fleet, map, eight(), 3);
+  const auto requests = stream(1, 5, DeadlineConfig::five_to_ten_e);
+  const RobotId chosen = auctioneer_succession(requests[0].id, fleet).front();
+  for (int cls : bidding_classes(fleet, requests[0].type, 0))
+    for (int i = 0; i < 2; ++i)
+      if (RobotId{cls, i} != chosen) f.muted.insert({cls, i});
+  f.post(wire(requests[0]));
+  f.settle();
+  f.run_timers(600, 3);  // past one window: waiting on
+  EXPECT_TRUE(f.awards.empty());
+  f.run_timers(600, 3 * 4);  // the extensions (3 windows more) run out: decided without them
   ASSERT_FALSE(f.awards.empty());
   expect_settled(f, requests);
 }

@@ -144,7 +144,8 @@ TEST(DdsMultiProcess, DefaultParticipantIndexLimitRefusesTheTenthProcess) {
 }
 
 // A robot process killed outright: its participant says nothing, yet its robot turns no_writers
-// once the 3 s liveliness lease of hmr/robot_states runs out, well before the 10 s participant lease.
+// once the 10 s liveliness lease of hmr/robot_states runs out (multicast.xml's participant lease
+// is 30 s; unicast.xml's, used here, 10 s as well).
 TEST(DdsMultiProcess, KilledProcessTurnsNoWritersWithinTheLivelinessLease) {
   ASSERT_EQ(setenv("CYCLONEDDS_URI", kUnicast.c_str(), 1), 0);  // before this process's first participant
   dds::Participant server(23);
@@ -166,10 +167,10 @@ TEST(DdsMultiProcess, KilledProcessTurnsNoWritersWithinTheLivelinessLease) {
   const auto killed = Clock::now();
   ASSERT_TRUE(test::poll_until([&] { return peers.all_exited(); }, 5000ms, 1ms));
   const auto lost = test::take_samples_until<msg::RobotState>(
-      server, reader, [&](const auto& got) { return std::any_of(got.begin(), got.end(), is_lost); }, 15000ms);
+      server, reader, [&](const auto& got) { return std::any_of(got.begin(), got.end(), is_lost); }, 25000ms);
   const auto elapsed = std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - killed);
   ASSERT_TRUE(std::any_of(lost.begin(), lost.end(), is_lost)) << "still alive after " << elapsed.count() << " ms";
-  EXPECT_LT(elapsed, 5000ms) << "the 3 s lease, plus Cyclone's lease check";
+  EXPECT_LT(elapsed, 13000ms) << "the 10 s lease, plus Cyclone's lease check";
   std::cout << "killed peer seen no_writers after " << elapsed.count() << " ms\n";
   ::testing::Test::RecordProperty("no_writers_ms", static_cast<int>(elapsed.count()));
 }

@@ -1,7 +1,9 @@
 // The DDS layer within one process: every message type end to end, durability, history, instance
 // states, WaitSet, errors. Each test has its own domain id so the suites can run in parallel.
 #include <algorithm>
+#include <condition_variable>
 #include <cstdlib>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <thread>
@@ -60,6 +62,11 @@ std::vector<msg::ServiceRequest> examples() {
 template <>
 std::vector<msg::RequestCancel> examples() {
   return {{.id = 42, .time_ms = 123456}, {.id = 1ll << 40, .time_ms = -1}};
+}
+
+template <>
+std::vector<msg::RequestNotice> examples() {
+  return {{.id = 42, .request = examples<msg::ServiceRequest>()[0]}, {.id = -1}};
 }
 
 template <>
@@ -207,6 +214,7 @@ void expect_round_trip() {
 }
 
 TEST(DdsRoundTrip, ServiceRequest) { expect_round_trip<msg::ServiceRequest>(); }
+TEST(DdsRoundTrip, RequestNotice) { expect_round_trip<msg::RequestNotice>(); }
 TEST(DdsRoundTrip, RequestCancel) { expect_round_trip<msg::RequestCancel>(); }
 TEST(DdsRoundTrip, AuctionCall) { expect_round_trip<msg::AuctionCall>(); }
 TEST(DdsRoundTrip, Bid) { expect_round_trip<msg::Bid>(); }
@@ -241,6 +249,7 @@ TEST(DdsTopics, NamesAndQosAreTheDocumentedOnes) {
     EXPECT_FALSE(Spec::writer_qos().autodispose_unregistered());
   };
   expect(dds::TopicSpec<msg::ServiceRequest>{}, "hmr/requests", R::reliable, D::transient_local, 1);
+  expect(dds::TopicSpec<msg::RequestNotice>{}, "hmr/request_notices", R::reliable, D::volatile_, 1);
   expect(dds::TopicSpec<msg::RequestCancel>{}, "hmr/cancels", R::reliable, D::transient_local, 1);
   expect(dds::TopicSpec<msg::AuctionCall>{}, "hmr/auction_calls", R::reliable, D::volatile_, 1);
   expect(dds::TopicSpec<msg::Bid>{}, "hmr/bids", R::reliable, D::volatile_, 1);
@@ -248,8 +257,8 @@ TEST(DdsTopics, NamesAndQosAreTheDocumentedOnes) {
   expect(dds::TopicSpec<msg::Award>{}, "hmr/awards", R::reliable, D::transient_local, 1);
   expect(dds::TopicSpec<msg::AwardReply>{}, "hmr/award_replies", R::reliable, D::volatile_, 1);
   expect(dds::TopicSpec<msg::TaskEvent>{}, "hmr/task_events", R::reliable, D::transient_local, 256);
-  expect(dds::TopicSpec<msg::RobotState>{}, "hmr/robot_states", R::reliable, D::volatile_, 1, 3000ms);
-  expect(dds::TopicSpec<msg::RobotPresence>{}, "hmr/robot_presence", R::reliable, D::transient_local, 1, 3000ms);
+  expect(dds::TopicSpec<msg::RobotState>{}, "hmr/robot_states", R::reliable, D::volatile_, 1, 10000ms);
+  expect(dds::TopicSpec<msg::RobotPresence>{}, "hmr/robot_presence", R::reliable, D::transient_local, 1, 10000ms);
   expect(dds::TopicSpec<msg::MotionCommand>{}, "hmr/motion_commands", R::reliable, D::transient_local, 1);
   expect(dds::TopicSpec<msg::WorldRobot>{}, "hmr/world_robots", R::best_effort, D::volatile_, 1);
   expect(dds::TopicSpec<msg::Clock>{}, "hmr/clock", R::best_effort, D::volatile_, 1);
@@ -486,6 +495,35 @@ TEST(DdsWaitSet, WakesOnDataUntilTakenOrRead) {
   EXPECT_TRUE(guard.take());
   EXPECT_FALSE(guard.triggered());
   EXPECT_TRUE(waitset.wait(0ms).empty());
+}
+
+// A listening reader is handed its samples as they arrive, no WaitSet of ours woken: what the
+// robot agents handle auction messages with. From another process they come on Cyclone's
+// receive thread; from a writer in the same process, on the writing thread itself, inside
+// write() (why robot_agent's core lock is recursive).
+TEST(DdsListener, TakesSamplesOnCyclonesThreadAsTheyArrive) {
+  Participant a(31), b(31);
+  auto writer = dds::make_writer<msg::Award>(a);
+  auto reader = dds::make_reader<msg::Award>(b);
+  std::mutex mutex;
+  std::condition_variable arrived;
+  std::vector<std::int64_t> got;
+  bool on_test_thread = false;
+  const auto test_thread = std::this_thread::get_id();
+  reader.on_data_available([&] {
+    const auto awards = reader.take();
+    std::lock_guard lock(mutex);
+    on_test_thread |= std::this_thread::get_id() == test_thread;
+    for (const auto& m : awards) got.push_back(m.request_id);
+    arrived.notify_all();
+  });
+  EXPECT_THROW(reader.on_data_available([] {}), dds::Error);  // one listener per reader
+  for (std::int64_t id = 1; id <= 3; ++id) writer.write({.request_id = id});
+  std::unique_lock lock(mutex);
+  ASSERT_TRUE(arrived.wait_for(lock, 10000ms, [&] { return got.size() >= 3; })) << got.size() << " of 3 arrived";
+  std::sort(got.begin(), got.end());
+  EXPECT_EQ(got, (std::vector<std::int64_t>{1, 2, 3}));
+  EXPECT_TRUE(on_test_thread);
 }
 
 TEST(DdsWaitSet, WakesOnAGuardTriggeredFromAnotherThread) {

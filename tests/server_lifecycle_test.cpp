@@ -140,6 +140,26 @@ TEST(ServerLifecycle, AnAwardToAnotherRobotIsAReassignment) {
   EXPECT_FALSE(lifecycle::award(moved->next, 7, R1, 1000));  // the first award replayed
 }
 
+// A winner writes its award itself; one that accepted an offer after its auctioneer had moved
+// on to a later round writes an older round's award, heard in any order beside the later one.
+TEST(ServerLifecycle, AwardsOfALaterRoundSupersedeEarlierRoundsWhateverTheirTimes) {
+  // The later round's award first, the late acceptance of round 0 after it (and later in time).
+  const RequestState later = after(lifecycle::award({}, 7, R2, 5000, 1));
+  EXPECT_FALSE(lifecycle::award(later, 7, R1, 6000, 0));
+  EXPECT_FALSE(lifecycle::reject(later, 7, "capacity exceeded", 6000, 0));
+  // The other order: round 0's award stands until round 1's, stamped earlier, moves it on.
+  const RequestState early = after(lifecycle::award({}, 7, R1, 6000, 0));
+  const auto moved = lifecycle::award(early, 7, R2, 5000, 1);
+  ASSERT_TRUE(moved);
+  EXPECT_EQ(moved->record.event, "reassigned");
+  EXPECT_EQ(moved->next.robot, R2);
+  EXPECT_EQ(moved->next.round, 1u);
+  // A later round that found nobody (the late winner lets it go) ends it rejected.
+  const auto rejected = lifecycle::reject(early, 7, "capacity exceeded", 5000, 1);
+  ASSERT_TRUE(rejected);
+  EXPECT_EQ(rejected->next.status, RequestStatus::rejected);
+}
+
 TEST(ServerLifecycle, RejectionOfAnOpenRequestOnly) {
   const auto rejected = lifecycle::reject({}, 7, "hard deadline missed", 1000);
   ASSERT_TRUE(rejected);

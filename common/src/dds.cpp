@@ -1,6 +1,13 @@
 #include "hmr/dds.hpp"
 
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+
 #include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <memory>
 #include <type_traits>
 
@@ -207,10 +214,43 @@ void Entity::destroy() noexcept {
 // ---- Participant
 
 // No QoS and no config string: the domain is configured from CYCLONEDDS_URI.
+namespace {
+
+// Cyclone binds its multicast sockets to INADDR_ANY, and on Linux such a socket receives the
+// datagrams of every group that any socket of the host has joined (IP_MULTICAST_ALL, on by
+// default). So with the whole fleet on one machine every process received every bid, offer and
+// notice of every network partition of multicast.xml, parsed it and dropped it: the partition
+// groups spared nothing, and in bursts the receive buffers overflowed (tens of thousands of
+// drops a second). Turned off on this process's IPv4 UDP sockets, each receives only the groups
+// it joined itself, as Cyclone assumes. The sockets exist once the domain's first participant
+// does; groups joined later are unaffected by the option. No other UDP socket of ours relies on
+// groups joined elsewhere.
+void receive_only_joined_groups() {
+#ifdef IP_MULTICAST_ALL
+  std::error_code error;
+  for (const auto& entry : std::filesystem::directory_iterator("/proc/self/fd", error)) {
+    const int fd = std::atoi(entry.path().filename().c_str());
+    struct stat st {};
+    if (fstat(fd, &st) != 0 || !S_ISSOCK(st.st_mode)) continue;
+    int type = 0, domain = 0;
+    socklen_t length = sizeof type;
+    if (getsockopt(fd, SOL_SOCKET, SO_TYPE, &type, &length) != 0 || type != SOCK_DGRAM) continue;
+    length = sizeof domain;
+    if (getsockopt(fd, SOL_SOCKET, SO_DOMAIN, &domain, &length) != 0 || domain != AF_INET) continue;
+    const int off = 0;
+    setsockopt(fd, IPPROTO_IP, IP_MULTICAST_ALL, &off, sizeof off);
+  }
+#endif
+}
+
+}  // namespace
+
 Participant::Participant(std::uint32_t domain_id)
     : detail::Entity(check(dds_create_participant(domain_id, nullptr, nullptr),
                            ("dds_create_participant(domain " + std::to_string(domain_id) + ")").c_str())),
-      domain_id_(domain_id) {}
+      domain_id_(domain_id) {
+  receive_only_joined_groups();
+}
 
 // ---- Topic, Writer, Reader
 
@@ -273,6 +313,28 @@ ReaderBase::ReaderBase(std::int32_t participant, std::int32_t topic, const Qos& 
                                                                                    DDS_ANY_VIEW_STATE |
                                                                                    DDS_ANY_INSTANCE_STATE),
                               "dds_create_readcondition")) {}
+
+ReaderBase::~ReaderBase() {
+  if (on_data_) destroy();
+}
+
+void ReaderBase::on_data_available(std::function<void()> on_data) {
+  if (on_data_) throw Error("on_data_available: a reader takes one listener", DDS_RETCODE_PRECONDITION_NOT_MET);
+  on_data_ = std::make_unique<std::function<void()>>(std::move(on_data));
+  const auto call = [](dds_entity_t, void* arg) {
+    try {
+      (*static_cast<std::function<void()>*>(arg))();
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "hmr::dds: a data listener threw: %s\n", e.what());
+    } catch (...) {
+      std::fprintf(stderr, "hmr::dds: a data listener threw\n");
+    }
+  };
+  std::unique_ptr<dds_listener_t, decltype(&dds_delete_listener)> listener(dds_create_listener(on_data_.get()),
+                                                                          &dds_delete_listener);
+  dds_lset_data_available(listener.get(), call);
+  check(dds_set_listener(Access::handle(*this), listener.get()), "dds_set_listener");
+}
 
 template <class M>
 Reader<M>::Reader(Participant& participant, Topic<M>& topic, const Qos& qos)
@@ -437,6 +499,7 @@ std::vector<WaitSet::Id> WaitSet::wait(std::chrono::milliseconds timeout) {
   template class Writer<msg::M>;  \
   template class Reader<msg::M>;
 HMR_DDS_INSTANTIATE(ServiceRequest)
+HMR_DDS_INSTANTIATE(RequestNotice)
 HMR_DDS_INSTANTIATE(RequestCancel)
 HMR_DDS_INSTANTIATE(AuctionCall)
 HMR_DDS_INSTANTIATE(Bid)

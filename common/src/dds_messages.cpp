@@ -53,6 +53,15 @@ msg::ServiceRequest Wire<msg::ServiceRequest>::from_c(const C& in) {
           .constraint = as<msg::TimeConstraint>(in.constraint)};
 }
 
+void Wire<msg::RequestNotice>::to_c(const msg::RequestNotice& in, C& out) {
+  out.id = in.id;
+  Wire<msg::ServiceRequest>::to_c(in.request, out.request);
+}
+
+msg::RequestNotice Wire<msg::RequestNotice>::from_c(const C& in) {
+  return {.id = in.id, .request = Wire<msg::ServiceRequest>::from_c(in.request)};
+}
+
 void Wire<msg::RequestCancel>::to_c(const msg::RequestCancel& in, C& out) {
   out.id = in.id;
   out.time_ms = in.time_ms;

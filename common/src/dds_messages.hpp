@@ -23,6 +23,7 @@ struct Wire;
     static msg::M from_c(const C& in);                                                   \
   };
 HMR_DDS_WIRE(ServiceRequest)
+HMR_DDS_WIRE(RequestNotice)
 HMR_DDS_WIRE(RequestCancel)
 HMR_DDS_WIRE(AuctionCall)
 HMR_DDS_WIRE(Bid)

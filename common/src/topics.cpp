@@ -19,6 +19,7 @@ Qos transient() { return Qos{}.reliable().volatile_().keep_last(1); }
 Qos stream() { return Qos{}.best_effort().volatile_().keep_last(1); }
 
 Spec spec(std::type_identity<msg::ServiceRequest>) { return {"hmr/requests", durable()}; }
+Spec spec(std::type_identity<msg::RequestNotice>) { return {"hmr/request_notices", transient()}; }
 Spec spec(std::type_identity<msg::RequestCancel>) { return {"hmr/cancels", durable()}; }
 Spec spec(std::type_identity<msg::AuctionCall>) { return {"hmr/auction_calls", transient()}; }
 Spec spec(std::type_identity<msg::Bid>) { return {"hmr/bids", transient()}; }
@@ -26,9 +27,9 @@ Spec spec(std::type_identity<msg::Offer>) { return {"hmr/offers", transient()}; 
 Spec spec(std::type_identity<msg::Award>) { return {"hmr/awards", durable()}; }
 Spec spec(std::type_identity<msg::AwardReply>) { return {"hmr/award_replies", transient()}; }
 Spec spec(std::type_identity<msg::TaskEvent>) { return {"hmr/task_events", durable().keep_last(256)}; }
-Spec spec(std::type_identity<msg::RobotState>) { return {"hmr/robot_states", transient().liveliness_automatic(3s)}; }
+Spec spec(std::type_identity<msg::RobotState>) { return {"hmr/robot_states", transient().liveliness_automatic(10s)}; }
 Spec spec(std::type_identity<msg::RobotPresence>) {
-  return {"hmr/robot_presence", durable().liveliness_automatic(3s)};
+  return {"hmr/robot_presence", durable().liveliness_automatic(10s)};
 }
 Spec spec(std::type_identity<msg::MotionCommand>) { return {"hmr/motion_commands", durable()}; }
 Spec spec(std::type_identity<msg::WorldRobot>) { return {"hmr/world_robots", stream()}; }
@@ -64,6 +65,7 @@ Qos TopicSpec<M>::writer_qos() {
 }
 
 template struct TopicSpec<msg::ServiceRequest>;
+template struct TopicSpec<msg::RequestNotice>;
 template struct TopicSpec<msg::RequestCancel>;
 template struct TopicSpec<msg::AuctionCall>;
 template struct TopicSpec<msg::Bid>;

@@ -23,8 +23,8 @@
       <!-- Multicast needs no predictable port: "none" gives each process arbitrary unicast
            ports, so there is no limit on processes per host (90 agents and more). -->
       <ParticipantIndex>none</ParticipantIndex>
-      <LeaseDuration>10 s</LeaseDuration>
-      <SPDPInterval>2 s</SPDPInterval>
+      <LeaseDuration>30 s</LeaseDuration>
+      <SPDPInterval>5 s</SPDPInterval>
     </Discovery>
     <!-- Addressed traffic on groups of its own: a bid goes to its auctioneer's group partition
          (auctioneers/CL<k>/G<g>), an offer or reply to a class partition (auctioneers/CL<k>).

@@ -1,5 +1,6 @@
 #include "hmr/server/dds_fleet_link.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <thread>
 
@@ -7,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "hmr/auction.hpp"
 #include "hmr/request_messages.hpp"
 #include "hmr/server/request_service.hpp"
 #include "hmr/topics.hpp"
@@ -49,6 +51,20 @@ DdsFleetLink::DdsFleetLink(std::uint32_t domain, const Fleet& fleet, const Dista
       map_(map),
       participant_(domain),
       requests_(dds::make_writer<msg::ServiceRequest>(participant_)),
+      notices_([&] {
+        // Every partition a notice may go to, made up front: a writer made at the first request
+        // would lose it to readers it has not matched yet (the topic is volatile).
+        std::map<std::string, dds::Writer<msg::RequestNotice>> writers;
+        for (int c = 0; c < static_cast<int>(fleet.classes.size()); ++c) {
+          const auto add = [&](const std::string& partition) {
+            writers.emplace(partition, dds::make_writer<msg::RequestNotice>(participant_, partition));
+          };
+          add(dds::auctioneer_partition(c));
+          for (int g = 0; g < std::min(dds::kAuctioneerGroups, fleet.robot_class(c).robot_count); ++g)
+            add(dds::auctioneer_partition(c, g));
+        }
+        return writers;
+      }()),
       cancels_(dds::make_writer<msg::RequestCancel>(participant_)),
       awards_(dds::make_reader<msg::Award>(participant_)),
       events_(dds::make_reader<msg::TaskEvent>(participant_)),
@@ -67,11 +83,56 @@ void DdsFleetLink::attach(RequestService& service) {
   receiver_ = std::thread([this, &service] { receive(service); });
 }
 
-void DdsFleetLink::publish_request(const ServiceRequest& request) { requests_.write(to_message(request, fleet_, map_)); }
+void DdsFleetLink::publish_request(const ServiceRequest& request) {
+  {
+    std::lock_guard lock(held_mutex_);
+    held_.erase(request.id);  // written now
+  }
+  requests_.write(to_message(request, fleet_, map_));
+}
+
+void DdsFleetLink::announce_request(const ServiceRequest& request) {
+  const msg::ServiceRequest message = to_message(request, fleet_, map_);
+  // Its first bidders are whole classes (their class partition reaches those 20 processes); its
+  // auctioneer, when of another class, through its bid group (5 processes). 25 processes at
+  // most take it in now instead of all 82 (docs/protocol.md, "hmr/request_notices").
+  {
+    // Held before the notices go: an award that comes back at once finds it.
+    std::lock_guard lock(held_mutex_);
+    held_[request.id] = {message, std::chrono::steady_clock::now() + kAnnounceDelay};
+  }
+  const std::vector<int> first = bidding_classes(fleet_, request.type, 0);
+  for (int c : first) notices_.at(dds::auctioneer_partition(c)).write({request.id, message});
+  const RobotId chosen = auctioneer(request.id, fleet_);
+  if (std::find(first.begin(), first.end(), chosen.cls) == first.end())
+    notices_.at(dds::auctioneer_partition(chosen.cls, dds::auctioneer_group(chosen.index))).write({request.id, message});
+}
+
+void DdsFleetLink::publish_held(std::optional<RequestId> id) {
+  std::vector<msg::ServiceRequest> due;
+  {
+    std::lock_guard lock(held_mutex_);
+    const auto now = std::chrono::steady_clock::now();
+    for (auto it = held_.begin(); it != held_.end();) {
+      if (it->first == id || it->second.due <= now) {
+        due.push_back(std::move(it->second.message));
+        it = held_.erase(it);
+      } else {
+        ++it;
+      }
+    }
+  }
+  for (const auto& m : due) requests_.write(m);
+}
 
 void DdsFleetLink::publish_cancel(RequestId id, Millis t) { cancels_.write({id, t}); }
 
 void DdsFleetLink::retract(RequestId id) {
+  {
+    // Resolved before the fleet was told: nobody who does not know it yet needs to.
+    std::lock_guard lock(held_mutex_);
+    if (held_.erase(id)) return;
+  }
   // Disposed instances leave the transient-local history: agents started later never see them.
   msg::ServiceRequest key;
   key.id = id;
@@ -108,18 +169,26 @@ void DdsFleetLink::receive(RequestService& service) {
   waitset.attach(clocks_);
   const auto stop_id = waitset.attach(stop_);
   while (true) {
-    const auto ready = waitset.wait(std::chrono::milliseconds(500));
+    bool holding = false;
+    {
+      std::lock_guard lock(held_mutex_);
+      holding = !held_.empty();
+    }
+    // While requests are held back, often enough to write them on time (within 50 ms).
+    const auto ready = waitset.wait(std::chrono::milliseconds(holding ? 50 : 500));
     if (std::find(ready.begin(), ready.end(), stop_id) != ready.end()) return;
+    publish_held(std::nullopt);
     {
       const auto clocks = clocks_.take();
       std::lock_guard lock(clock_mutex_);
       for (const auto& c : clocks) clock_.on_clock(c, wall_ms());
     }
     for (const msg::Award& a : awards_.take()) {
+      publish_held(a.request_id);  // allocated: now the whole fleet may learn it
       if (a.state == msg::AwardState::ASSIGNED) {
-        if (const auto robot = RobotId::parse(a.robot)) service.on_awarded(a.request_id, *robot, a.time_ms);
+        if (const auto robot = RobotId::parse(a.robot)) service.on_awarded(a.request_id, *robot, a.time_ms, a.round);
       } else if (a.state == msg::AwardState::REJECTED) {
-        service.on_rejected(a.request_id, to_string(from_message(a.reason)), a.time_ms);
+        service.on_rejected(a.request_id, to_string(from_message(a.reason)), a.time_ms, a.round);
       }
     }
     for (const msg::TaskEvent& e : events_.take()) {

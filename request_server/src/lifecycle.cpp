@@ -66,11 +66,15 @@ std::string seconds(Millis t) {
 
 }  // namespace
 
-std::optional<Transition> award(const RequestState& s, RequestId id, RobotId robot, Millis t) {
+std::optional<Transition> award(const RequestState& s, RequestId id, RobotId robot, Millis t, unsigned round) {
   RequestState next = s;
+  next.round = std::max(s.round, round);
   TraceRecord r{t, "awarded", id, robot, {}, {}, {}, {}, {}};
+  // Of one round, times order the outcomes (a drop reopens the request within its round's
+  // bookkeeping here); of different rounds, the later round wins, whenever it is heard.
+  const bool stale = round < s.round || (round == s.round && t < s.fleet_time);
   if (s.status == RequestStatus::pending) {
-    if (t < s.fleet_time) return std::nullopt;  // an auction round a later drop superseded
+    if (stale) return std::nullopt;  // an auction round a later drop or round superseded
   } else if (s.status == RequestStatus::in_progress) {
     if (s.robot == robot) {
       // A pickup reported before its award: fill in the award; otherwise a repeat.
@@ -80,7 +84,7 @@ std::optional<Transition> award(const RequestState& s, RequestId id, RobotId rob
       return Transition{next, r};
     }
     // The fleet moved it to another robot (e.g. the holder failed and it was re-auctioned).
-    if (t < s.fleet_time) return std::nullopt;
+    if (stale) return std::nullopt;
     r.event = "reassigned";
   } else if (s.status == RequestStatus::completed && s.robot == robot && !s.awarded) {
     // Replayed after a restart, the delivery came before its award: fill in the award only.
@@ -97,12 +101,14 @@ std::optional<Transition> award(const RequestState& s, RequestId id, RobotId rob
   return Transition{next, r};
 }
 
-std::optional<Transition> reject(const RequestState& s, RequestId id, const std::string& reason, Millis t) {
+std::optional<Transition> reject(const RequestState& s, RequestId id, const std::string& reason, Millis t,
+                                 unsigned round) {
   // In progress but not picked up: the fleet re-auctioned it (a drop we did not hear of) and
   // nobody can take it now. Once on board, only the holder's events count.
   const bool open = s.status == RequestStatus::pending || (s.status == RequestStatus::in_progress && !s.picked_up);
-  if (!open || t < s.fleet_time) return std::nullopt;
+  if (!open || round < s.round || (round == s.round && t < s.fleet_time)) return std::nullopt;
   RequestState next = s;
+  next.round = round;
   next.status = RequestStatus::rejected;
   next.robot.reset();
   next.reason = reason;

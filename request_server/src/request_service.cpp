@@ -65,7 +65,7 @@ StoredRequest RequestService::submit(const json& body) {
   const ServiceRequest request = parse_request(body, 0, link_.now(), fleet_, map_.distances());
   RequestStore::Added added = store_.add(request);
   append_trace(added.received);
-  link_.publish_request(added.request.request);
+  link_.announce_request(added.request.request);
   return std::move(added.request);
 }
 
@@ -144,16 +144,17 @@ bool RequestService::change(RequestId id, const char* what, const RequestStore::
   return true;
 }
 
-bool RequestService::on_awarded(RequestId id, RobotId robot, Millis t) {
+bool RequestService::on_awarded(RequestId id, RobotId robot, Millis t, unsigned round) {
   if (!fleet_.contains(robot)) {
     log("award of request " + std::to_string(id) + " to unknown robot " + robot.str() + ": ignored");
     return false;
   }
-  return change(id, "award", [&](const StoredRequest& r) { return lifecycle::award(r.state, id, robot, t); });
+  return change(id, "award", [&](const StoredRequest& r) { return lifecycle::award(r.state, id, robot, t, round); });
 }
 
-bool RequestService::on_rejected(RequestId id, const std::string& reason, Millis t) {
-  return change(id, "rejection", [&](const StoredRequest& r) { return lifecycle::reject(r.state, id, reason, t); });
+bool RequestService::on_rejected(RequestId id, const std::string& reason, Millis t, unsigned round) {
+  return change(id, "rejection",
+                [&](const StoredRequest& r) { return lifecycle::reject(r.state, id, reason, t, round); });
 }
 
 bool RequestService::on_task_event(const TaskEvent& e) {

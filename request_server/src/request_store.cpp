@@ -18,9 +18,9 @@ std::size_t StatusCounts::total() const {
 
 namespace {
 
-constexpr int kSchemaVersion = 1;
+constexpr int kSchemaVersion = 2;
 
-// Schema 1. Times are simulation milliseconds, as everywhere in the code; the API converts.
+// Schema 2 (1 had no auction_round; migrate() adds it). Times are simulation milliseconds, as everywhere in the code; the API converts.
 constexpr const char* kSchema = R"sql(
 CREATE TABLE requests (
   id              INTEGER PRIMARY KEY AUTOINCREMENT,
@@ -41,7 +41,8 @@ CREATE TABLE requests (
   cancelled_ms    INTEGER,
   penalty_ms      INTEGER,
   reason          TEXT,
-  fleet_ms        INTEGER NOT NULL DEFAULT 0
+  fleet_ms        INTEGER NOT NULL DEFAULT 0,
+  auction_round   INTEGER NOT NULL DEFAULT 0
 );
 CREATE INDEX requests_by_status ON requests (status, id);
 CREATE TABLE events (
@@ -63,7 +64,7 @@ CREATE UNIQUE INDEX events_once ON events (event, IFNULL(request, -1), IFNULL(ro
 
 constexpr const char* kRequestColumns =
     "id, pickup, dropoff, type, demand_kg, arrival_ms, earliest_ms, deadline_ms, time_constraint, status, robot, "
-    "awarded_ms, picked_up_ms, delivered_ms, cancelled_ms, penalty_ms, reason, fleet_ms";
+    "awarded_ms, picked_up_ms, delivered_ms, cancelled_ms, penalty_ms, reason, fleet_ms, auction_round";
 constexpr const char* kEventColumns = "seq, t_ms, event, request, robot, location, energy_j, load_kg, penalty_ms, reason";
 
 }  // namespace
@@ -147,7 +148,7 @@ struct RequestStore::Statements {
                         f),
         update_state(db,
                      "UPDATE requests SET status = ?, robot = ?, awarded_ms = ?, picked_up_ms = ?, delivered_ms = ?, "
-                     "cancelled_ms = ?, penalty_ms = ?, reason = ?, fleet_ms = ? WHERE id = ?",
+                     "cancelled_ms = ?, penalty_ms = ?, reason = ?, fleet_ms = ?, auction_round = ? WHERE id = ?",
                      f),
         count_by_status(db, "SELECT status, COUNT(*) FROM requests GROUP BY status", f),
         insert_event(db,
@@ -281,6 +282,18 @@ void RequestStore::migrate() {
   if (sqlite3_step(s) == SQLITE_ROW) version = sqlite3_column_int(s, 0);
   sqlite3_finalize(s);
   if (version == kSchemaVersion) return;
+  if (version == 1) {  // a database of the server before awards were ordered by round
+    exec("BEGIN IMMEDIATE", "migrating the schema to version 2");
+    try {
+      exec("ALTER TABLE requests ADD COLUMN auction_round INTEGER NOT NULL DEFAULT 0", "migrating the schema to version 2");
+      exec(("PRAGMA user_version = " + std::to_string(kSchemaVersion)).c_str(), "setting the schema version");
+      exec("COMMIT", "migrating the schema to version 2");
+    } catch (...) {
+      sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+      throw;
+    }
+    return;
+  }
   if (version != 0)
     throw StoreError(file_.string() + ": schema version " + std::to_string(version) + ", this server reads version " +
                      std::to_string(kSchemaVersion));
@@ -327,6 +340,7 @@ StoredRequest RequestStore::read_request(sqlite3_stmt* s) const {
   st.penalty = opt_int(s, 15);
   st.reason = opt_text(s, 16);
   st.fleet_time = sqlite3_column_int64(s, 17);
+  st.round = static_cast<unsigned>(sqlite3_column_int64(s, 18));
   return out;
 }
 
@@ -432,7 +446,8 @@ RequestStore::UpdateResult RequestStore::update(RequestId id, const Change& chan
     const RequestState& s = t->next;
     Statement::Use use(st_->update_state);
     use.bind(to_string(s.status)).bind(s.robot).bind(s.awarded).bind(s.picked_up).bind(s.delivered);
-    use.bind(s.cancelled).bind(s.penalty).bind(s.reason).bind(s.fleet_time).bind(id);
+    use.bind(s.cancelled).bind(s.penalty).bind(s.reason).bind(s.fleet_time).bind(static_cast<std::int64_t>(s.round));
+    use.bind(id);
     use.step("updating a request");
   }
   tx.commit();

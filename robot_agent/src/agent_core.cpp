@@ -73,6 +73,7 @@ void AgentCore::open_auction(RequestId id, Millis sim, Millis wall, Outbox& out,
   known.seen_round = true;
   auction.stage = 0;
   auction.opened_wall = wall;
+  auction.extensions = 0;
   // Robots of a class that does not serve the type would only answer "infinite" (algorithm 3):
   // they stay silent and nobody waits for them, which spares every auction their messages. Of
   // the others, the first stage's (hmr/auction.hpp).
@@ -81,7 +82,11 @@ void AgentCore::open_auction(RequestId id, Millis sim, Millis wall, Outbox& out,
   for (const RobotId& r : alive_)
     if (std::find(first.begin(), first.end(), r.cls) != first.end()) auction.expected.insert(r);
   auction.bids.clear();
+  const std::optional<RobotId> offered_before = auction.offered_to;
   auction.offered_to.reset();
+  if (auction.round > 0)
+    out.notes.push_back("request " + std::to_string(id) + ": round " + std::to_string(auction.round) + " opened" +
+                        (offered_before ? " (no acceptance from " + offered_before->str() + ")" : ""));
   if (announce)
     out.calls.push_back({id, auction.round, 0, config_.self.str(), sim + config_.bid_window_ms,
                          to_message(known.request, fleet_, map_.distances())});
@@ -109,6 +114,7 @@ void AgentCore::end_stage(RequestId id, Millis sim, Millis wall, Outbox& out) {
       if (!more.empty()) {
         auction.stage = 1;
         auction.opened_wall = wall;
+        auction.extensions = 0;
         auction.expected.insert(more.begin(), more.end());
         out.calls.push_back({id, auction.round, 1, config_.self.str(), sim + config_.bid_window_ms,
                              to_message(known.request, fleet_, map_.distances())});
@@ -197,8 +203,13 @@ void AgentCore::close_auction(RequestId id, Millis sim, Millis wall, Outbox& out
     // Still a winner after max_rounds: every winner declined, its plan having filled up since it
     // bid; reported as what the robots ran out of.
     if (winner) reason = Infeasibility::capacity;
+    out.notes.push_back("request " + std::to_string(id) + " rejected in round " + std::to_string(auction.round) + ": " +
+                        to_string(reason) + " (" + std::to_string(bids.size()) + " bids, " +
+                        std::to_string(auction.expected.size()) + " expected)");
     out.awards.push_back({id, auction.round, config_.self.str(), "", msg::AwardState::REJECTED, to_message(reason), sim});
     known.resolution = Resolution::rejected;
+    known.award_round = auction.round;
+    known.seen_award = true;
     auctions_.erase(id);
     return;
   }
@@ -244,6 +255,8 @@ void AgentCore::accept(RequestId id, const RobotId& robot, Millis sim, Outbox& o
   KnownRequest& known = requests_.at(id);
   known.resolution = Resolution::assigned;
   known.robot = robot.str();
+  known.award_round = auction.round;
+  known.seen_award = true;
   auctions_.erase(id);
 }
 
@@ -265,11 +278,16 @@ void AgentCore::on_offer(const msg::Offer& offer, Millis sim, Outbox& out) {
   }
   known.last_round = offer.round;
   known.seen_round = true;
-  // The auctioneer turns the answer into the award: it alone writes its auction's outcome, so
-  // an acceptance that comes after it moved on (a slow winner, a new round) is simply ignored
-  // there, and the winner lets the request go when it hears the later round's award.
+  // An accepting winner writes the award itself, a message hop sooner than its auctioneer could
+  // (the reply still tells the auctioneer, which closes its auction). If the auctioneer had
+  // moved on (a slow winner, a new round), the later round's outcome supersedes this one
+  // everywhere: awards are applied in round order, and this robot lets the request go when it
+  // hears a later round given to another robot, or rejected (docs/protocol.md).
   const bool accepted = take_offer(known, offer.auctioneer, sim, out);
   out.notes.push_back(what + (accepted ? ": accepted" : ": declined"));
+  if (accepted)
+    out.awards.push_back({offer.request_id, offer.round, offer.auctioneer, config_.self.str(), msg::AwardState::ASSIGNED,
+                          msg::Infeasibility::FEASIBLE, sim});
   out.replies.push_back({offer.request_id, offer.round, config_.self.str(), accepted, offer.auctioneer});
 }
 
@@ -278,9 +296,18 @@ void AgentCore::on_award(const msg::Award& award, Millis sim, Millis wall, Outbo
   const auto it = requests_.find(award.request_id);
   if (it == requests_.end()) return;
   KnownRequest& known = it->second;
+  // An older round's outcome that arrives after a later one's (a winner that accepted late)
+  // changes nothing: the later round superseded it.
+  if (known.seen_award && award.round < known.award_round) return;
+  known.award_round = award.round;
+  known.seen_award = true;
   known.last_round = std::max(known.last_round, award.round);
   known.seen_round = true;
-  if (award.auctioneer == config_.self.str()) return;  // our own decision, already applied
+  // Our own auction ends when its round (or a later one) is settled, by us or by its winner.
+  const auto settles_ours = [&] {
+    const auto a = auctions_.find(award.request_id);
+    if (a != auctions_.end() && a->second.round <= award.round) auctions_.erase(a);
+  };
   switch (award.state) {
     case msg::AwardState::ASSIGNED: {
       // Two auctioneers may have raced when views of liveness differed for a moment: the one
@@ -301,7 +328,7 @@ void AgentCore::on_award(const msg::Award& award, Millis sim, Millis wall, Outbo
       }
       if (known.resolution != Resolution::delivered) known.resolution = Resolution::assigned;  // not a stale award
       known.robot = award.robot;
-      auctions_.erase(award.request_id);  // someone else settled it (a take-over raced ours)
+      settles_ours();  // its winner wrote it, or a take-over raced ours
       break;
     }
     case msg::AwardState::REJECTED: {
@@ -314,7 +341,7 @@ void AgentCore::on_award(const msg::Award& award, Millis sim, Millis wall, Outbo
         command_body(out);
       }
       known.resolution = Resolution::rejected;
-      auctions_.erase(award.request_id);
+      settles_ours();
       break;
     }
   }
@@ -326,8 +353,17 @@ void AgentCore::on_reply(const msg::AwardReply& reply, Millis sim, Millis wall, 
   const auto robot = RobotId::parse(reply.robot);
   if (!robot) return;
   Auction& auction = it->second;
-  if (reply.accepted && (auction.offered_to == robot || !auction.offered_to)) {
-    // Accepting the offer, or telling a new auctioneer the request is its already.
+  if (reply.accepted && auction.offered_to == robot && reply.round == auction.round) {
+    // The winner accepted this round's offer and wrote the award itself.
+    KnownRequest& known = requests_.at(reply.request_id);
+    known.resolution = Resolution::assigned;
+    known.robot = robot->str();
+    known.award_round = auction.round;
+    known.seen_award = true;
+    auctions_.erase(it);
+  } else if (reply.accepted && (auction.offered_to == robot || !auction.offered_to)) {
+    // Telling a new auctioneer the request is its already (or an older round's acceptance):
+    // the auctioneer writes the award.
     accept(reply.request_id, *robot, sim, out);
   } else if (!reply.accepted && auction.offered_to == robot && reply.round == auction.round) {
     auction.declined.insert(*robot);
@@ -480,10 +516,25 @@ void AgentCore::tick(Millis sim, Millis wall, Outbox& out) {
     if (!auction.offered_to && wall - auction.opened_wall >= config_.bid_window_ms) due_close.push_back(id);
     if (auction.offered_to && wall - auction.offered_wall >= config_.reply_window_ms) due_reoffer.push_back(id);
   }
-  for (RequestId id : due_close)
-    if (auctions_.contains(id)) end_stage(id, sim, wall, out);
+  for (RequestId id : due_close) {
+    if (!auctions_.contains(id)) continue;
+    Auction& auction = auctions_.at(id);
+    const auto others = [&](auto&& test) {
+      return std::any_of(auction.expected.begin(), auction.expected.end(),
+                         [&](const RobotId& r) { return r != config_.self && test(r); });
+    };
+    const bool none_heard = !others([&](const RobotId& r) { return auction.bids.contains(r); });
+    if (none_heard && others([&](const RobotId& r) { return alive_.contains(r); }) &&
+        auction.extensions < config_.silent_stage_extensions) {
+      ++auction.extensions;
+      auction.opened_wall = wall;
+      out.notes.push_back("request " + std::to_string(id) + ": no bid yet from the robots asked, another window");
+      continue;
+    }
+    end_stage(id, sim, wall, out);
+  }
   // Early bids whose auction never opened here (another robot ran it, or it was settled).
-  std::erase_if(early_bids_, [&](const auto& e) { return wall - e.second.first_wall >= 4 * config_.bid_window_ms; });
+  std::erase_if(early_bids_, [&](const auto& e) { return wall - e.second.first_wall >= 20 * config_.bid_window_ms; });
   for (RequestId id : due_reoffer)
     if (auctions_.contains(id)) {
       auctions_.at(id).declined.insert(*auctions_.at(id).offered_to);

@@ -56,7 +56,8 @@ struct Abort : std::runtime_error {
 };
 
 // Final awards (ASSIGNED or REJECTED) as this process's own reader receives them, stamped on
-// arrival. Offers are not final: the winner may still decline and the request go round again.
+// arrival, on Cyclone's receive thread (a listener): no thread of ours need be scheduled first.
+// Offers are not final: the winner may still decline and the request go round again.
 class AwardWatch {
  public:
   struct Final {
@@ -65,13 +66,8 @@ class AwardWatch {
   };
 
   explicit AwardWatch(hmr::dds::Participant& participant)
-      : participant_(participant),
-        reader_(hmr::dds::make_reader<hmr::msg::Award>(participant)),
-        stop_(participant),
-        receiver_([this] { receive(); }) {}
-  ~AwardWatch() {
-    stop_.trigger();
-    receiver_.join();
+      : reader_(hmr::dds::make_reader<hmr::msg::Award>(participant)) {
+    reader_.on_data_available([this] { receive(); });
   }
 
   // The agents' award writers this reader is matched with: an auctioneer not matched yet would
@@ -97,34 +93,106 @@ class AwardWatch {
 
  private:
   void receive() {
-    hmr::dds::WaitSet waitset(participant_);  // attached from the waiting thread, as WaitSet asks
-    waitset.attach(reader_);
+    const Clock::time_point received = Clock::now();
+    const auto awards = reader_.take();
+    bool any = false;
+    {
+      std::lock_guard lock(mutex_);
+      for (const auto& a : awards) {
+        // The first final award counts: a second auctioneer that briefly ran the same request
+        // (docs/protocol.md) only repeats the outcome later.
+        any |= finals_.try_emplace(a.request_id, Final{received, a.state == hmr::msg::AwardState::ASSIGNED}).second;
+      }
+    }
+    if (any) changed_.notify_all();
+  }
+
+  mutable std::mutex mutex_;
+  mutable std::condition_variable changed_;
+  std::unordered_map<RequestId, Final> finals_;
+  hmr::dds::Reader<hmr::msg::Award> reader_;  // last: its listener uses the members above
+};
+
+// With --breakdown: where a request's allocation time goes, from the source timestamps (the
+// writers' clocks, one machine) of every message of its auction. This process then reads every
+// bid, offer and reply partition as well, so each bid reaches one process more: the latency
+// figures of a breakdown run are not the benchmark's own.
+class Breakdown {
+ public:
+  using Stamp = std::chrono::system_clock::time_point;
+  struct Auction {
+    std::optional<Stamp> request, offer, reply, award;
+    std::vector<Stamp> bids;  // of round 0
+    unsigned rounds = 0;      // highest round seen
+  };
+
+  Breakdown(hmr::dds::Participant& participant, std::size_t classes)
+      : participant_(participant), awards_(hmr::dds::make_reader<hmr::msg::Award>(participant)), stop_(participant) {
+    for (std::size_t k = 0; k < classes; ++k) {
+      const int c = static_cast<int>(k);
+      for (int g = 0; g < hmr::dds::kAuctioneerGroups; ++g)
+        bids_.push_back(hmr::dds::make_reader<hmr::msg::Bid>(participant, hmr::dds::auctioneer_partition(c, g)));
+      offers_.push_back(hmr::dds::make_reader<hmr::msg::Offer>(participant, hmr::dds::auctioneer_partition(c)));
+      notices_.push_back(hmr::dds::make_reader<hmr::msg::RequestNotice>(participant, hmr::dds::auctioneer_partition(c)));
+      replies_.push_back(hmr::dds::make_reader<hmr::msg::AwardReply>(participant, hmr::dds::auctioneer_partition(c)));
+    }
+    receiver_ = std::thread([this] { receive(); });
+  }
+  ~Breakdown() {
+    stop_.trigger();
+    receiver_.join();
+  }
+
+  std::optional<Auction> auction(RequestId id) const {
+    std::lock_guard lock(mutex_);
+    const auto it = auctions_.find(id);
+    return it == auctions_.end() ? std::nullopt : std::optional<Auction>(it->second);
+  }
+
+ private:
+  void receive() {
+    hmr::dds::WaitSet waitset(participant_);
+    for (auto& r : notices_) waitset.attach(r);
+    waitset.attach(awards_);
+    for (auto& r : bids_) waitset.attach(r);
+    for (auto& r : offers_) waitset.attach(r);
+    for (auto& r : replies_) waitset.attach(r);
     const auto stop_id = waitset.attach(stop_);
     while (true) {
       const auto ready = waitset.wait(std::chrono::milliseconds(500));
       if (std::find(ready.begin(), ready.end(), stop_id) != ready.end()) return;
-      const auto awards = reader_.take();
-      const Clock::time_point received = Clock::now();
-      bool any = false;
-      {
-        std::lock_guard lock(mutex_);
-        for (const auto& a : awards) {
-          // The first final award counts: a second auctioneer that briefly ran the same request
-          // (docs/protocol.md) only repeats the outcome later.
-          any |= finals_.try_emplace(a.request_id, Final{received, a.state == hmr::msg::AwardState::ASSIGNED}).second;
-        }
-      }
-      if (any) changed_.notify_all();
+      std::lock_guard lock(mutex_);
+      for (auto& r : notices_)
+        for (const auto& s : r.take_samples())
+          if (s.valid_data) auctions_[s.data.id].request.emplace(s.source_timestamp);  // emplace: keeps a first
+      for (const auto& s : awards_.take_samples())
+        if (s.valid_data) auctions_[s.data.request_id].award.emplace(s.source_timestamp);
+      for (auto& r : bids_)
+        for (const auto& s : r.take_samples())
+          if (s.valid_data) {
+            auto& a = auctions_[s.data.request_id];
+            a.rounds = std::max(a.rounds, s.data.round);
+            if (s.data.round == 0) a.bids.push_back(s.source_timestamp);
+          }
+      for (auto& r : offers_)
+        for (const auto& s : r.take_samples())
+          if (s.valid_data && s.data.round == 0) auctions_[s.data.request_id].offer.emplace(s.source_timestamp);
+      for (auto& r : replies_)
+        for (const auto& s : r.take_samples())
+          if (s.valid_data && s.data.round == 0) auctions_[s.data.request_id].reply.emplace(s.source_timestamp);
     }
   }
 
   hmr::dds::Participant& participant_;
-  hmr::dds::Reader<hmr::msg::Award> reader_;
+  std::vector<hmr::dds::Reader<hmr::msg::RequestNotice>> notices_;  // of the first-stage classes
+  hmr::dds::Reader<hmr::msg::Award> awards_;
+  std::vector<hmr::dds::Reader<hmr::msg::Bid>> bids_;
+  std::vector<hmr::dds::Reader<hmr::msg::Offer>> offers_;
+  std::vector<hmr::dds::Reader<hmr::msg::AwardReply>> replies_;
   hmr::dds::GuardCondition stop_;
   mutable std::mutex mutex_;
-  mutable std::condition_variable changed_;
-  std::unordered_map<RequestId, Final> finals_;
-  std::thread receiver_;  // last: starts once everything it uses exists
+  std::unordered_map<RequestId, Auction> auctions_;
+  std::thread receiver_;
 };
 
 // One request's body without its time window, drawn before the run so that a seed always gives
@@ -182,18 +250,22 @@ double fleet_time_s(httplib::Client& http) { return get_json(http, "/healthz").v
 
 struct Posted {
   RequestId id = -1;  // the server's, from the 201
+  Clock::time_point sent;      // when the POST went out
   Clock::time_point answered;  // when the 201 arrived
+  std::chrono::system_clock::time_point answered_system;  // the same, on the writers' clock (--breakdown)
 };
 
 // POSTs one request; the 201's arrival time is the start of its allocation latency.
 Posted post(httplib::Client& http, const json& body) {
+  const Clock::time_point sent = Clock::now();
   const auto res = http.Post("/api/v1/requests", body.dump(), "application/json");
   const Clock::time_point answered = Clock::now();
+  const auto answered_system = std::chrono::system_clock::now();
   if (!res) throw Abort("POST /api/v1/requests failed: " + httplib::to_string(res.error()));
   if (res->status != 201)
     throw Abort("a valid request was refused (" + std::to_string(res->status) + "): " + res->body + "\n  request: " +
                 body.dump());
-  return {json::parse(res->body).at("id").get<RequestId>(), answered};
+  return {json::parse(res->body).at("id").get<RequestId>(), sent, answered, answered_system};
 }
 
 // On a terminal one line redrawn in place; into a file or pipe, a line every 10 s.
@@ -240,6 +312,7 @@ struct Outcome {
   std::size_t assigned = 0, rejected = 0, unawarded = 0;
   std::size_t award_before_answer = 0;  // the award overtook the 201: its latency is negative
   std::vector<double> latencies_ms;
+  std::vector<double> from_post_ms;  // from sending the POST: the HTTP exchange included
   Clock::time_point last_award;
 };
 
@@ -255,6 +328,7 @@ Outcome outcome(const std::vector<Posted>& posted, const AwardWatch& awards) {
     const double ms = ms_between(p.answered, award->received);
     o.award_before_answer += ms < 0;
     o.latencies_ms.push_back(ms);
+    o.from_post_ms.push_back(ms_between(p.sent, award->received));
     o.last_award = std::max(o.last_award, award->received);
   }
   return o;
@@ -279,7 +353,8 @@ struct Options {
   std::uint64_t warmup_requests = 20, latency_requests = 100, spacing_ms = 300;
   std::uint64_t burst_requests = 200, burst_clients = 8;
   std::uint64_t seed = 1;
-  double window_s = 1800, up_timeout_s = 300, grace_s = 5, award_timeout_s = 60;
+  bool breakdown = false;
+  double window_s = 1800, up_timeout_s = 300, grace_s = 30, award_timeout_s = 60;
 };
 
 // Phase 1: one at a time. The next request goes when `spacing` has passed and the previous one
@@ -393,6 +468,48 @@ std::string rate_text(std::size_t count, double seconds) {
   return text;
 }
 
+// The latency phase's requests settled in round 0 (the usual case), step by step: each step
+// from one message's source timestamp to the next one's (all on this machine's clock).
+void print_breakdown(const std::vector<Posted>& posted, const AwardWatch& awards, const Breakdown& breakdown) {
+  using Ms = std::chrono::duration<double, std::milli>;
+  const auto ms = [](auto from, auto to) { return std::chrono::duration_cast<Ms>(to - from).count(); };
+  std::vector<std::string> steps = {"request notice written, after the 201 came",
+                                    "first bid written, after the request",
+                                    "last bid written, after the request",
+                                    "offer written, after the last bid",
+                                    "reply written, after the offer",
+                                    "award written, after the reply",
+                                    "award received here, after it was written",
+                                    "in all: 201 to award received"};
+  std::vector<std::vector<double>> values(steps.size());
+  std::vector<double> bid_counts;
+  std::size_t other = 0;
+  for (const Posted& p : posted) {
+    const auto a = breakdown.auction(p.id);
+    const auto award = awards.final_award(p.id);
+    if (!a || !award || !award->assigned || a->rounds > 0 || !a->request || !a->offer || !a->reply || !a->award ||
+        a->bids.empty()) {
+      ++other;
+      continue;
+    }
+    const auto [first_bid, last_bid] = std::minmax_element(a->bids.begin(), a->bids.end());
+    const double total = ms_between(p.answered, award->received);
+    const double award_written = ms(p.answered_system, *a->award);
+    const double row[] = {ms(p.answered_system, *a->request), ms(*a->request, *first_bid), ms(*a->request, *last_bid),
+                          ms(*last_bid, *a->offer),          ms(*a->offer, *a->reply),    ms(*a->reply, *a->award),
+                          total - award_written,            total};
+    for (std::size_t i = 0; i < steps.size(); ++i) values[i].push_back(row[i]);
+    bid_counts.push_back(static_cast<double>(a->bids.size()));
+  }
+  std::printf("\nbreakdown of the latency phase: %zu requests settled in round 0 (%zu others left out), %.0f bids "
+              "each (median)\n",
+              bid_counts.size(), other, percentile(bid_counts, 0.5));
+  std::printf("  %-46s %9s %9s %9s\n", "step", "p10 (ms)", "p50 (ms)", "p90 (ms)");
+  for (std::size_t i = 0; i < steps.size(); ++i)
+    std::printf("  %-46s %9.1f %9.1f %9.1f\n", steps[i].c_str(), percentile(values[i], 0.1),
+                percentile(values[i], 0.5), percentile(values[i], 0.9));
+}
+
 int run(const Options& o) {
   const fs::path bin = hmr::launch::own_directory();
   hmr::launch::FleetProcesses fleet(o.launch, bin);
@@ -405,6 +522,8 @@ int run(const Options& o) {
   // After the launcher set CYCLONEDDS_URI: this participant discovers the fleet as its parts do.
   hmr::dds::Participant participant(static_cast<std::uint32_t>(o.launch.domain));
   AwardWatch awards(participant);
+  std::optional<Breakdown> breakdown;
+  if (o.breakdown) breakdown.emplace(participant, hmr::Fleet::load(fleet.fleet_file()).classes.size());
   auto http = client(o.launch.port);
   Progress progress;
 
@@ -437,7 +556,9 @@ int run(const Options& o) {
   }
   progress.done();
   // An agent takes over a silent robot's auctions only after it has seen the whole fleet or
-  // 3 s have passed (docs/protocol.md): let every view of who is alive settle first.
+  // 3 s have passed (docs/protocol.md): let every view of who is alive settle first. And once
+  // every robot is alive, Cyclone still matches the endpoints of 82 processes, every pair, for
+  // some 20 s on 2 cores (vmstat: no idle CPU): 30 s measure the fleet, not its start-up.
   std::printf("fleet up after %.1f s; %.0f s of discovery grace\n", ms_between(up_started, Clock::now()) / 1000,
               o.grace_s);
   sleep_checking(fleet, Clock::now() + wall_seconds(o.grace_s));
@@ -491,7 +612,14 @@ int run(const Options& o) {
                   percentile(r.latencies_ms, 1.0));
     };
     if (!first.empty()) row("warm-up", first.size(), warmup);
-    if (!single.empty()) row("measured", single.size(), latency);
+    if (!single.empty()) {
+      row("measured", single.size(), latency);
+      // The request reaches the robots before its 201 reaches the client, so an award can come
+      // first (a negative latency): from the POST itself, nothing is hidden behind the answer.
+      const auto& v = latency.from_post_ms;
+      std::printf("  %-9s %8zu %9s %9s %10s %9.1f %9.1f %9.1f %9.1f\n", "from POST", v.size(), "", "", "",
+                  percentile(v, 0.5), percentile(v, 0.9), percentile(v, 0.99), percentile(v, 1.0));
+    }
   }
   if (!burst.posted.empty()) {
     const double post_s = ms_between(burst.started, burst.last_answer) / 1000;
@@ -507,6 +635,7 @@ int run(const Options& o) {
                 percentile(throughput.latencies_ms, 0.99));
     std::printf("  (%.2f s from the first POST to the last 201, %.2f s to the last final award)\n", post_s, allocate_s);
   }
+  if (breakdown) print_breakdown(single, awards, *breakdown);
   std::printf("\nresident memory after the run (VmRSS)\n");
   std::printf("  robot_agent: median %.1f MB, max %.1f MB (%zu processes)", percentile(agent_mb, 0.5),
               percentile(agent_mb, 1.0), agent_mb.size());
@@ -552,6 +681,10 @@ int main(int argc, char** argv) {
   cli.option("burst-requests", "K", "Requests of the throughput phase, posted as fast as possible", o.burst_requests);
   cli.option("burst-clients", "N", "HTTP client threads of the throughput phase", o.burst_clients);
   cli.option("seed", "N", "Seed of the requests (locations, types, demands)", o.seed);
+  cli.flag("breakdown",
+           "Also print where the latency phase's time goes, step by step, from the source timestamps of every\n"
+           "auction message (this process then receives every bid too: not the run for the figures themselves)",
+           o.breakdown);
   cli.option("window", "S", "Simulated seconds from posting to a request's (soft) deadline", o.window_s);
   cli.option("up-timeout", "S", "Give up if the fleet is not up after this many wall seconds", o.up_timeout_s);
   cli.option("grace", "S", "Wall seconds to wait once the fleet is up, before measuring", o.grace_s);

@@ -173,14 +173,22 @@ class ReaderBase : public detail::Entity {
   ReaderBase(ReaderBase&& other) noexcept = default;
   ReaderBase& operator=(ReaderBase&& other) noexcept = default;
   std::size_t matched_writers() const;
+  // Calls `on_data` on Cyclone's receive thread as soon as samples arrive, instead of a WaitSet
+  // waking a thread of ours: one hand-off between threads less for each message (with the
+  // configs' synchronous delivery). `on_data` should take what is there, be quick, and never
+  // throw (what it throws is logged on stderr and dropped). Once, before data can arrive.
+  void on_data_available(std::function<void()> on_data);
 
  protected:
   ReaderBase(std::int32_t participant, std::int32_t topic, const Qos& qos);
-  ~ReaderBase() = default;  // the condition is a child of the reader: deleted with it
+  // The condition is a child of the reader: deleted with it. A listener's function must outlive
+  // the reader: then the reader is deleted first (Cyclone waits for a call in progress).
+  ~ReaderBase();
 
  private:
   friend struct detail::Access;
   std::int32_t unread_condition_ = 0;
+  std::unique_ptr<std::function<void()>> on_data_;
 };
 
 template <class M>
@@ -248,6 +256,7 @@ class WaitSet : public detail::Entity {
   extern template class Writer<msg::M>;  \
   extern template class Reader<msg::M>;
 HMR_DDS_EXTERN(ServiceRequest)
+HMR_DDS_EXTERN(RequestNotice)
 HMR_DDS_EXTERN(RequestCancel)
 HMR_DDS_EXTERN(AuctionCall)
 HMR_DDS_EXTERN(Bid)

@@ -26,6 +26,13 @@ struct ServiceRequest {
   bool operator==(const ServiceRequest&) const = default;
 };
 
+struct RequestNotice {
+  std::int64_t id = 0;  // key: request.id
+  ServiceRequest request{};
+
+  bool operator==(const RequestNotice&) const = default;
+};
+
 struct RequestCancel {
   std::int64_t id = 0;  // key
   std::int64_t time_ms = 0;

@@ -61,6 +61,14 @@ Reader<M> make_filtered_reader(Participant& participant, std::function<bool(cons
   return Reader<M>(participant, topic, TopicSpec<M>::reader_qos(), std::move(keep));
 }
 
+// The same, in `partition`.
+template <class M>
+Reader<M> make_filtered_reader(Participant& participant, const std::string& partition,
+                               std::function<bool(const M&)> keep) {
+  Topic<M> topic(participant, TopicSpec<M>::name());
+  return Reader<M>(participant, topic, TopicSpec<M>::reader_qos().partition(partition), std::move(keep));
+}
+
 // One robot's own data (its body's WorldRobot) travels in the robot's partition, so its agent
 // receives that robot only rather than the whole fleet's. Readers of every robot use
 // kEveryRobotPartition.
@@ -80,6 +88,7 @@ Reader<M> make_reader(Participant& participant, const std::string& partition) {
 }
 
 extern template struct TopicSpec<msg::ServiceRequest>;
+extern template struct TopicSpec<msg::RequestNotice>;
 extern template struct TopicSpec<msg::RequestCancel>;
 extern template struct TopicSpec<msg::AuctionCall>;
 extern template struct TopicSpec<msg::Bid>;

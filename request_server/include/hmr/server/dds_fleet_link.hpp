@@ -5,8 +5,12 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
+#include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
+#include <string>
 #include <thread>
 
 #include "hmr/dds.hpp"
@@ -30,6 +34,11 @@ class DdsFleetLink : public FleetLink {
   void attach(RequestService& service);
 
   void publish_request(const ServiceRequest& request) override;
+  // A notice to the request's first bidders and its auctioneer now; hmr/requests for the whole
+  // fleet once its award is heard, or after `kAnnounceDelay` (a successor auctioneer, which
+  // the notice did not reach, learns it then).
+  void announce_request(const ServiceRequest& request) override;
+  static constexpr std::chrono::milliseconds kAnnounceDelay{200};
   void publish_cancel(RequestId id, Millis t) override;
   void retract(RequestId id) override;
   Millis now() const override;
@@ -40,17 +49,27 @@ class DdsFleetLink : public FleetLink {
 
  private:
   void receive(RequestService& service);
+  // Writes what announce_request held back: `id`'s now (its award came), the rest when due.
+  void publish_held(std::optional<RequestId> id);
+
+  struct Held {
+    msg::ServiceRequest message;
+    std::chrono::steady_clock::time_point due;
+  };
 
   const Fleet& fleet_;
   const DistanceTable& map_;
   dds::Participant participant_;
   dds::Writer<msg::ServiceRequest> requests_;
+  std::map<std::string, dds::Writer<msg::RequestNotice>> notices_;  // by partition
   dds::Writer<msg::RequestCancel> cancels_;
   dds::Reader<msg::Award> awards_;
   dds::Reader<msg::TaskEvent> events_;
   dds::Reader<msg::RobotState> states_;
   dds::Reader<msg::Clock> clocks_;
   dds::GuardCondition stop_;
+  std::mutex held_mutex_;  // a leaf: nothing else is locked or called while it is held
+  std::map<RequestId, Held> held_;
   mutable std::mutex clock_mutex_;
   FleetClock clock_;
   Millis start_;

@@ -21,6 +21,9 @@ class FleetLink {
   // Offer a request to the robots: new, re-published after a restart, or back in the queue
   // after its robot dropped it. The same request may be published more than once.
   virtual void publish_request(const ServiceRequest& request) = 0;
+  // A request just accepted, offered for the first time. A link may hurry it to the robots that
+  // act on it first and tell the rest later (the DDS link does: docs/protocol.md).
+  virtual void announce_request(const ServiceRequest& request) { publish_request(request); }
   // A user cancelled it at `t`; its robot drops it if not yet picked up.
   virtual void publish_cancel(RequestId id, Millis t) = 0;
   // The request is resolved (completed, rejected or cancelled): stop offering it.

@@ -46,6 +46,9 @@ struct RequestState {
   // Time of the latest fleet-side change (award, rejection, drop): an award, rejection or drop
   // stamped earlier is stale, e.g. an award of a round that a drop has since superseded.
   Millis fleet_time = 0;
+  // Auction round of the outcome applied: an award or rejection of an earlier round is stale (a
+  // winner that accepted an offer after its auctioneer had moved on), whatever its time.
+  unsigned round = 0;
   bool operator==(const RequestState&) const = default;
 };
 
@@ -73,10 +76,11 @@ struct Transition {
 
 namespace lifecycle {
 
-// The auctioneer assigned the request to `robot` (hmr_msg::Award, ASSIGNED).
-std::optional<Transition> award(const RequestState& s, RequestId id, RobotId robot, Millis t);
-// No robot can take it (hmr_msg::Award, REJECTED).
-std::optional<Transition> reject(const RequestState& s, RequestId id, const std::string& reason, Millis t);
+// The fleet assigned the request to `robot` in auction round `round` (hmr_msg::Award, ASSIGNED).
+std::optional<Transition> award(const RequestState& s, RequestId id, RobotId robot, Millis t, unsigned round = 0);
+// No robot can take it (hmr_msg::Award, REJECTED), decided in round `round`.
+std::optional<Transition> reject(const RequestState& s, RequestId id, const std::string& reason, Millis t,
+                                 unsigned round = 0);
 // picked_up, delivered or dropped; std::nullopt for the robot-only kinds.
 std::optional<Transition> task_event(const RequestState& s, const TaskEvent& e);
 // `robot` failed (its process gone) at `t` with the request on board: nobody can deliver it.

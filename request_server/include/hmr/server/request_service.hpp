@@ -81,10 +81,10 @@ class RequestService {
   // Each returns true when it changed something, false when it was repeated, late, about an
   // unknown request or robot, or contradicts what is known (logged).
 
-  // hmr_msg::Award, state ASSIGNED.
-  bool on_awarded(RequestId id, RobotId robot, Millis t);
+  // hmr_msg::Award, state ASSIGNED, of auction round `round` (later rounds supersede earlier ones).
+  bool on_awarded(RequestId id, RobotId robot, Millis t, unsigned round = 0);
   // hmr_msg::Award, state REJECTED; `reason` as to_string(Infeasibility), e.g. "hard deadline missed".
-  bool on_rejected(RequestId id, const std::string& reason, Millis t);
+  bool on_rejected(RequestId id, const std::string& reason, Millis t, unsigned round = 0);
   // hmr_msg::TaskEvent: picked_up, delivered and dropped change the request (a dropped one is
   // published again); charge_start, charge_end and robot_failed are traced only.
   bool on_task_event(const TaskEvent& event);

@@ -24,6 +24,11 @@ namespace hmr::agent {
 struct AgentConfig {
   RobotId self;
   Millis bid_window_ms = 500;     // wall time an auction waits for the bids of live robots
+  // A stage whose window ends without a single bid from the live robots it asked waits this
+  // many windows more: an overloaded fleet answers late, not never (a burst on 2 cores once
+  // rejected 46 of 200 requests for want of bids a window late). One silent robot among
+  // answering ones still never holds an auction up.
+  unsigned silent_stage_extensions = 3;
   Millis reply_window_ms = 1500;  // wall time an offer waits for the winner's answer
   unsigned max_rounds = 6;        // offers declined this often: the request is rejected
   Millis state_period_ms = 1000;  // wall time between RobotState messages
@@ -107,6 +112,8 @@ class AgentCore {
     bool picked_up = false;     // its robot reported the pickup: it goes where that robot goes
     unsigned last_round = 0;    // highest round seen for it
     bool seen_round = false;
+    unsigned award_round = 0;   // round of the outcome applied (awards are applied in round order)
+    bool seen_award = false;
   };
   struct Auction {
     unsigned round = 0;
@@ -117,6 +124,7 @@ class AgentCore {
     std::optional<RobotId> offered_to;
     Millis offered_wall = 0;
     std::set<RobotId> declined;  // robots that declined in earlier rounds
+    unsigned extensions = 0;     // windows added to this stage for want of any bid
   };
 
   std::optional<RobotId> responsible(RequestId id) const;  // the first live robot of algorithm 2's order
