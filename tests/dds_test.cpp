@@ -1,7 +1,11 @@
 // The DDS layer within one process: every message type end to end, durability, history, instance
 // states, WaitSet, errors. Each test has its own domain id so the suites can run in parallel.
+#include <netinet/in.h>
+#include <sys/socket.h>
+
 #include <algorithm>
 #include <condition_variable>
+#include <filesystem>
 #include <cstdlib>
 #include <mutex>
 #include <optional>
@@ -495,6 +499,27 @@ TEST(DdsWaitSet, WakesOnDataUntilTakenOrRead) {
   EXPECT_TRUE(guard.take());
   EXPECT_FALSE(guard.triggered());
   EXPECT_TRUE(waitset.wait(0ms).empty());
+}
+
+// Cyclone's multicast sockets are bound to INADDR_ANY: with Linux's default IP_MULTICAST_ALL each
+// would receive every group joined anywhere on the host (every other agent's bid groups). The
+// participant turns it off on the process's IPv4 UDP sockets (docs/protocol.md, "multicast.xml").
+TEST(DdsParticipant, SocketsReceiveOnlyTheMulticastGroupsTheyJoined) {
+  Participant p(32);
+  int udp = 0, receiving_all = 0;
+  for (const auto& entry : std::filesystem::directory_iterator("/proc/self/fd")) {
+    const int fd = std::atoi(entry.path().filename().c_str());
+    int type = 0, domain = 0, all = 1;
+    socklen_t length = sizeof type;
+    if (getsockopt(fd, SOL_SOCKET, SO_TYPE, &type, &length) != 0 || type != SOCK_DGRAM) continue;
+    length = sizeof domain;
+    if (getsockopt(fd, SOL_SOCKET, SO_DOMAIN, &domain, &length) != 0 || domain != AF_INET) continue;
+    ++udp;
+    length = sizeof all;
+    if (getsockopt(fd, IPPROTO_IP, IP_MULTICAST_ALL, &all, &length) == 0 && all != 0) ++receiving_all;
+  }
+  EXPECT_GT(udp, 0) << "Cyclone made no UDP socket";
+  EXPECT_EQ(receiving_all, 0) << receiving_all << " of " << udp << " UDP sockets receive every group of the host";
 }
 
 // A listening reader is handed its samples as they arrive, no WaitSet of ours woken: what the
