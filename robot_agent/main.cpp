@@ -299,6 +299,8 @@ int main(int argc, char** argv) {
           if (const auto peer = RobotId::parse(s.data.robot)) core.on_peer(*peer, alive, sim, now_wall, out);
         }
       }
+      // The listening readers are taken here too: only what came before `serving` (the core did
+      // not exist yet) is ever left in them, for this first pass.
       std::vector<msg::ServiceRequest> requests;
       for (auto* notices : {&class_notices, &group_notices})
         for (auto& m : notices->take()) requests.push_back(std::move(m.request));
