@@ -252,10 +252,14 @@ void AgentCore::accept(RequestId id, const RobotId& robot, Millis sim, Outbox& o
                       std::to_string(auction.round));
   out.awards.push_back({id, auction.round, config_.self.str(), robot.str(), msg::AwardState::ASSIGNED,
                         msg::Infeasibility::FEASIBLE, sim});
+  end_assigned(id, robot);
+}
+
+void AgentCore::end_assigned(RequestId id, const RobotId& robot) {
   KnownRequest& known = requests_.at(id);
   known.resolution = Resolution::assigned;
   known.robot = robot.str();
-  known.award_round = auction.round;
+  known.award_round = auctions_.at(id).round;
   known.seen_award = true;
   auctions_.erase(id);
 }
@@ -354,13 +358,7 @@ void AgentCore::on_reply(const msg::AwardReply& reply, Millis sim, Millis wall, 
   if (!robot) return;
   Auction& auction = it->second;
   if (reply.accepted && auction.offered_to == robot && reply.round == auction.round) {
-    // The winner accepted this round's offer and wrote the award itself.
-    KnownRequest& known = requests_.at(reply.request_id);
-    known.resolution = Resolution::assigned;
-    known.robot = robot->str();
-    known.award_round = auction.round;
-    known.seen_award = true;
-    auctions_.erase(it);
+    end_assigned(reply.request_id, *robot);  // the winner accepted this round's offer and wrote the award
   } else if (reply.accepted && (auction.offered_to == robot || !auction.offered_to)) {
     // Telling a new auctioneer the request is its already (or an older round's acceptance):
     // the auctioneer writes the award.

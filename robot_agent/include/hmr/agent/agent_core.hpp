@@ -138,7 +138,8 @@ class AgentCore {
   void answer(const KnownRequest& known, unsigned round, const std::string& auctioneer, Millis sim, Outbox& out);
   bool take_offer(const KnownRequest& known, const std::string& auctioneer, Millis sim, Outbox& out);
   std::size_t rank(RequestId id, const std::string& auctioneer) const;
-  void accept(RequestId id, const RobotId& robot, Millis sim, Outbox& out);
+  void accept(RequestId id, const RobotId& robot, Millis sim, Outbox& out);  // writes the award, then ends
+  void end_assigned(RequestId id, const RobotId& robot);  // our auction of `id` ended with `robot` holding it
   void take_over_orphans(Millis sim, Millis wall, Outbox& out);
   void publish_events(const std::vector<ExecutionEvent>& events, Outbox& out);
   void command_body(Outbox& out);
