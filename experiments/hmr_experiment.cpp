@@ -17,8 +17,8 @@
 #include <set>
 #include <thread>
 
-#include "hmr/command_line.hpp"
 #include "hmr/map.hpp"
+#include "hmr/process/command_line.hpp"
 #include "study/experiment_grid.hpp"
 
 namespace {

@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "fleet_launcher.hpp"
-#include "hmr/command_line.hpp"
+#include "hmr/process/command_line.hpp"
 
 namespace fs = std::filesystem;
 

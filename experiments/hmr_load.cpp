@@ -11,9 +11,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "hmr/command_line.hpp"
+#include "hmr/eval/scenario.hpp"
 #include "hmr/map.hpp"
-#include "hmr/scenario.hpp"
+#include "hmr/process/command_line.hpp"
 #include "hmr/validation.hpp"
 
 // After Eigen (through map.hpp): httplib pulls in <resolv.h>, whose `_res` macro breaks Eigen.

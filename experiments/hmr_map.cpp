@@ -15,8 +15,8 @@
 
 #include <octomap/OcTree.h>
 
-#include "hmr/command_line.hpp"
 #include "hmr/map.hpp"
+#include "hmr/process/command_line.hpp"
 
 namespace {
 

@@ -4,7 +4,7 @@
 #include <fstream>
 #include <iostream>
 
-#include "hmr/command_line.hpp"
+#include "hmr/process/command_line.hpp"
 #include "study/plot.hpp"
 #include "study/report.hpp"
 

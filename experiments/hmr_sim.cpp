@@ -7,11 +7,11 @@
 #include <iostream>
 #include <map>
 
-#include "hmr/allocators.hpp"
-#include "hmr/command_line.hpp"
+#include "hmr/eval/allocators.hpp"
+#include "hmr/eval/scenario.hpp"
+#include "hmr/eval/simulation_trace.hpp"
 #include "hmr/map.hpp"
-#include "hmr/scenario.hpp"
-#include "hmr/trace.hpp"
+#include "hmr/process/command_line.hpp"
 #include "hmr/validation.hpp"
 
 namespace {

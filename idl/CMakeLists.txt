@@ -1,6 +1,6 @@
 # The DDS types: idlc turns hmr_fleet.idl into C (the structs and their topic descriptors),
-# compiled once here into hmr_idl. Only common/src includes the generated header; everything
-# else uses the hmr::msg types of common/include/hmr/messages.hpp.
+# compiled once here into hmr_idl. Only common/dds/src includes the generated header; everything
+# else uses the hmr::msg types of common/messages/include/hmr/msg/messages.hpp.
 # Extensibility is final (idlc's current default, made explicit): every process of the fleet is
 # built from this one file, and final types carry no XCDR2 member headers.
 idlc_generate(TARGET hmr_idl_generated FILES hmr_fleet.idl DEFAULT_EXTENSIBILITY final)

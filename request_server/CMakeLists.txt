@@ -12,16 +12,21 @@ add_library(hmr_server STATIC
   src/fleet_link.cpp
   src/request_service.cpp
   src/http_server.cpp
-  src/dds_fleet_link.cpp
 )
 target_include_directories(hmr_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # cpp-httplib is public: its compile definitions (OpenSSL, zlib, brotli) change class layouts,
 # so every user of the header must see the same ones; tests use its client.
 target_link_libraries(hmr_server
-  PUBLIC hmr::common PkgConfig::HMR_SERVER_HTTPLIB Threads::Threads
+  PUBLIC hmr::core PkgConfig::HMR_SERVER_HTTPLIB Threads::Threads
   PRIVATE SQLite::SQLite3)
 hmr_warnings(hmr_server)
 
+# The FleetLink over DDS: apart, so the server's tests run its lifecycle, store and HTTP API
+# without middleware.
+add_library(hmr_server_dds STATIC src/dds_fleet_link.cpp)
+target_link_libraries(hmr_server_dds PUBLIC hmr_server hmr::dds)
+hmr_warnings(hmr_server_dds)
+
 add_executable(request_server main.cpp)
-target_link_libraries(request_server PRIVATE hmr_server)
+target_link_libraries(request_server PRIVATE hmr_server_dds hmr::process)
 hmr_warnings(request_server)

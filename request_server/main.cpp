@@ -12,10 +12,10 @@
 #include <optional>
 #include <string>
 
-#include "hmr/command_line.hpp"
-#include "hmr/stop_signals.hpp"
 #include "hmr/fleet.hpp"
 #include "hmr/map.hpp"
+#include "hmr/process/command_line.hpp"
+#include "hmr/process/stop_signals.hpp"
 #include "hmr/server/dds_fleet_link.hpp"
 #include "hmr/server/fleet_link.hpp"
 #include "hmr/server/http_server.hpp"

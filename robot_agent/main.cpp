@@ -15,11 +15,11 @@
 #include <thread>
 
 #include "hmr/agent/agent_core.hpp"
-#include "hmr/command_line.hpp"
-#include "hmr/stop_signals.hpp"
-#include "hmr/dds.hpp"
-#include "hmr/fleet_clock.hpp"
-#include "hmr/topics.hpp"
+#include "hmr/dds/entities.hpp"
+#include "hmr/dds/fleet_clock.hpp"
+#include "hmr/dds/topics.hpp"
+#include "hmr/process/command_line.hpp"
+#include "hmr/process/stop_signals.hpp"
 
 namespace {
 
@@ -150,7 +150,7 @@ int main(int argc, char** argv) {
     auto events_in = dds::make_reader<msg::TaskEvent>(participant);  // every robot's: taken, never waited for
     auto calls_out = dds::make_writer<msg::AuctionCall>(participant);
     // A bid goes out in its auctioneer's group partition, a reply in its class partition
-    // (hmr/topics.hpp), so each reaches only those few processes. Made up front: a writer made on
+    // (hmr/dds/topics.hpp), so each reaches only those few processes. Made up front: a writer made on
     // the first bid would miss the readers it has not matched yet (volatile).
     std::map<std::pair<int, int>, dds::Writer<msg::Bid>> bids_out;  // by (class, group)
     std::vector<dds::Writer<msg::AwardReply>> replies_out;           // by class

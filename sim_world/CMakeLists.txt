@@ -16,10 +16,10 @@ add_library(hmr_world STATIC
 )
 add_library(hmr::world ALIAS hmr_world)
 target_include_directories(hmr_world PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(hmr_world PUBLIC hmr::common)
+target_link_libraries(hmr_world PUBLIC hmr::core)
 hmr_warnings(hmr_world)
 
 # The world as a process over DDS (sim_world --help).
 add_executable(sim_world main.cpp)
-target_link_libraries(sim_world PRIVATE hmr_world)
+target_link_libraries(sim_world PRIVATE hmr_world hmr::dds hmr::process)
 hmr_warnings(sim_world)

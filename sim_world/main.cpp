@@ -11,11 +11,11 @@
 #include <map>
 #include <optional>
 
-#include "hmr/command_line.hpp"
-#include "hmr/stop_signals.hpp"
-#include "hmr/dds.hpp"
+#include "hmr/dds/entities.hpp"
+#include "hmr/dds/topics.hpp"
 #include "hmr/fleet.hpp"
-#include "hmr/topics.hpp"
+#include "hmr/process/command_line.hpp"
+#include "hmr/process/stop_signals.hpp"
 #include "hmr/world/recording.hpp"
 #include "hmr/world/world.hpp"
 

@@ -1,12 +1,14 @@
 include(GoogleTest)
 
-# One GoogleTest executable per concept; ctest sees each TEST as its own case.
-# hmr_add_test(name sources... [PROPERTIES ctest properties...])
+# One GoogleTest executable per concept; ctest sees each TEST as its own case. A test links
+# only the libraries it names (LINK), so a test of the core builds without DDS.
+# hmr_add_test(name sources... LINK libraries... [PROPERTIES ctest properties...])
 function(hmr_add_test name)
-  cmake_parse_arguments(PARSE_ARGV 1 arg "" "" "PROPERTIES")
+  cmake_parse_arguments(PARSE_ARGV 1 arg "" "" "LINK;PROPERTIES")
   add_executable(${name} ${arg_UNPARSED_ARGUMENTS})
-  target_link_libraries(${name} PRIVATE hmr::common GTest::gtest_main)
-  target_compile_definitions(${name} PRIVATE HMR_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  target_link_libraries(${name} PRIVATE ${arg_LINK} GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE HMR_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+                                             HMR_DATA_DIR="${HMR_DATA_DIR}")
   hmr_warnings(${name})
   if(arg_PROPERTIES)
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30 PROPERTIES ${arg_PROPERTIES})
@@ -16,61 +18,57 @@ function(hmr_add_test name)
 endfunction()
 
 # Map and planning
-hmr_add_test(test_distance_table distance_table_test.cpp)
-hmr_add_test(test_jump_point_search jump_point_search_test.cpp)
-hmr_add_test(test_map map_test.cpp)
+hmr_add_test(test_distance_table distance_table_test.cpp LINK hmr::core)
+hmr_add_test(test_jump_point_search jump_point_search_test.cpp LINK hmr::core)
+hmr_add_test(test_map map_test.cpp LINK hmr::core)
 
 # Allocation core
-hmr_add_test(test_fleet fleet_test.cpp)
-hmr_add_test(test_energy energy_test.cpp)
-hmr_add_test(test_request request_test.cpp)
-hmr_add_test(test_stn stn_test.cpp)
-hmr_add_test(test_planner planner_test.cpp)
-hmr_add_test(test_bid bid_test.cpp)
-hmr_add_test(test_bid_bounds bid_bounds_test.cpp)
-hmr_add_test(test_auction auction_test.cpp)
-hmr_add_test(test_execution execution_test.cpp)
-hmr_add_test(test_scenario scenario_test.cpp)
-hmr_add_test(test_fleet_simulator fleet_simulator_test.cpp)
-hmr_add_test(test_allocators allocators_test.cpp)
-hmr_add_test(test_offline offline_allocator_test.cpp)
+hmr_add_test(test_fleet fleet_test.cpp LINK hmr::core)
+hmr_add_test(test_energy energy_test.cpp LINK hmr::core)
+hmr_add_test(test_request request_test.cpp LINK hmr::core)
+hmr_add_test(test_stn stn_test.cpp LINK hmr::core)
+hmr_add_test(test_planner planner_test.cpp LINK hmr::core)
+hmr_add_test(test_bid bid_test.cpp LINK hmr::core)
+hmr_add_test(test_bid_bounds bid_bounds_test.cpp LINK hmr::core)
+hmr_add_test(test_auction auction_test.cpp LINK hmr::core)
+hmr_add_test(test_execution execution_test.cpp LINK hmr::core)
+hmr_add_test(test_scenario scenario_test.cpp LINK hmr::eval)
+hmr_add_test(test_fleet_simulator fleet_simulator_test.cpp LINK hmr::eval)
+hmr_add_test(test_allocators allocators_test.cpp LINK hmr::eval)
+hmr_add_test(test_offline offline_allocator_test.cpp LINK hmr::eval)
 
 # Robot agent
-hmr_add_test(test_fleet_clock fleet_clock_test.cpp)
-hmr_add_test(test_agent_core agent_core_test.cpp)
-target_link_libraries(test_agent_core PRIVATE hmr_agent)
+hmr_add_test(test_fleet_clock fleet_clock_test.cpp LINK hmr::dds)
+hmr_add_test(test_agent_core agent_core_test.cpp LINK hmr_agent hmr::eval)
 
 # Request server
 find_package(SQLite3 REQUIRED)  # the store tests look into the database file themselves
 foreach(suite lifecycle store service http)
-  hmr_add_test(test_server_${suite} server_${suite}_test.cpp)
-  target_link_libraries(test_server_${suite} PRIVATE hmr_server)
+  hmr_add_test(test_server_${suite} server_${suite}_test.cpp LINK hmr_server)
 endforeach()
 target_link_libraries(test_server_store PRIVATE SQLite::SQLite3)
 # Starts the real executable, so it must be built first and its path compiled in.
-hmr_add_test(test_server_executable server_executable_test.cpp)
-target_link_libraries(test_server_executable PRIVATE hmr_server)
+hmr_add_test(test_server_executable server_executable_test.cpp LINK hmr_server)
 target_compile_definitions(test_server_executable PRIVATE REQUEST_SERVER_EXE="$<TARGET_FILE:request_server>")
 add_dependencies(test_server_executable request_server)
 
 # DDS
-hmr_add_test(test_dds dds_test.cpp)
+hmr_add_test(test_dds dds_test.cpp LINK hmr::dds)
 # A process of the multi-process tests: joins a domain, waits to have seen its peers.
 add_executable(dds_peer dds_peer.cpp)
-target_link_libraries(dds_peer PRIVATE hmr::common)
+target_link_libraries(dds_peer PRIVATE hmr::dds)
 hmr_warnings(dds_peer)
-hmr_add_test(test_dds_multiprocess dds_multiprocess_test.cpp)
+hmr_add_test(test_dds_multiprocess dds_multiprocess_test.cpp LINK hmr::dds)
 target_compile_definitions(test_dds_multiprocess PRIVATE HMR_DDS_PEER="$<TARGET_FILE:dds_peer>")
 add_dependencies(test_dds_multiprocess dds_peer)
 
 # World
 foreach(suite body orca motion traffic fleet recording)
-  hmr_add_test(test_world_${suite} world_${suite}_test.cpp)
-  target_link_libraries(test_world_${suite} PRIVATE hmr_world)
+  hmr_add_test(test_world_${suite} world_${suite}_test.cpp LINK hmr_world)
 endforeach()
 
 # Tools
-hmr_add_test(test_command_line command_line_test.cpp)
+hmr_add_test(test_command_line command_line_test.cpp LINK hmr::process)
 
 # The executables themselves, as a user runs them.
 add_test(NAME hmr_sim.prints_outcome COMMAND hmr_sim --requests 40 --seed 3)
@@ -103,6 +101,14 @@ set_tests_properties(sim_world.replay_reports_stalls PROPERTIES
 add_test(NAME sim_world.replay_refuses_a_missing_log COMMAND sim_world --replay ${CMAKE_CURRENT_BINARY_DIR}/no-such-log.jsonl)
 set_tests_properties(sim_world.replay_refuses_a_missing_log PROPERTIES PASS_REGULAR_EXPRESSION "cannot read .*no-such-log.jsonl")
 
+# The layers' boundary: the allocation core builds alone with Cyclone DDS unfindable and its
+# headers shadowed by failing ones, and a program on it links no DDS library.
+add_test(NAME layers.core_builds_without_dds
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/layers/core_builds_without_dds.sh ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/core-alone ${HMR_DATA_DIR})
+set_tests_properties(layers.core_builds_without_dds PROPERTIES
+  PASS_REGULAR_EXPRESSION "the core builds without Cyclone DDS and links no DDS library")
+
 # Installing for systemd (deploy/CMakeLists.txt, docs/deployment.md).
 add_test(NAME install.gives_consistent_systemd_units
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install-root)
@@ -116,34 +122,28 @@ add_test(NAME compose.file_is_the_generators_output
 
 # The whole fleet: the real executables over DDS and HTTP.
 pkg_check_modules(TEST_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
-hmr_add_test(test_fleet_integration fleet_integration_test.cpp)
-target_link_libraries(test_fleet_integration PRIVATE PkgConfig::TEST_HTTPLIB)
+hmr_add_test(test_fleet_integration fleet_integration_test.cpp LINK hmr::core PkgConfig::TEST_HTTPLIB)
 target_compile_definitions(test_fleet_integration PRIVATE HMR_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
                                                           HMR_TEST_RUN_DIR="${CMAKE_CURRENT_BINARY_DIR}/runs")
 add_dependencies(test_fleet_integration sim_world request_server robot_agent)
 # The distributed fleet against the in-process simulator on one scenario (issue 4's cross-check).
-hmr_add_test(test_fleet_crosscheck fleet_crosscheck_test.cpp PROPERTIES RUN_SERIAL TRUE)
-target_link_libraries(test_fleet_crosscheck PRIVATE PkgConfig::TEST_HTTPLIB)
+hmr_add_test(test_fleet_crosscheck fleet_crosscheck_test.cpp LINK hmr::eval PkgConfig::TEST_HTTPLIB PROPERTIES RUN_SERIAL TRUE)
 target_compile_definitions(test_fleet_crosscheck PRIVATE HMR_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
                                                           HMR_TEST_RUN_DIR="${CMAKE_CURRENT_BINARY_DIR}/runs")
 add_dependencies(test_fleet_crosscheck sim_world request_server robot_agent hmr_load)
 # The fleet under stress: the whole 80-robot fleet, concurrent auctions, a request server crash,
 # bad input (own domains and ports). Alone: the whole fleet takes the machine, and the others
 # are timed against the fleet's clock.
-hmr_add_test(test_fleet_resilience fleet_resilience_test.cpp PROPERTIES RUN_SERIAL TRUE)
-target_link_libraries(test_fleet_resilience PRIVATE PkgConfig::TEST_HTTPLIB)
+hmr_add_test(test_fleet_resilience fleet_resilience_test.cpp LINK hmr::core PkgConfig::TEST_HTTPLIB PROPERTIES RUN_SERIAL TRUE)
 target_compile_definitions(test_fleet_resilience PRIVATE HMR_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
                                                          HMR_TEST_RUN_DIR="${CMAKE_CURRENT_BINARY_DIR}/runs")
 add_dependencies(test_fleet_resilience sim_world request_server robot_agent hmr_load)
 
 # Experiment study (issue 4, docs/results.md): statistics, results CSV, grid, report tables.
-hmr_add_test(test_statistics statistics_test.cpp)
-target_link_libraries(test_statistics PRIVATE hmr_study)
-hmr_add_test(test_study study_test.cpp)
-target_link_libraries(test_study PRIVATE hmr_study hmr_plot)
+hmr_add_test(test_statistics statistics_test.cpp LINK hmr_study)
+hmr_add_test(test_study study_test.cpp LINK hmr_study hmr_plot)
 # hmr_experiment and hmr_report as a user runs them.
-hmr_add_test(test_experiment experiment_executable_test.cpp)
-target_link_libraries(test_experiment PRIVATE hmr_study)
+hmr_add_test(test_experiment experiment_executable_test.cpp LINK hmr_study)
 target_compile_definitions(test_experiment PRIVATE HMR_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
                                                    HMR_TEST_RUN_DIR="${CMAKE_CURRENT_BINARY_DIR}/runs")
 add_dependencies(test_experiment hmr_experiment hmr_report)

@@ -9,8 +9,8 @@
 #include <set>
 #include <variant>
 
-#include "hmr/request_messages.hpp"
-#include "hmr/scenario.hpp"
+#include "hmr/eval/scenario.hpp"
+#include "hmr/msg/request_messages.hpp"
 
 namespace hmr::agent {
 namespace {

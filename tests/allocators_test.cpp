@@ -1,13 +1,13 @@
-#include "hmr/allocators.hpp"
+#include "hmr/eval/allocators.hpp"
 
 #include <gtest/gtest.h>
 
 #include <map>
 #include <stdexcept>
 
-#include "hmr/allocation_policies.hpp"
+#include "hmr/eval/allocation_policies.hpp"
+#include "hmr/eval/scenario.hpp"
 #include "hmr/map.hpp"
-#include "hmr/scenario.hpp"
 #include "simulation_support.hpp"
 #include "test_support.hpp"
 

@@ -1,4 +1,4 @@
-#include "hmr/command_line.hpp"
+#include "hmr/process/command_line.hpp"
 
 #include <gtest/gtest.h>
 

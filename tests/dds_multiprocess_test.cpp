@@ -18,8 +18,8 @@
 
 #include "dds_test_support.hpp"
 #include "multicast_probe.hpp"
-#include "hmr/dds.hpp"
-#include "hmr/topics.hpp"
+#include "hmr/dds/entities.hpp"
+#include "hmr/dds/topics.hpp"
 
 extern char** environ;
 

@@ -14,8 +14,8 @@
 #include <set>
 #include <string>
 
-#include "hmr/dds.hpp"
-#include "hmr/topics.hpp"
+#include "hmr/dds/entities.hpp"
+#include "hmr/dds/topics.hpp"
 
 namespace {
 

@@ -16,8 +16,8 @@
 #include <gtest/gtest.h>
 
 #include "dds_test_support.hpp"
-#include "hmr/dds.hpp"
-#include "hmr/topics.hpp"
+#include "hmr/dds/entities.hpp"
+#include "hmr/dds/topics.hpp"
 
 namespace hmr {
 namespace {

@@ -7,7 +7,7 @@
 #include <thread>
 #include <vector>
 
-#include "hmr/dds.hpp"
+#include "hmr/dds/entities.hpp"
 
 namespace hmr::test {
 

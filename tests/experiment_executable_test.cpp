@@ -6,7 +6,7 @@
 #include <fstream>
 #include <set>
 
-#include "hmr/allocators.hpp"
+#include "hmr/eval/allocators.hpp"
 #include "process_harness.hpp"
 #include "study/results_csv.hpp"
 

@@ -1,4 +1,4 @@
-#include "hmr/fleet_clock.hpp"
+#include "hmr/dds/fleet_clock.hpp"
 
 #include <gtest/gtest.h>
 

@@ -10,9 +10,9 @@
 #include <cmath>
 #include <cstdio>
 
-#include "hmr/allocators.hpp"
+#include "hmr/eval/allocators.hpp"
+#include "hmr/eval/scenario.hpp"
 #include "hmr/map.hpp"
-#include "hmr/scenario.hpp"
 #include "fleet_harness.hpp"  // last: it includes httplib
 
 namespace hmr {

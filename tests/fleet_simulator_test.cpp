@@ -1,10 +1,10 @@
-#include "hmr/fleet_simulator.hpp"
+#include "hmr/eval/fleet_simulator.hpp"
 
 #include <gtest/gtest.h>
 
 #include <map>
 
-#include "hmr/scenario.hpp"
+#include "hmr/eval/scenario.hpp"
 #include "simulation_support.hpp"
 #include "test_support.hpp"
 

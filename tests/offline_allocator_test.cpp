@@ -1,13 +1,13 @@
-#include "hmr/offline_allocator.hpp"
+#include "hmr/eval/offline_allocator.hpp"
 
 #include <gtest/gtest.h>
 
 #include <map>
 #include <tuple>
 
-#include "hmr/allocators.hpp"
+#include "hmr/eval/allocators.hpp"
+#include "hmr/eval/scenario.hpp"
 #include "hmr/map.hpp"
-#include "hmr/scenario.hpp"
 #include "test_support.hpp"
 
 namespace hmr {

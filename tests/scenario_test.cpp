@@ -1,4 +1,4 @@
-#include "hmr/scenario.hpp"
+#include "hmr/eval/scenario.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>

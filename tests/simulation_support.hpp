@@ -7,8 +7,8 @@
 #include <map>
 #include <vector>
 
-#include "hmr/fleet_simulator.hpp"
-#include "hmr/scenario.hpp"
+#include "hmr/eval/fleet_simulator.hpp"
+#include "hmr/eval/scenario.hpp"
 
 namespace hmr::test {
 

@@ -4,7 +4,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "hmr/allocators.hpp"
+#include "hmr/eval/allocators.hpp"
 #include "hmr/map.hpp"
 #include "study/experiment_grid.hpp"
 #include "study/plot.hpp"

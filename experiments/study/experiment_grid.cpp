@@ -8,7 +8,7 @@
 #include <set>
 #include <stdexcept>
 
-#include "hmr/allocators.hpp"
+#include "hmr/eval/allocators.hpp"
 #include "text_lists.hpp"
 
 namespace hmr {

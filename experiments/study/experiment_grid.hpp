@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "hmr/distance_table.hpp"
+#include "hmr/eval/scenario.hpp"
 #include "hmr/fleet.hpp"
-#include "hmr/scenario.hpp"
 #include "results_csv.hpp"
 
 namespace hmr {

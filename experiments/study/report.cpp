@@ -9,7 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "hmr/allocators.hpp"
+#include "hmr/eval/allocators.hpp"
 
 namespace hmr::report {
 

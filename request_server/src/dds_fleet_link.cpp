@@ -9,9 +9,9 @@
 #include <nlohmann/json.hpp>
 
 #include "hmr/auction.hpp"
-#include "hmr/request_messages.hpp"
+#include "hmr/dds/topics.hpp"
+#include "hmr/msg/request_messages.hpp"
 #include "hmr/server/request_service.hpp"
-#include "hmr/topics.hpp"
 
 namespace hmr::server {
 

@@ -4,7 +4,7 @@
 #include <cstdio>
 #include <algorithm>
 
-#include "hmr/request_messages.hpp"
+#include "hmr/msg/request_messages.hpp"
 
 namespace hmr::agent {
 

@@ -1,17 +1,17 @@
 # Benchmarks print figures; they are not part of the test suite (README names the commands).
 add_executable(hmr_bid_benchmark bid_benchmark.cpp)
-target_link_libraries(hmr_bid_benchmark PRIVATE hmr::common)
+target_link_libraries(hmr_bid_benchmark PRIVATE hmr::core hmr::process)
 hmr_warnings(hmr_bid_benchmark)
 
 # Allocation latency, throughput and agent memory of the whole fleet as separate processes: it
 # starts them itself (hmr_fleet's launcher), so they are built with it.
 pkg_check_modules(BENCHMARK_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 add_executable(hmr_latency_benchmark latency_benchmark.cpp)
-target_link_libraries(hmr_latency_benchmark PRIVATE hmr_fleet_launcher hmr::common PkgConfig::BENCHMARK_HTTPLIB)
+target_link_libraries(hmr_latency_benchmark PRIVATE hmr_fleet_launcher hmr::dds hmr::process PkgConfig::BENCHMARK_HTTPLIB)
 hmr_warnings(hmr_latency_benchmark)
 add_dependencies(hmr_latency_benchmark sim_world request_server robot_agent)
 
 # The clairvoyant reference against hmr-odta: outcome and planning time.
 add_executable(hmr_offline_benchmark offline_benchmark.cpp)
-target_link_libraries(hmr_offline_benchmark PRIVATE hmr::common)
+target_link_libraries(hmr_offline_benchmark PRIVATE hmr::eval hmr::process)
 hmr_warnings(hmr_offline_benchmark)

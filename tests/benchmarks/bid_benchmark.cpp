@@ -8,8 +8,8 @@
 #include <vector>
 
 #include "hmr/bid.hpp"
-#include "hmr/command_line.hpp"
 #include "hmr/map.hpp"
+#include "hmr/process/command_line.hpp"
 
 namespace {
 

@@ -26,10 +26,10 @@
 #include <nlohmann/json.hpp>
 
 #include "fleet_launcher.hpp"
-#include "hmr/command_line.hpp"
-#include "hmr/dds.hpp"
+#include "hmr/dds/entities.hpp"
+#include "hmr/dds/topics.hpp"
 #include "hmr/fleet.hpp"
-#include "hmr/topics.hpp"
+#include "hmr/process/command_line.hpp"
 
 // Last: httplib pulls in <resolv.h>, whose `_res` macro breaks Eigen (see experiments/hmr_load.cpp).
 #include <httplib.h>

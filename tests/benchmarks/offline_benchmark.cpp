@@ -9,11 +9,11 @@
 #include <sstream>
 #include <vector>
 
-#include "hmr/allocators.hpp"
-#include "hmr/command_line.hpp"
+#include "hmr/eval/allocators.hpp"
+#include "hmr/eval/offline_allocator.hpp"
+#include "hmr/eval/scenario.hpp"
 #include "hmr/map.hpp"
-#include "hmr/offline_allocator.hpp"
-#include "hmr/scenario.hpp"
+#include "hmr/process/command_line.hpp"
 
 namespace {
 

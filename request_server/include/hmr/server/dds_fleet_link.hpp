@@ -13,9 +13,9 @@
 #include <string>
 #include <thread>
 
-#include "hmr/dds.hpp"
+#include "hmr/dds/entities.hpp"
+#include "hmr/dds/fleet_clock.hpp"
 #include "hmr/fleet.hpp"
-#include "hmr/fleet_clock.hpp"
 #include "hmr/map.hpp"
 #include "hmr/server/fleet_link.hpp"
 

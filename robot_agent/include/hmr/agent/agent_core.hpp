@@ -16,7 +16,7 @@
 #include "hmr/execution.hpp"
 #include "hmr/fleet.hpp"
 #include "hmr/map.hpp"
-#include "hmr/messages.hpp"
+#include "hmr/msg/messages.hpp"
 #include "hmr/planner.hpp"
 
 namespace hmr::agent {

@@ -1,0 +1,105 @@
+// The one place where each message type gets its topic name and QoS; every writer and reader of
+// the fleet is made here, so both ends always agree. Why each choice: docs/protocol.md.
+#pragma once
+
+#include <string>
+
+#include "hmr/dds/entities.hpp"
+#include "hmr/msg/messages.hpp"
+
+namespace hmr::dds {
+
+// Defined for every hmr::msg type that has a topic (all but Waypoint), in topics.cpp.
+template <class M>
+struct TopicSpec {
+  static const char* name();  // e.g. "hmr/requests"
+  static Qos reader_qos();
+  static Qos writer_qos();
+};
+
+// A writer or reader of M's topic with its QoS. The Topic entity is only needed while creating
+// it (Cyclone keeps the type alive for the writer), so none is held.
+template <class M>
+Writer<M> make_writer(Participant& participant) {
+  Topic<M> topic(participant, TopicSpec<M>::name());
+  return Writer<M>(participant, topic, TopicSpec<M>::writer_qos());
+}
+
+template <class M>
+Reader<M> make_reader(Participant& participant) {
+  Topic<M> topic(participant, TopicSpec<M>::name());
+  return Reader<M>(participant, topic, TopicSpec<M>::reader_qos());
+}
+
+// Bids and award replies go to one robot, the auctioneer named in them, yet every agent reads
+// the topic (any may be an auctioneer): an addressed reader keeps only those for `addressee`,
+// so an auction of 80 robots wakes its auctioneer 80 times instead of every agent 80 times.
+// The filter runs at the receiver, though: every process whose reader matches the writer still
+// receives, parses and acknowledges the sample. So readers are split by partition too. Bids,
+// the one message of an auction every robot sends, go out in the auctioneer's group partition,
+// one per small group of its class (robot index mod kAuctioneerGroups): with the paper's 20
+// robots per class a bid reaches 5 processes, not the class's 20, where the filter drops it but
+// at the auctioneer. Each agent keeps a bid writer per class and group, so more groups mean more
+// endpoints to discover and hold (memory) in every process. Offers and replies, one of each per
+// auction, go out in their addressee's class partition (the winner's, the auctioneer's).
+inline constexpr int kAuctioneerGroups = 4;
+int auctioneer_group(int robot_index);  // robot_index mod kAuctioneerGroups
+std::string auctioneer_partition(int robot_class, int group);  // bids: "auctioneers/CL1/G2"
+std::string auctioneer_partition(int robot_class);             // offers, replies: "auctioneers/CL1"
+
+template <class M>
+Reader<M> make_addressed_reader(Participant& participant, std::string addressee, const std::string& partition) {
+  Topic<M> topic(participant, TopicSpec<M>::name());  // its own entity: the filter is set on it
+  return Reader<M>(participant, topic, TopicSpec<M>::reader_qos().partition(partition), std::move(addressee));
+}
+
+// A reader of M's topic that keeps only what `keep` accepts (a pure function of the sample, run on
+// Cyclone's receive thread). Each gets its own Topic entity, which carries the filter.
+template <class M>
+Reader<M> make_filtered_reader(Participant& participant, std::function<bool(const M&)> keep) {
+  Topic<M> topic(participant, TopicSpec<M>::name());
+  return Reader<M>(participant, topic, TopicSpec<M>::reader_qos(), std::move(keep));
+}
+
+// The same, in `partition`.
+template <class M>
+Reader<M> make_filtered_reader(Participant& participant, const std::string& partition,
+                               std::function<bool(const M&)> keep) {
+  Topic<M> topic(participant, TopicSpec<M>::name());
+  return Reader<M>(participant, topic, TopicSpec<M>::reader_qos().partition(partition), std::move(keep));
+}
+
+// One robot's own data (its body's WorldRobot) travels in the robot's partition, so its agent
+// receives that robot only rather than the whole fleet's. Readers of every robot use
+// kEveryRobotPartition.
+std::string robot_partition(const std::string& robot);  // "robot/R0_3"
+inline constexpr const char* kEveryRobotPartition = "robot/*";
+
+template <class M>
+Writer<M> make_writer(Participant& participant, const std::string& partition) {
+  Topic<M> topic(participant, TopicSpec<M>::name());
+  return Writer<M>(participant, topic, TopicSpec<M>::writer_qos().partition(partition));
+}
+
+template <class M>
+Reader<M> make_reader(Participant& participant, const std::string& partition) {
+  Topic<M> topic(participant, TopicSpec<M>::name());
+  return Reader<M>(participant, topic, TopicSpec<M>::reader_qos().partition(partition));
+}
+
+extern template struct TopicSpec<msg::ServiceRequest>;
+extern template struct TopicSpec<msg::RequestNotice>;
+extern template struct TopicSpec<msg::RequestCancel>;
+extern template struct TopicSpec<msg::AuctionCall>;
+extern template struct TopicSpec<msg::Bid>;
+extern template struct TopicSpec<msg::Offer>;
+extern template struct TopicSpec<msg::Award>;
+extern template struct TopicSpec<msg::AwardReply>;
+extern template struct TopicSpec<msg::TaskEvent>;
+extern template struct TopicSpec<msg::RobotState>;
+extern template struct TopicSpec<msg::MotionCommand>;
+extern template struct TopicSpec<msg::RobotPresence>;
+extern template struct TopicSpec<msg::WorldRobot>;
+extern template struct TopicSpec<msg::Clock>;
+
+}  // namespace hmr::dds

@@ -1,0 +1,72 @@
+// An in-process, discrete-event run of the whole fleet on a request stream: at each arrival every
+// robot is advanced to that time, an allocation policy decides who gets the request (HMR-ODTA's
+// auction, algorithms 1 and 4, unless told otherwise), and robots drive their schedules through
+// RobotExecution. Deterministic; no clock or threads.
+#pragma once
+
+#include <vector>
+
+#include "hmr/auction.hpp"
+#include "hmr/distance_table.hpp"
+#include "hmr/energy.hpp"
+#include "hmr/eval/allocator.hpp"
+#include "hmr/execution.hpp"
+#include "hmr/fleet.hpp"
+#include "hmr/planner.hpp"
+
+namespace hmr {
+
+struct SimulationOptions {
+  PlanningOptions planning;
+  WinnerRule winner;
+  ExecutionOptions execution;
+  BidMethod bid_method = BidMethod::fast;
+  std::uint64_t seed = 1;  // of the stochastic allocators (ga-mr), mixed with each request id
+};
+
+struct RequestOutcome {
+  enum class State { in_progress, completed, rejected };
+  RequestId id = 0;
+  State state = State::rejected;
+  RobotId robot;                       // completed only
+  Millis awarded = 0, picked_up = 0, delivered = 0;
+  Millis penalty = 0;                  // eq. 1, completed only
+  Infeasibility reason = Infeasibility::none;  // rejected: the best reason any robot gave
+};
+
+struct RobotEvent {
+  RobotId robot;
+  ExecutionEvent event;
+};
+
+struct SimulationResult {
+  std::vector<RequestOutcome> outcomes;  // in request order
+  std::vector<RobotEvent> events;        // in time order
+  std::size_t completed = 0, rejected = 0;
+  Millis total_penalty = 0;              // eq. 10 over completed requests
+  Millis makespan = 0;                   // last delivery
+  std::size_t transfers = 0;             // awarded requests moved to another robot (hmr-odta+)
+  double mean_penalty_s() const {
+    return completed ? millis_to_seconds(total_penalty) / static_cast<double>(completed) : 0.0;
+  }
+};
+
+class FleetSimulator {
+ public:
+  FleetSimulator(const Fleet& fleet, const DistanceTable& map, SimulationOptions options = {});
+  FleetSimulator(const FleetSimulator&) = delete;  // the planners refer to energy_
+  FleetSimulator& operator=(const FleetSimulator&) = delete;
+  // `requests` sorted by arrival. Runs until every accepted request is delivered.
+  SimulationResult run(const std::vector<ServiceRequest>& requests, const AllocationPolicy& policy) const;
+  // HMR-ODTA: the auction with the options' winner rule and bid method.
+  SimulationResult run(const std::vector<ServiceRequest>& requests) const;
+
+ private:
+  const Fleet& fleet_;
+  const DistanceTable& map_;
+  SimulationOptions options_;
+  EnergyModel energy_;
+  std::vector<RobotPlanner> planners_;  // one per class
+};
+
+}  // namespace hmr
