@@ -1,17 +1,23 @@
 # Installing the fleet on a robot or a server: `cmake --install build` puts the executables in
 # bin/, configs, maps and Cyclone DDS configs in share/hmr-fleet/, and the systemd units in
 # lib/systemd/system/ (docs/deployment.md). Components, for installing part of a build:
-# `fleet` (the processes, hmr_sim, hmr_map and the shared data: all the container image needs,
+# `fleet` (the processes, hmr_sim, hmr_map, the shared data and the deployment documents: all the container image needs,
 # deploy/docker/Dockerfile), `launcher` (hmr_fleet), `systemd` (the units and their env file).
 include(GNUInstallDirs)
 set(HMR_INSTALL_BIN_DIR "${CMAKE_INSTALL_FULL_BINDIR}")
 set(HMR_INSTALL_DATA_DIR "${CMAKE_INSTALL_FULL_DATADIR}/hmr-fleet")
+set(HMR_INSTALL_DOC_DIR "${CMAKE_INSTALL_FULL_DATADIR}/doc/hmr-fleet")
 set(HMR_SYSTEMD_UNIT_DIR "${CMAKE_INSTALL_PREFIX}/lib/systemd/system" CACHE PATH "Where the systemd units go")
 
 install(TARGETS robot_agent request_server sim_world hmr_load hmr_sim hmr_map
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT fleet)
 install(TARGETS hmr_fleet RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT launcher)
 install(DIRECTORY config maps cyclonedds DESTINATION ${CMAKE_INSTALL_DATADIR}/hmr-fleet COMPONENT fleet)
+# The documents the units' Documentation= lines and the processes' --help point to.
+install(FILES ${PROJECT_SOURCE_DIR}/docs/deployment.md ${PROJECT_SOURCE_DIR}/docs/http_api.md
+              ${PROJECT_SOURCE_DIR}/docs/architecture.md ${PROJECT_SOURCE_DIR}/docs/protocol.md
+              ${PROJECT_SOURCE_DIR}/docs/world.md
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/hmr-fleet COMPONENT fleet)
 
 # The units name the installed paths, so they are written at configure time.
 foreach(unit hmr-robot-agent@.service hmr-request-server.service hmr-sim-world.service hmr-fleet.env)

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # `cmake --install` into a scratch root gives a working deployment: every binary a systemd unit
 # starts is there, the env file's fleet, map and Cyclone DDS config exist, and the installed
-# executables load the installed fleet and map. Usage: install_test.sh BUILD_DIR SCRATCH_DIR
+# executables load the installed fleet and map; the documents the units name are installed. Usage: install_test.sh BUILD_DIR SCRATCH_DIR
 set -euo pipefail
 build=$1 root=$2
 rm -rf "$root"
@@ -16,6 +16,11 @@ for unit in "$units"/*.service; do
   exe=$(sed -n 's/^ExecStart=\([^ ]*\).*/\1/p' "$unit")
   [[ -n $exe && -x $root$exe ]] || fail "$(basename "$unit") starts '$exe', which is not installed"
   grep -q '^EnvironmentFile=/etc/hmr-fleet/hmr-fleet.env$' "$unit" || fail "$(basename "$unit") reads no env file"
+  docs=$(sed -n 's/^Documentation=//p' "$unit")
+  [[ -n $docs ]] || fail "$(basename "$unit") names no documentation"
+  for doc in $docs; do
+    [[ $doc == file://* && -f $root${doc#file://} ]] || fail "$(basename "$unit") documents itself with '$doc', which is not installed"
+  done
 done
 # shellcheck disable=SC1090
 source "$env_file"

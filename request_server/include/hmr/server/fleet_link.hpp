@@ -34,9 +34,9 @@ class FleetLink {
   virtual double real_time_factor() const { return 1.0; }
 };
 
-// The link the executable uses until the DDS link lands: no robots, so publishing goes nowhere,
-// and the clock is a steady clock that starts at `start` (the latest time in the database, so
-// simulation time never runs backwards across a restart).
+// The link of `request_server --standalone` and of the server's tests: no robots, so publishing
+// goes nowhere, and the clock is a steady clock that starts at `start` (the latest time in the
+// database, so simulation time never runs backwards across a restart).
 class StandaloneLink : public FleetLink {
  public:
   explicit StandaloneLink(Millis start = 0);
