@@ -7,9 +7,12 @@
 #include <cstdio>
 #include <fstream>
 #include <iterator>
+#include <mutex>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 #include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -368,6 +371,47 @@ TEST_F(ServerHttp, EveryAcceptedRequestSurvivesARestartAndIsOfferedAgain) {
 }
 
 // 64 devices with kept-alive connections, 20 requests each, all at once.
+// A fault behind a handler (here the fleet link) is the server's, not the client's: a 500 with a
+// JSON body, logged with the request it happened on, and the connection still serves. Anything
+// thrown that is not a std::exception reaches cpp-httplib's exception handler, which does the same.
+class FaultyLink : public RecordingLink {
+ public:
+  void publish_request(const ServiceRequest&) override {
+    if (non_standard) throw 42;
+    throw std::runtime_error("the link is down");
+  }
+  bool non_standard = false;
+};
+
+TEST(ServerHttpFaults, AFaultBehindAHandlerIsA500ThatIsLogged) {
+  TempDir dir;
+  FaultyLink link;
+  std::mutex log_mutex;
+  std::vector<std::string> logged;
+  HttpOptions http;
+  http.log = [&](const std::string& message) {
+    const std::lock_guard lock(log_mutex);
+    logged.push_back(message);
+  };
+  Stack stack(dir / "q.db", link, {}, http);
+  const auto client = stack.client();
+
+  for (const bool non_standard : {false, true}) {
+    link.non_standard = non_standard;
+    const auto r = post(*client, test::good_request());
+    ASSERT_TRUE(r) << httplib::to_string(r.error());
+    EXPECT_EQ(r->status, 500);
+    EXPECT_EQ(r->get_header_value("Content-Type"), "application/json");
+    EXPECT_EQ(body_of(r), (json{{"error", "internal error"}}));
+  }
+  const auto health = client->Get("/healthz");
+  ASSERT_TRUE(health);
+  EXPECT_EQ(health->status, 200);
+  const std::lock_guard lock(log_mutex);
+  EXPECT_EQ(logged, (std::vector<std::string>{"internal error on POST /api/v1/requests: the link is down",
+                                              "internal error on POST /api/v1/requests: unknown exception"}));
+}
+
 TEST(ServerHttpLoad, SixtyFourDevicesPostingAtOnceLoseNothing) {
   TempDir dir;
   RecordingLink link;

@@ -151,6 +151,186 @@ json map_json(const Map& map) {
           {"locations", locations}};
 }
 
+// ---------------------------------------------------------------------------------------------
+// Handlers, one per path and method (docs/http_api.md). Each answers bad input itself with a 4xx.
+
+using ServiceHandler = void (*)(RequestService&, const httplib::Request&, httplib::Response&);
+
+void get_health(RequestService& svc, const httplib::Request& req, httplib::Response& res) {
+  if (!no_query(req, res)) return;
+  const StatusCounts counts = svc.counts();
+  json requests = {{"total", counts.total()}};
+  for (const RequestStatus s : kStatuses) requests[to_string(s)] = counts.of(s);
+  reply(res, 200,
+        {{"status", "ok"},
+         {"requests", requests},
+         {"robots_reporting", svc.robots_reporting()},
+         {"trace_records", svc.last_seq()},
+         {"time_s", millis_to_seconds(svc.now())},
+         {"real_time_factor", svc.real_time_factor()}});
+}
+
+void list_requests(RequestService& svc, const httplib::Request& req, httplib::Response& res) {
+  Query q(req, {"status", "limit", "offset"});
+  std::optional<RequestStatus> status;
+  if (const auto text = q.text("status")) {
+    status = parse_status(*text);
+    if (!status)
+      q.errors.push_back({"status", "'" + *text + "' is not one of pending, in_progress, completed, "
+                                                  "rejected, cancelled"});
+  }
+  const auto limit = q.integer("limit", 100, 1, 1000);
+  const auto offset = q.integer("offset", 0, 0, std::numeric_limits<std::int64_t>::max());
+  if (!q.errors.empty()) return bad_request(res, "invalid query", q.errors);
+  json list = json::array();
+  for (const auto& r : svc.list(status, static_cast<std::size_t>(limit), static_cast<std::size_t>(offset)))
+    list.push_back(to_json(r));
+  const StatusCounts counts = svc.counts();
+  reply(res, 200,
+        {{"requests", list},
+         {"total", status ? counts.of(*status) : counts.total()},
+         {"limit", limit},
+         {"offset", offset}});
+}
+
+void submit_request(RequestService& svc, const httplib::Request& req, httplib::Response& res) {
+  const std::string content_type = req.get_header_value("Content-Type");
+  if (media_type(content_type) != "application/json")
+    return reply(res, 415,
+                 {{"error", "unsupported media type"},
+                  {"expected", "application/json"},
+                  {"got", content_type.empty() ? json(nullptr) : json(content_type)}});
+  json body;
+  try {
+    body = json::parse(req.body);
+  } catch (const json::parse_error& e) {
+    std::string what = e.what();  // "[json.exception.parse_error.101] parse error at ..."
+    if (const auto cut = what.find("] "); cut != std::string::npos) what.erase(0, cut + 2);
+    return bad_request(res, "invalid JSON", {{"(body)", "is not valid JSON: " + what}});
+  }
+  StoredRequest stored;
+  try {
+    stored = svc.submit(body);
+  } catch (const ValidationError& e) {
+    return bad_request(res, "invalid request", e.errors());
+  }
+  const std::string link = request_link(stored.request.id);
+  res.set_header("Location", link);
+  reply(res, 201,
+        {{"id", stored.request.id},
+         {"status", to_string(stored.state.status)},
+         {"arrival_time", millis_to_seconds(stored.request.arrival)},
+         {"link", link}});
+}
+
+void get_request(RequestService& svc, const httplib::Request& req, httplib::Response& res) {
+  const auto id = path_id(req, res);
+  if (!id) return;
+  if (const auto r = svc.find(*id)) return reply(res, 200, to_json(*r));
+  not_found(res, *id);
+}
+
+void cancel_request(RequestService& svc, const httplib::Request& req, httplib::Response& res) {
+  const auto id = path_id(req, res);
+  if (!id) return;
+  const auto result = svc.cancel(*id);
+  switch (result.outcome) {
+    case RequestService::CancelResult::Outcome::unknown_request: return not_found(res, *id);
+    case RequestService::CancelResult::Outcome::cancelled: return reply(res, 200, to_json(*result.request));
+    case RequestService::CancelResult::Outcome::refused:
+      return reply(res, 409,
+                   {{"error", "request " + std::to_string(*id) + " cannot be cancelled: " + result.refusal},
+                    {"id", *id},
+                    {"status", to_string(result.request->state.status)},
+                    {"reason", result.refusal}});
+  }
+}
+
+void list_robots(RequestService& svc, const httplib::Request& req, httplib::Response& res) {
+  if (!no_query(req, res)) return;
+  reply(res, 200, svc.robots());
+}
+
+void get_trace(RequestService& svc, const httplib::Request& req, httplib::Response& res) {
+  Query q(req, {"since", "limit"});
+  const auto since = q.integer("since", 0, 0, std::numeric_limits<std::int64_t>::max());
+  const auto limit = q.integer("limit", 10000, 1, 100000);
+  if (!q.errors.empty()) return bad_request(res, "invalid query", q.errors);
+  std::string lines;
+  for (const TraceEntry& e : svc.trace(since, static_cast<std::size_t>(limit)))
+    lines += to_json(e).dump(-1, ' ', false, json::error_handler_t::replace) + "\n";
+  res.status = 200;
+  res.set_content(lines, "application/x-ndjson");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Routing
+
+using Log = std::function<void(const std::string&)>;
+
+// A path and the handler of each method it answers.
+struct Route {
+  std::string pattern;
+  std::vector<std::pair<std::string, Handler>> methods;
+};
+
+void install_error_handlers(httplib::Server& http, std::size_t max_body_bytes, const Log& log) {
+  // Any status >= 400 without a body (the library's own 400, 404, 413, ...) gets a JSON one.
+  http.set_error_handler(httplib::Server::HandlerWithResponse(
+      [max_body_bytes](const httplib::Request& req, httplib::Response& res) {
+        if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
+        json body = {{"error", status_text(res.status)}};
+        if (res.status == 404) body["path"] = req.path;
+        if (res.status == 413) body["limit_bytes"] = max_body_bytes;
+        reply(res, res.status, body);
+        return httplib::Server::HandlerResponse::Handled;
+      }));
+  http.set_exception_handler([log](const httplib::Request& req, httplib::Response& res, std::exception_ptr ep) {
+    std::string what = "unknown exception";
+    try {
+      if (ep) std::rethrow_exception(ep);
+    } catch (const std::exception& e) {
+      what = e.what();
+    } catch (...) {
+    }
+    log("internal error on " + req.method + " " + req.path + ": " + what);
+    reply(res, 500, {{"error", "internal error"}});
+  });
+}
+
+// One dispatcher per path for every method, so a known path with the wrong method is a 405
+// with Allow (cpp-httplib alone would say 404), after the body has been read: the kept-alive
+// connection stays in step.
+void install_route(httplib::Server& http, const Route& route, const Log& log) {
+  std::string allow;
+  for (const auto& m : route.methods) allow += (allow.empty() ? "" : ", ") + m.first;
+  allow += ", OPTIONS";
+  const Handler dispatch = [methods = route.methods, allow, log](const httplib::Request& req,
+                                                                 httplib::Response& res) {
+    try {
+      const std::string method = req.method == "HEAD" ? "GET" : req.method;
+      for (const auto& [name, handler] : methods)
+        if (name == method) return handler(req, res);
+      res.set_header("Allow", allow);
+      if (req.method == "OPTIONS") {
+        res.status = 204;
+        return;
+      }
+      reply(res, 405, {{"error", "method not allowed"}, {"method", req.method}, {"allowed", allow}});
+    } catch (const std::exception& e) {
+      // Bad input never gets here (handlers answer 4xx); this is a real fault, e.g. the disk.
+      log("internal error on " + req.method + " " + req.path + ": " + e.what());
+      reply(res, 500, {{"error", "internal error"}});
+    }
+  };
+  http.Get(route.pattern, dispatch);
+  http.Post(route.pattern, dispatch);
+  http.Put(route.pattern, dispatch);
+  http.Patch(route.pattern, dispatch);
+  http.Delete(route.pattern, dispatch);
+  http.Options(route.pattern, dispatch);
+}
+
 }  // namespace
 
 HttpServer::HttpServer(RequestService& service, HttpOptions options)
@@ -182,181 +362,33 @@ HttpServer::HttpServer(RequestService& service, HttpOptions options)
 HttpServer::~HttpServer() { stop(); }
 
 void HttpServer::install_routes() {
-  auto log = [this](const std::string& m) {
-    if (options_.log) options_.log(m);
+  const Log log = [this](const std::string& message) {
+    if (options_.log) options_.log(message);
   };
-
-  // Any status >= 400 without a body (the library's own 400, 404, 413, ...) gets a JSON one.
-  http_->set_error_handler(httplib::Server::HandlerWithResponse([this](const httplib::Request& req,
-                                                                        httplib::Response& res) {
-    if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
-    json body = {{"error", status_text(res.status)}};
-    if (res.status == 404) body["path"] = req.path;
-    if (res.status == 413) body["limit_bytes"] = options_.max_body_bytes;
-    reply(res, res.status, body);
-    return httplib::Server::HandlerResponse::Handled;
-  }));
-  http_->set_exception_handler([log](const httplib::Request& req, httplib::Response& res, std::exception_ptr ep) {
-    std::string what = "unknown exception";
-    try {
-      if (ep) std::rethrow_exception(ep);
-    } catch (const std::exception& e) {
-      what = e.what();
-    } catch (...) {
-    }
-    log("internal error on " + req.method + " " + req.path + ": " + what);
-    reply(res, 500, {{"error", "internal error"}});
-  });
-
-  // One dispatcher per path for every method, so a known path with the wrong method is a 405
-  // with Allow (cpp-httplib alone would say 404), after the body has been read: the kept-alive
-  // connection stays in step.
-  auto route = [this, log](const std::string& pattern, std::vector<std::pair<std::string, Handler>> methods) {
-    std::string allow;
-    for (const auto& m : methods) allow += (allow.empty() ? "" : ", ") + m.first;
-    allow += ", OPTIONS";
-    Handler dispatch = [methods, allow, log](const httplib::Request& req, httplib::Response& res) {
-      try {
-        const std::string method = req.method == "HEAD" ? "GET" : req.method;
-        for (const auto& [name, handler] : methods)
-          if (name == method) return handler(req, res);
-        res.set_header("Allow", allow);
-        if (req.method == "OPTIONS") {
-          res.status = 204;
-          return;
-        }
-        reply(res, 405, {{"error", "method not allowed"}, {"method", req.method}, {"allowed", allow}});
-      } catch (const std::exception& e) {
-        // Bad input never gets here (handlers answer 4xx); this is a real fault, e.g. the disk.
-        log("internal error on " + req.method + " " + req.path + ": " + e.what());
-        reply(res, 500, {{"error", "internal error"}});
-      }
-    };
-    http_->Get(pattern, dispatch);
-    http_->Post(pattern, dispatch);
-    http_->Put(pattern, dispatch);
-    http_->Patch(pattern, dispatch);
-    http_->Delete(pattern, dispatch);
-    http_->Options(pattern, dispatch);
-  };
+  install_error_handlers(*http_, options_.max_body_bytes, log);
 
   RequestService& svc = service_;
-
-  route("/healthz", {{"GET", [&svc](const httplib::Request& req, httplib::Response& res) {
-                        if (!no_query(req, res)) return;
-                        const StatusCounts counts = svc.counts();
-                        json requests = {{"total", counts.total()}};
-                        for (const RequestStatus s : kStatuses) requests[to_string(s)] = counts.of(s);
-                        reply(res, 200,
-                              {{"status", "ok"},
-                               {"requests", requests},
-                               {"robots_reporting", svc.robots_reporting()},
-                               {"trace_records", svc.last_seq()},
-                               {"time_s", millis_to_seconds(svc.now())},
-                               {"real_time_factor", svc.real_time_factor()}});
-                      }}});
-
-  route("/api/v1/requests",
-        {{"GET",
-          [&svc](const httplib::Request& req, httplib::Response& res) {
-            Query q(req, {"status", "limit", "offset"});
-            std::optional<RequestStatus> status;
-            if (const auto text = q.text("status")) {
-              status = parse_status(*text);
-              if (!status)
-                q.errors.push_back({"status", "'" + *text + "' is not one of pending, in_progress, completed, "
-                                                            "rejected, cancelled"});
-            }
-            const auto limit = q.integer("limit", 100, 1, 1000);
-            const auto offset = q.integer("offset", 0, 0, std::numeric_limits<std::int64_t>::max());
-            if (!q.errors.empty()) return bad_request(res, "invalid query", q.errors);
-            json list = json::array();
-            for (const auto& r : svc.list(status, static_cast<std::size_t>(limit), static_cast<std::size_t>(offset)))
-              list.push_back(to_json(r));
-            const StatusCounts counts = svc.counts();
-            reply(res, 200,
-                  {{"requests", list},
-                   {"total", status ? counts.of(*status) : counts.total()},
-                   {"limit", limit},
-                   {"offset", offset}});
-          }},
-         {"POST", [&svc](const httplib::Request& req, httplib::Response& res) {
-            const std::string content_type = req.get_header_value("Content-Type");
-            if (media_type(content_type) != "application/json")
-              return reply(res, 415,
-                           {{"error", "unsupported media type"},
-                            {"expected", "application/json"},
-                            {"got", content_type.empty() ? json(nullptr) : json(content_type)}});
-            json body;
-            try {
-              body = json::parse(req.body);
-            } catch (const json::parse_error& e) {
-              std::string what = e.what();  // "[json.exception.parse_error.101] parse error at ..."
-              if (const auto cut = what.find("] "); cut != std::string::npos) what.erase(0, cut + 2);
-              return bad_request(res, "invalid JSON", {{"(body)", "is not valid JSON: " + what}});
-            }
-            StoredRequest stored;
-            try {
-              stored = svc.submit(body);
-            } catch (const ValidationError& e) {
-              return bad_request(res, "invalid request", e.errors());
-            }
-            const std::string link = request_link(stored.request.id);
-            res.set_header("Location", link);
-            reply(res, 201,
-                  {{"id", stored.request.id},
-                   {"status", to_string(stored.state.status)},
-                   {"arrival_time", millis_to_seconds(stored.request.arrival)},
-                   {"link", link}});
-          }}});
-
-  route(R"(/api/v1/requests/([^/]*))",
-        {{"GET",
-          [&svc](const httplib::Request& req, httplib::Response& res) {
-            const auto id = path_id(req, res);
-            if (!id) return;
-            if (const auto r = svc.find(*id)) return reply(res, 200, to_json(*r));
-            not_found(res, *id);
-          }},
-         {"DELETE", [&svc](const httplib::Request& req, httplib::Response& res) {
-            const auto id = path_id(req, res);
-            if (!id) return;
-            const auto result = svc.cancel(*id);
-            switch (result.outcome) {
-              case RequestService::CancelResult::Outcome::unknown_request: return not_found(res, *id);
-              case RequestService::CancelResult::Outcome::cancelled: return reply(res, 200, to_json(*result.request));
-              case RequestService::CancelResult::Outcome::refused:
-                return reply(res, 409,
-                             {{"error", "request " + std::to_string(*id) + " cannot be cancelled: " + result.refusal},
-                              {"id", *id},
-                              {"status", to_string(result.request->state.status)},
-                              {"reason", result.refusal}});
-            }
-          }}});
-
-  route("/api/v1/robots", {{"GET", [&svc](const httplib::Request& req, httplib::Response& res) {
-                              if (!no_query(req, res)) return;
-                              reply(res, 200, svc.robots());
-                            }}});
-
+  const auto with_service = [&svc](ServiceHandler handler) -> Handler {
+    return [&svc, handler](const httplib::Request& req, httplib::Response& res) { handler(svc, req, res); };
+  };
+  // The map never changes while the server runs: serialised once.
   const auto map_body = std::make_shared<const std::string>(map_json(service_.map()).dump());
-  route("/api/v1/map", {{"GET", [map_body](const httplib::Request& req, httplib::Response& res) {
-                           if (!no_query(req, res)) return;
-                           res.status = 200;
-                           res.set_content(*map_body, "application/json");
-                         }}});
+  const Handler get_map = [map_body](const httplib::Request& req, httplib::Response& res) {
+    if (!no_query(req, res)) return;
+    res.status = 200;
+    res.set_content(*map_body, "application/json");
+  };
 
-  route("/api/v1/trace", {{"GET", [&svc](const httplib::Request& req, httplib::Response& res) {
-                             Query q(req, {"since", "limit"});
-                             const auto since = q.integer("since", 0, 0, std::numeric_limits<std::int64_t>::max());
-                             const auto limit = q.integer("limit", 10000, 1, 100000);
-                             if (!q.errors.empty()) return bad_request(res, "invalid query", q.errors);
-                             std::string lines;
-                             for (const TraceEntry& e : svc.trace(since, static_cast<std::size_t>(limit)))
-                               lines += to_json(e).dump(-1, ' ', false, json::error_handler_t::replace) + "\n";
-                             res.status = 200;
-                             res.set_content(lines, "application/x-ndjson");
-                           }}});
+  // docs/http_api.md, in its order.
+  const std::vector<Route> routes = {
+      {"/healthz", {{"GET", with_service(get_health)}}},
+      {"/api/v1/requests", {{"GET", with_service(list_requests)}, {"POST", with_service(submit_request)}}},
+      {R"(/api/v1/requests/([^/]*))", {{"GET", with_service(get_request)}, {"DELETE", with_service(cancel_request)}}},
+      {"/api/v1/robots", {{"GET", with_service(list_robots)}}},
+      {"/api/v1/map", {{"GET", get_map}}},
+      {"/api/v1/trace", {{"GET", with_service(get_trace)}}},
+  };
+  for (const Route& route : routes) install_route(*http_, route, log);
 }
 
 int HttpServer::start() {
