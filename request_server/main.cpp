@@ -5,6 +5,7 @@
 #include <signal.h>
 
 #include <cstdint>
+#include <cstdlib>
 #include <exception>
 #include <iostream>
 #include <mutex>
@@ -43,9 +44,14 @@ void log_line(const std::string& message) {
   std::cerr << "request_server: " << message << std::endl;
 }
 
-}  // namespace
+// A misuse the parser cannot see (a number out of range): said as the parser says its own.
+[[noreturn]] void usage_error(const std::string& problem) {
+  std::cerr << "request_server: " << problem << "\nTry 'request_server --help'.\n";
+  std::exit(2);
+}
 
-int main(int argc, char** argv) {
+// The options, or exit 0 on --help and 2 on misuse.
+Options parse_options(int argc, char** argv) {
   Options o;
   hmr::CommandLine cli(
       "request_server",
@@ -67,19 +73,16 @@ int main(int argc, char** argv) {
   cli.option("domain", "N", "DDS domain id of the fleet (CYCLONEDDS_URI selects the discovery config)", o.domain);
   cli.flag("standalone", "Run without DDS: no robots", o.standalone);
   cli.parse_or_exit(argc, argv);
-  if (o.port > 65535) {
-    std::cerr << "request_server: --port must be from 0 to 65535\nTry 'request_server --help'.\n";
-    return 2;
-  }
-  if (o.http_threads < 1 || o.http_threads > 4096) {
-    std::cerr << "request_server: --http-threads must be from 1 to 4096\nTry 'request_server --help'.\n";
-    return 2;
-  }
-  if (o.keep_alive_s < 1 || o.keep_alive_s > 3600) {
-    std::cerr << "request_server: --keep-alive must be from 1 to 3600 seconds\nTry 'request_server --help'.\n";
-    return 2;
-  }
+  if (o.port > 65535) usage_error("--port must be from 0 to 65535");
+  if (o.http_threads < 1 || o.http_threads > 4096) usage_error("--http-threads must be from 1 to 4096");
+  if (o.keep_alive_s < 1 || o.keep_alive_s > 3600) usage_error("--keep-alive must be from 1 to 3600 seconds");
+  return o;
+}
 
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options o = parse_options(argc, argv);
   hmr::block_stop_signals();  // before any thread exists, so every thread inherits the mask
 
   try {
