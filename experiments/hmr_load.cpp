@@ -54,6 +54,8 @@ struct Outcome {
   double total_penalty_s = 0;
   int resolved = 0;
   int hard_late = 0;  // hard requests delivered after their deadline: the plan promised otherwise
+
+  int of(const char* status) const { return by_status.contains(status) ? by_status.at(status) : 0; }
 };
 
 Outcome poll(httplib::Client& http, const std::vector<std::int64_t>& ids) {
@@ -82,16 +84,16 @@ void progress(std::size_t posted, std::size_t total, const Outcome& o, double el
   static double last_line = -1e9;
   if (!terminal && elapsed_s - last_line < 10.0) return;
   last_line = elapsed_s;
-  auto count = [&](const char* s) { return o.by_status.contains(s) ? o.by_status.at(s) : 0; };
   std::printf("%s  %6.1f s  posted %zu/%zu  pending %d  in progress %d  completed %d  rejected %d   %s",
-              terminal ? "\r" : "", elapsed_s, posted, total, count("pending"), count("in_progress"), count("completed"),
-              count("rejected"), terminal ? "" : "\n");
+              terminal ? "\r" : "", elapsed_s, posted, total, o.of("pending"), o.of("in_progress"), o.of("completed"),
+              o.of("rejected"), terminal ? "" : "\n");
   std::fflush(stdout);
 }
 
-}  // namespace
+double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
-int main(int argc, char** argv) {
+// The options, or exit 0 on --help and 2 on misuse.
+Options parse_options(int argc, char** argv) {
   Options o;
   hmr::CommandLine cli("hmr_load",
                        "Plays a scenario against a running request server over HTTP at the fleet's clock, then\n"
@@ -107,111 +109,140 @@ int main(int argc, char** argv) {
   cli.option("wait-robots", "N", "Before playing, wait until the server sees this many robots", o.wait_robots);
   cli.option("up-timeout", "S", "Give up waiting for those robots after this many wall seconds", o.up_timeout_s);
   cli.parse_or_exit(argc, argv);
+  return o;
+}
 
+// --scenario's file, else the generated requests.
+hmr::Scenario scenario_to_play(const Options& o, const hmr::Fleet& fleet, const hmr::Map& map) {
+  if (!o.scenario.empty()) return hmr::load_scenario(o.scenario, fleet, map.distances());
+  hmr::ScenarioParams p;
+  p.requests = o.requests;
+  p.seed = o.seed;
+  p.deadlines = *hmr::parse_deadline_config(o.deadlines);
+  return hmr::generate_scenario(p, fleet, map.distances());
+}
+
+// Until the server answers and sees --wait-robots robots; throws after --up-timeout.
+void wait_for_fleet(httplib::Client& http, const Options& o) {
+  // The server and the robots start alongside: wait for them, with a deadline. 82 processes
+  // discovering each other on 2 cores took 30 s on a quick day and 80 s on a slow one.
+  const auto waiting_since = Clock::now();
+  const auto ready_by = waiting_since + std::chrono::duration<double>(o.up_timeout_s);
+  auto next_note = waiting_since + std::chrono::seconds(10);
+  while (true) {
+    const auto health = http.Get("/healthz");
+    std::size_t seen = 0;
+    if (health && health->status == 200) {
+      const auto robots = http.Get("/api/v1/robots");
+      if (robots && robots->status == 200) seen = json::parse(robots->body).size();
+      if (seen >= o.wait_robots) return;
+    }
+    const auto now = Clock::now();
+    if (now > ready_by) {
+      char what[160];
+      std::snprintf(what, sizeof what, "the fleet is not up after %.0f s (%zu of %llu robots seen; --up-timeout)",
+                    o.up_timeout_s, seen, static_cast<unsigned long long>(o.wait_robots));
+      throw std::runtime_error(what);
+    }
+    if (isatty(STDOUT_FILENO)) {
+      std::printf("\r  waiting for the fleet: %zu of %llu robots", seen, static_cast<unsigned long long>(o.wait_robots));
+      std::fflush(stdout);
+    } else if (now >= next_note) {  // a log or a pipe: a line every 10 s rather than none
+      std::printf("  waiting for the fleet: %zu of %llu robots after %.0f s\n", seen,
+                  static_cast<unsigned long long>(o.wait_robots),
+                  std::chrono::duration<double>(now - waiting_since).count());
+      std::fflush(stdout);
+      next_note += std::chrono::seconds(10);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(250));
+  }
+}
+
+// POSTs each request when the fleet's clock reaches its arrival time; returns the ids the
+// server gave the accepted ones.
+std::vector<std::int64_t> play(httplib::Client& http, const json& requests, const Fleet& start,
+                               Clock::time_point wall_start) {
+  // The scenario's times are relative to its start; the fleet's clock is already running.
+  std::vector<std::int64_t> ids;
+  auto last_poll = Clock::now();
+  for (json body : requests) {
+    const double arrival = body["arrival_time"].get<double>();
+    body.erase("arrival_time");
+    // Paced by the fleet's clock, not the wall: a world that runs slower than its factor gets
+    // the requests at the scenario's simulated intervals all the same.
+    double sent = fleet_clock(http).time_s;
+    while (sent < start.time_s + arrival) {
+      const double wait_s = std::min(0.25, (start.time_s + arrival - sent) / start.real_time_factor);
+      std::this_thread::sleep_for(std::chrono::duration<double>(wait_s));
+      sent = fleet_clock(http).time_s;
+    }
+    // A request's window is kept relative to the moment it is sent, as a device states it, so a
+    // loader that falls behind the fleet's clock sends late requests, not impossible ones.
+    body["earliest_time"] = sent + (body["earliest_time"].get<double>() - arrival);
+    body["deadline"] = sent + (body["deadline"].get<double>() - arrival);
+    const auto res = http.Post("/api/v1/requests", body.dump(), "application/json");
+    if (!res) throw std::runtime_error("POST failed: " + httplib::to_string(res.error()));
+    if (res->status != 201) {
+      std::fprintf(stderr, "\nrequest refused (%d): %s\n", res->status, res->body.c_str());
+      continue;
+    }
+    ids.push_back(json::parse(res->body)["id"].get<std::int64_t>());
+    if (Clock::now() - last_poll > std::chrono::seconds(1)) {
+      const Outcome so_far = poll(http, ids);
+      last_poll = Clock::now();
+      progress(ids.size(), requests.size(), so_far, seconds_since(wall_start));
+    }
+  }
+  return ids;
+}
+
+// Polls until every posted request is resolved or `timeout_s` wall seconds have passed.
+Outcome wait_for_outcomes(httplib::Client& http, const std::vector<std::int64_t>& ids, std::size_t total,
+                          Clock::time_point wall_start, double timeout_s) {
+  const auto give_up = Clock::now() + std::chrono::duration<double>(timeout_s);
+  while (true) {
+    const Outcome o = poll(http, ids);
+    progress(ids.size(), total, o, seconds_since(wall_start));
+    if (o.resolved == static_cast<int>(ids.size()) || Clock::now() > give_up) return o;
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  }
+}
+
+void print_outcome(std::size_t requests, std::size_t posted, const Outcome& o) {
+  const int completed = o.of("completed");
+  std::printf("\n  %-9s %10s %9s %10s %14s %13s %10s\n", "requests", "completed", "rejected", "unresolved",
+              "total penalty", "mean penalty", "hard late");
+  std::printf("  %-9zu %10d %9d %10d %12.1f s %11.2f s %10d\n", requests, completed, o.of("rejected"),
+              static_cast<int>(posted) - o.resolved, o.total_penalty_s, completed ? o.total_penalty_s / completed : 0.0,
+              o.hard_late);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options o = parse_options(argc, argv);
   try {
     const hmr::Map map = hmr::Map::load(o.map);
     const hmr::Fleet fleet = hmr::Fleet::load(o.fleet);
-    hmr::Scenario scenario;
-    if (!o.scenario.empty()) {
-      scenario = hmr::load_scenario(o.scenario, fleet, map.distances());
-    } else {
-      hmr::ScenarioParams p;
-      p.requests = o.requests;
-      p.seed = o.seed;
-      p.deadlines = *hmr::parse_deadline_config(o.deadlines);
-      scenario = hmr::generate_scenario(p, fleet, map.distances());
-    }
+    const hmr::Scenario scenario = scenario_to_play(o, fleet, map);
     const json requests = hmr::scenario_to_json(scenario, fleet, map.distances())["requests"];
 
     httplib::Client http(o.server);
     http.set_keep_alive(true);
     http.set_tcp_nodelay(true);
     http.set_connection_timeout(5);
-    // The server and the robots start alongside: wait for them, with a deadline. 82 processes
-    // discovering each other on 2 cores took 30 s on a quick day and 80 s on a slow one.
-    const auto waiting_since = Clock::now();
-    const auto ready_by = waiting_since + std::chrono::duration<double>(o.up_timeout_s);
-    auto next_note = waiting_since + std::chrono::seconds(10);
-    while (true) {
-      const auto health = http.Get("/healthz");
-      std::size_t seen = 0;
-      if (health && health->status == 200) {
-        const auto robots = http.Get("/api/v1/robots");
-        if (robots && robots->status == 200) seen = json::parse(robots->body).size();
-        if (seen >= o.wait_robots) break;
-      }
-      const auto now = Clock::now();
-      if (now > ready_by) {
-        char what[160];
-        std::snprintf(what, sizeof what, "the fleet is not up after %.0f s (%zu of %llu robots seen; --up-timeout)",
-                      o.up_timeout_s, seen, static_cast<unsigned long long>(o.wait_robots));
-        throw std::runtime_error(what);
-      }
-      if (isatty(STDOUT_FILENO)) {
-        std::printf("\r  waiting for the fleet: %zu of %llu robots", seen, static_cast<unsigned long long>(o.wait_robots));
-        std::fflush(stdout);
-      } else if (now >= next_note) {  // a log or a pipe: a line every 10 s rather than none
-        std::printf("  waiting for the fleet: %zu of %llu robots after %.0f s\n", seen,
-                    static_cast<unsigned long long>(o.wait_robots),
-                    std::chrono::duration<double>(now - waiting_since).count());
-        std::fflush(stdout);
-        next_note += std::chrono::seconds(10);
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(250));
-    }
+    wait_for_fleet(http, o);
     const Fleet start = fleet_clock(http);
     std::printf("playing %s: %zu requests against %s (fleet clock %.1f s, x%.0f)\n", scenario.name.c_str(),
                 scenario.requests.size(), o.server.c_str(), start.time_s, start.real_time_factor);
 
-    // The scenario's times are relative to its start; the fleet's clock is already running.
     const auto wall_start = Clock::now();
-    std::vector<std::int64_t> ids;
-    Outcome last;
-    auto last_poll = Clock::now();
-    for (json body : requests) {
-      const double arrival = body["arrival_time"].get<double>();
-      body.erase("arrival_time");
-      // Paced by the fleet's clock, not the wall: a world that runs slower than its factor gets
-      // the requests at the scenario's simulated intervals all the same.
-      double sent = fleet_clock(http).time_s;
-      while (sent < start.time_s + arrival) {
-        const double wait_s = std::min(0.25, (start.time_s + arrival - sent) / start.real_time_factor);
-        std::this_thread::sleep_for(std::chrono::duration<double>(wait_s));
-        sent = fleet_clock(http).time_s;
-      }
-      // A request's window is kept relative to the moment it is sent, as a device states it, so a
-      // loader that falls behind the fleet's clock sends late requests, not impossible ones.
-      body["earliest_time"] = sent + (body["earliest_time"].get<double>() - arrival);
-      body["deadline"] = sent + (body["deadline"].get<double>() - arrival);
-      const auto res = http.Post("/api/v1/requests", body.dump(), "application/json");
-      if (!res) throw std::runtime_error("POST failed: " + httplib::to_string(res.error()));
-      if (res->status != 201) {
-        std::fprintf(stderr, "\nrequest refused (%d): %s\n", res->status, res->body.c_str());
-        continue;
-      }
-      ids.push_back(json::parse(res->body)["id"].get<std::int64_t>());
-      if (Clock::now() - last_poll > std::chrono::seconds(1)) {
-        last = poll(http, ids);
-        last_poll = Clock::now();
-        progress(ids.size(), requests.size(), last, std::chrono::duration<double>(Clock::now() - wall_start).count());
-      }
-    }
-    const auto give_up = Clock::now() + std::chrono::duration<double>(o.timeout_s);
-    while (true) {
-      last = poll(http, ids);
-      progress(ids.size(), requests.size(), last, std::chrono::duration<double>(Clock::now() - wall_start).count());
-      if (last.resolved == static_cast<int>(ids.size()) || Clock::now() > give_up) break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(500));
-    }
+    const std::vector<std::int64_t> ids = play(http, requests, start, wall_start);
+    const Outcome outcome = wait_for_outcomes(http, ids, requests.size(), wall_start, o.timeout_s);
     std::printf("\n");
-    const int completed = last.by_status["completed"];
-    std::printf("\n  %-9s %10s %9s %10s %14s %13s %10s\n", "requests", "completed", "rejected", "unresolved",
-                "total penalty", "mean penalty", "hard late");
-    std::printf("  %-9zu %10d %9d %10d %12.1f s %11.2f s %10d\n", requests.size(), completed, last.by_status["rejected"],
-                static_cast<int>(ids.size()) - last.resolved, last.total_penalty_s,
-                completed ? last.total_penalty_s / completed : 0.0, last.hard_late);
-    if (last.resolved != static_cast<int>(ids.size())) {
-      std::fprintf(stderr, "hmr_load: %zu requests still unresolved after %.0f s\n", ids.size() - last.resolved,
+    print_outcome(requests.size(), ids.size(), outcome);
+    if (outcome.resolved != static_cast<int>(ids.size())) {
+      std::fprintf(stderr, "hmr_load: %zu requests still unresolved after %.0f s\n", ids.size() - outcome.resolved,
                    o.timeout_s);
       return 1;
     }
