@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <iterator>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -86,9 +87,8 @@ hmr::ExperimentGrid parse_grid(const Options& o) {
   return grid;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+// The options, or exit 0 on --help and 2 on misuse.
+Options parse_options(int argc, char** argv) {
   Options o;
   hmr::CommandLine cli("hmr_experiment",
                        "Runs the paper's experiment grid (section 6) in process: every allocator on the same seeded\n"
@@ -104,7 +104,97 @@ int main(int argc, char** argv) {
   cli.option("config-dir", "DIR", "Folder of the fleet files", o.config_dir);
   cli.option("map", "FILE", "Map: our .map text format or a ROS map_server .yaml", o.map);
   cli.parse_or_exit(argc, argv);
+  return o;
+}
 
+// The grid's fleets by name, each checked against the map.
+std::map<std::string, hmr::Fleet> load_fleets(const hmr::ExperimentGrid& grid, const std::string& config_dir,
+                                              const hmr::DistanceTable& distances) {
+  std::map<std::string, hmr::Fleet> fleets;
+  for (const auto& name : grid.fleets) {
+    const std::filesystem::path file = std::filesystem::path(config_dir) / ("fleet-" + name + ".json");
+    hmr::Fleet fleet = hmr::Fleet::load(file);
+    fleet.check_against(distances, file.string());
+    fleets.emplace(name, std::move(fleet));
+  }
+  return fleets;
+}
+
+// The rows already in --out, unless --fresh: those runs are not run again.
+std::vector<hmr::RunRecord> kept_runs(const Options& o) {
+  if (o.fresh || !std::filesystem::exists(o.out) || std::filesystem::file_size(o.out) == 0) return {};
+  return hmr::read_results_csv(std::filesystem::path(o.out));
+}
+
+std::vector<hmr::RunKey> runs_to_do(const hmr::ExperimentGrid& grid, const std::vector<hmr::RunRecord>& kept) {
+  std::set<hmr::RunKey> done;
+  for (const auto& r : kept) done.insert(r.key);
+  std::vector<hmr::RunKey> todo;
+  for (auto& key : hmr::grid_runs(grid))
+    if (!done.contains(key)) todo.push_back(std::move(key));
+  return todo;
+}
+
+// Runs `todo` on `jobs` threads, appending and flushing each row to `out` as its run finishes
+// (an interrupted grid loses only the runs under way); the records in `todo`'s order. The first
+// failure stops the workers and is rethrown.
+std::vector<hmr::RunRecord> run_all(const std::vector<hmr::RunKey>& todo, const std::map<std::string, hmr::Fleet>& fleets,
+                                    const hmr::DistanceTable& distances, std::uint64_t jobs, std::ofstream& out) {
+  std::vector<std::optional<hmr::RunRecord>> results(todo.size());
+  std::atomic<std::size_t> next{0};
+  std::atomic<bool> failed{false};
+  std::mutex lock;  // guards out, progress and first_error
+  std::exception_ptr first_error;
+  Progress progress(todo.size());
+  auto worker = [&] {
+    for (std::size_t i; !failed && (i = next++) < todo.size();) {
+      try {
+        hmr::RunRecord record = hmr::run_experiment(todo[i], fleets.at(todo[i].fleet), distances);
+        const std::lock_guard guard(lock);
+        out << hmr::to_csv_row(record) << '\n' << std::flush;
+        results[i] = std::move(record);
+        progress.advance();
+      } catch (...) {
+        const std::lock_guard guard(lock);
+        if (!first_error) first_error = std::current_exception();
+        failed = true;
+      }
+    }
+  };
+  std::vector<std::jthread> workers;
+  const std::size_t threads = std::min<std::size_t>(jobs, std::max<std::size_t>(1, todo.size()));
+  for (std::size_t t = 0; t < threads; ++t) workers.emplace_back(worker);
+  workers.clear();  // joins
+  if (first_error) std::rethrow_exception(first_error);
+  std::vector<hmr::RunRecord> records;
+  for (auto& r : results) records.push_back(std::move(*r));
+  return records;
+}
+
+// Threads finish out of order; rewrite the file in grid order (rows of other grids first, as
+// they were) so that the same grid always gives the same file, up to wall times.
+void write_in_grid_order(const hmr::ExperimentGrid& grid, std::vector<hmr::RunRecord> records, const std::string& file) {
+  std::map<hmr::RunKey, std::size_t> grid_position;
+  for (const auto& key : hmr::grid_runs(grid)) grid_position.emplace(key, grid_position.size() + 1);
+  auto position = [&](const hmr::RunRecord& r) {
+    const auto it = grid_position.find(r.key);
+    return it == grid_position.end() ? 0 : it->second;
+  };
+  std::stable_sort(records.begin(), records.end(),
+                   [&](const auto& a, const auto& b) { return position(a) < position(b); });
+  const std::string temporary = file + ".tmp";
+  {
+    std::ofstream sorted(temporary, std::ios::trunc);
+    hmr::write_results_csv(sorted, records);
+    if (!sorted.flush()) throw std::runtime_error("cannot write " + temporary);
+  }
+  std::filesystem::rename(temporary, file);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options o = parse_options(argc, argv);
   hmr::ExperimentGrid grid;
   try {
     grid = parse_grid(o);
@@ -117,27 +207,14 @@ int main(int argc, char** argv) {
   try {
     const hmr::Map map = hmr::Map::load(o.map);
     const hmr::DistanceTable& distances = map.distances();
-    std::map<std::string, hmr::Fleet> fleets;
-    for (const auto& name : grid.fleets) {
-      const std::filesystem::path file = std::filesystem::path(o.config_dir) / ("fleet-" + name + ".json");
-      hmr::Fleet fleet = hmr::Fleet::load(file);
-      fleet.check_against(distances, file.string());
-      fleets.emplace(name, std::move(fleet));
-    }
+    const std::map<std::string, hmr::Fleet> fleets = load_fleets(grid, o.config_dir, distances);
 
-    std::vector<hmr::RunRecord> kept;
-    if (!o.fresh && std::filesystem::exists(o.out) && std::filesystem::file_size(o.out) > 0)
-      kept = hmr::read_results_csv(std::filesystem::path(o.out));
-    std::set<hmr::RunKey> done;
-    for (const auto& r : kept) done.insert(r.key);
-    std::vector<hmr::RunKey> todo;
-    for (auto& key : hmr::grid_runs(grid))
-      if (!done.contains(key)) todo.push_back(std::move(key));
+    std::vector<hmr::RunRecord> kept = kept_runs(o);
+    const std::vector<hmr::RunKey> todo = runs_to_do(grid, kept);
     std::printf("%zu runs to do, %zu already in %s; %llu threads\n", todo.size(), kept.size(), o.out.c_str(),
                 static_cast<unsigned long long>(o.jobs));
     std::fflush(stdout);
 
-    // Rows are appended and flushed as runs finish: an interrupted grid loses only the runs under way.
     std::ofstream out;
     if (kept.empty()) {
       out.open(o.out, std::ios::trunc);
@@ -147,52 +224,11 @@ int main(int argc, char** argv) {
     }
     if (!out) throw std::runtime_error("cannot write " + o.out);
     out.flush();
-
-    std::vector<std::optional<hmr::RunRecord>> results(todo.size());
-    std::atomic<std::size_t> next{0};
-    std::atomic<bool> failed{false};
-    std::mutex lock;  // guards out, progress and first_error
-    std::exception_ptr first_error;
-    Progress progress(todo.size());
-    auto worker = [&] {
-      for (std::size_t i; !failed && (i = next++) < todo.size();) {
-        try {
-          hmr::RunRecord record = hmr::run_experiment(todo[i], fleets.at(todo[i].fleet), distances);
-          const std::lock_guard guard(lock);
-          out << hmr::to_csv_row(record) << '\n' << std::flush;
-          results[i] = std::move(record);
-          progress.advance();
-        } catch (...) {
-          const std::lock_guard guard(lock);
-          if (!first_error) first_error = std::current_exception();
-          failed = true;
-        }
-      }
-    };
-    std::vector<std::jthread> workers;
-    const std::size_t threads = std::min<std::size_t>(o.jobs, std::max<std::size_t>(1, todo.size()));
-    for (std::size_t t = 0; t < threads; ++t) workers.emplace_back(worker);
-    workers.clear();  // joins
-    if (first_error) std::rethrow_exception(first_error);
+    std::vector<hmr::RunRecord> done = run_all(todo, fleets, distances, o.jobs, out);
     out.close();
 
-    // Threads finish out of order; rewrite the file in grid order (rows of other grids first, as
-    // they were) so that the same grid always gives the same file, up to wall times.
-    for (auto& r : results) kept.push_back(std::move(*r));
-    std::map<hmr::RunKey, std::size_t> grid_position;
-    for (const auto& key : hmr::grid_runs(grid)) grid_position.emplace(key, grid_position.size() + 1);
-    auto position = [&](const hmr::RunRecord& r) {
-      const auto it = grid_position.find(r.key);
-      return it == grid_position.end() ? 0 : it->second;
-    };
-    std::stable_sort(kept.begin(), kept.end(), [&](const auto& a, const auto& b) { return position(a) < position(b); });
-    const std::string temporary = o.out + ".tmp";
-    {
-      std::ofstream sorted(temporary, std::ios::trunc);
-      hmr::write_results_csv(sorted, kept);
-      if (!sorted.flush()) throw std::runtime_error("cannot write " + temporary);
-    }
-    std::filesystem::rename(temporary, o.out);
+    kept.insert(kept.end(), std::make_move_iterator(done.begin()), std::make_move_iterator(done.end()));
+    write_in_grid_order(grid, std::move(kept), o.out);
 
     const double wall_s = std::chrono::duration<double>(Clock::now() - started).count();
     std::printf("%zu runs written to %s; total wall time %.1f s (%s)\n", todo.size(), o.out.c_str(), wall_s,
