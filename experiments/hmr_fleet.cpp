@@ -17,11 +17,19 @@
 
 namespace fs = std::filesystem;
 
-int main(int argc, char** argv) {
+namespace {
+
+struct Options {
   hmr::launch::FleetOptions launch;
   std::string scenario, run_dir = "hmr-run", deadlines = "E-10E";
   std::uint64_t requests = 120, seed = 1;
   bool keep_running = false;
+};
+
+// The options, or exit 0 on --help and 2 on misuse.
+Options parse_options(int argc, char** argv) {
+  Options o;
+  hmr::launch::FleetOptions& launch = o.launch;
   hmr::CommandLine cli("hmr_fleet",
                        "Brings the whole fleet up on this machine: sim_world, request_server and one robot_agent\n"
                        "process per robot over Cyclone DDS; plays a scenario over HTTP with hmr_load and prints\n"
@@ -29,69 +37,91 @@ int main(int argc, char** argv) {
   cli.option("fleet", "FILE", "Fleet file", launch.fleet_file);
   cli.option("map", "FILE", "Map file", launch.map_file);
   cli.option("robots-per-class", "N", "Start only the first N robots of each class (0: all)", launch.robots_per_class);
-  cli.option("scenario", "FILE", "Scenario to play; else requests are generated", scenario);
-  cli.option("requests", "N", "Generated requests", requests);
-  cli.option("seed", "N", "Seed of the generated requests", seed);
-  cli.choice("deadlines", {"E", "2E", "5E-10E", "E-10E"}, "Deadline configuration of generated requests", deadlines);
+  cli.option("scenario", "FILE", "Scenario to play; else requests are generated", o.scenario);
+  cli.option("requests", "N", "Generated requests", o.requests);
+  cli.option("seed", "N", "Seed of the generated requests", o.seed);
+  cli.choice("deadlines", {"E", "2E", "5E-10E", "E-10E"}, "Deadline configuration of generated requests", o.deadlines);
   cli.option("rtf", "X", "Real-time factor of the simulated world", launch.rtf);
   cli.option("domain", "N", "DDS domain id", launch.domain);
   cli.option("port", "N", "HTTP port of the request server", launch.port);
   cli.choice("discovery", {"multicast", "unicast"}, "Cyclone DDS discovery config (deploy/cyclonedds)", launch.discovery);
-  cli.option("run-dir", "DIR", "Folder for logs, the database and the trace", run_dir);
-  cli.flag("keep-running", "After the scenario, keep the fleet up until Ctrl-C", keep_running);
+  cli.option("run-dir", "DIR", "Folder for logs, the database and the trace", o.run_dir);
+  cli.flag("keep-running", "After the scenario, keep the fleet up until Ctrl-C", o.keep_running);
   cli.parse_or_exit(argc, argv);
-  launch.run_dir = run_dir;
+  launch.run_dir = o.run_dir;
+  return o;
+}
 
+// hmr_load against the fleet's server, once every robot of it is seen.
+std::vector<std::string> loader_command(const Options& o, const fs::path& bin,
+                                        const hmr::launch::FleetProcesses& fleet) {
+  std::vector<std::string> load = {(bin / "hmr_load").string(), "--server",
+                                   "http://127.0.0.1:" + std::to_string(o.launch.port), "--fleet", fleet.fleet_file(),
+                                   "--map", o.launch.map_file, "--wait-robots", std::to_string(fleet.agent_count())};
+  if (!o.scenario.empty()) {
+    load.insert(load.end(), {"--scenario", o.scenario});
+  } else {
+    load.insert(load.end(), {"--requests", std::to_string(o.requests), "--seed", std::to_string(o.seed),
+                             "--deadlines", o.deadlines});
+  }
+  return load;
+}
+
+// hmr_load runs in the foreground, its output on ours.
+pid_t start_loader(const std::vector<std::string>& command) {
+  const pid_t loader = fork();
+  if (loader == 0) {
+    std::vector<char*> args;
+    for (const auto& a : command) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    execv(args[0], args.data());
+    _exit(127);
+  }
+  return loader;
+}
+
+// The loader's exit code; nothing when Ctrl-C or a fleet process exiting early cut it short
+// (the loader is then stopped).
+std::optional<int> wait_for_loader(pid_t loader, hmr::launch::FleetProcesses& fleet) {
+  int status = 0;
+  bool broken = false;
+  while (!hmr::launch::stop_requested() && !broken) {
+    const pid_t r = waitpid(loader, &status, WNOHANG);
+    if (r == loader) break;
+    if (const auto gone = fleet.exited_child()) {
+      std::fprintf(stderr, "hmr_fleet: %s exited early (see %s)\n", gone->name.c_str(), gone->log.c_str());
+      broken = true;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  if (hmr::launch::stop_requested() || broken) {
+    kill(loader, SIGTERM);
+    waitpid(loader, &status, 0);
+    return std::nullopt;
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options o = parse_options(argc, argv);
   std::optional<hmr::launch::FleetProcesses> fleet;
   int rc = 0;
   hmr::launch::install_stop_handlers();
   try {
     const fs::path bin = hmr::launch::own_directory();
-    fleet.emplace(launch, bin);
+    fleet.emplace(o.launch, bin);
     std::printf("started sim_world, request_server and %zu robot agents (domain %llu, %s discovery, x%.0f); logs in %s\n",
-                fleet->agent_count(), static_cast<unsigned long long>(launch.domain), launch.discovery.c_str(),
-                launch.rtf, run_dir.c_str());
+                fleet->agent_count(), static_cast<unsigned long long>(o.launch.domain), o.launch.discovery.c_str(),
+                o.launch.rtf, o.run_dir.c_str());
     std::fflush(stdout);  // before hmr_load's output, also into a file or pipe
 
-    std::vector<std::string> load = {(bin / "hmr_load").string(), "--server",
-                                     "http://127.0.0.1:" + std::to_string(launch.port), "--fleet", fleet->fleet_file(),
-                                     "--map", launch.map_file, "--wait-robots", std::to_string(fleet->agent_count())};
-    if (!scenario.empty()) {
-      load.insert(load.end(), {"--scenario", scenario});
-    } else {
-      load.insert(load.end(), {"--requests", std::to_string(requests), "--seed", std::to_string(seed), "--deadlines",
-                               deadlines});
-    }
-    // hmr_load runs in the foreground, its output on ours.
-    const pid_t loader = fork();
-    if (loader == 0) {
-      std::vector<char*> args;
-      for (const auto& a : load) args.push_back(const_cast<char*>(a.c_str()));
-      args.push_back(nullptr);
-      execv(args[0], args.data());
-      _exit(127);
-    }
-    int status = 0;
-    bool broken = false;
-    while (!hmr::launch::stop_requested() && !broken) {
-      const pid_t r = waitpid(loader, &status, WNOHANG);
-      if (r == loader) break;
-      if (const auto gone = fleet->exited_child()) {
-        std::fprintf(stderr, "hmr_fleet: %s exited early (see %s)\n", gone->name.c_str(), gone->log.c_str());
-        broken = true;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
-    if (hmr::launch::stop_requested() || broken) {
-      kill(loader, SIGTERM);
-      waitpid(loader, &status, 0);
-      rc = 130;
-    } else {
-      rc = WIFEXITED(status) ? WEXITSTATUS(status) : 1;
-      if (keep_running) {
-        std::printf("fleet still up; Ctrl-C to stop\n");
-        while (!hmr::launch::stop_requested()) std::this_thread::sleep_for(std::chrono::milliseconds(200));
-      }
+    const std::optional<int> loaded = wait_for_loader(start_loader(loader_command(o, bin, *fleet)), *fleet);
+    rc = loaded.value_or(130);
+    if (loaded && o.keep_running) {
+      std::printf("fleet still up; Ctrl-C to stop\n");
+      while (!hmr::launch::stop_requested()) std::this_thread::sleep_for(std::chrono::milliseconds(200));
     }
   } catch (const std::exception& e) {
     std::cerr << "hmr_fleet: " << e.what() << "\n";
