@@ -231,9 +231,18 @@ Pgm read_pgm(const std::filesystem::path& file) {
   return pgm;
 }
 
-Map load_ros(const std::filesystem::path& yaml_file) {
+// What a map_server YAML file says, checked.
+struct RosMapYaml {
+  std::string image;
+  Eigen::Vector2d origin;
+  double resolution = 0.0, occupied_thresh = 0.0, free_thresh = 0.0;
+  bool negate = false;
+  std::string locations_file;  // our side file of named points
+};
+
+RosMapYaml read_ros_yaml(const std::filesystem::path& yaml_file) {
   const std::string yaml_name = yaml_file.string();
-  const auto fail = [&](const std::string& problem) -> Map { throw MapError(yaml_name + ": " + problem); };
+  const auto fail = [&](const std::string& problem) -> RosMapYaml { throw MapError(yaml_name + ": " + problem); };
   YAML::Node doc;
   try {
     doc = YAML::LoadFile(yaml_name);
@@ -244,22 +253,20 @@ Map load_ros(const std::filesystem::path& yaml_file) {
   }
   if (!doc.IsMap()) return fail("expected a ROS map_server YAML mapping");
 
-  std::string image;
+  RosMapYaml y;
   std::vector<double> origin;
-  double resolution = 0.0, occupied_thresh = 0.0, free_thresh = 0.0;
-  bool negate = false;
-  std::string locations_file = yaml_file.stem().string() + ".locations.json";
+  y.locations_file = yaml_file.stem().string() + ".locations.json";
   try {
     for (const char* key : {"image", "resolution", "origin", "occupied_thresh", "free_thresh"})
       if (!doc[key]) return fail(std::string("missing key '") + key + "'");
-    image = doc["image"].as<std::string>();
-    resolution = doc["resolution"].as<double>();
+    y.image = doc["image"].as<std::string>();
+    y.resolution = doc["resolution"].as<double>();
     origin = doc["origin"].as<std::vector<double>>();
-    occupied_thresh = doc["occupied_thresh"].as<double>();
-    free_thresh = doc["free_thresh"].as<double>();
+    y.occupied_thresh = doc["occupied_thresh"].as<double>();
+    y.free_thresh = doc["free_thresh"].as<double>();
     if (const YAML::Node n = doc["negate"]) {
       int as_int = 0;
-      negate = YAML::convert<int>::decode(n, as_int) ? as_int != 0 : n.as<bool>();
+      y.negate = YAML::convert<int>::decode(n, as_int) ? as_int != 0 : n.as<bool>();
     }
     if (const YAML::Node m = doc["mode"]) {
       const std::string mode = m.as<std::string>();
@@ -267,50 +274,58 @@ Map load_ros(const std::filesystem::path& yaml_file) {
       if (mode != "trinary" && mode != "scale")
         return fail("unsupported mode '" + mode + "' (trinary or scale)");
     }
-    if (const YAML::Node l = doc["hmr_locations"]) locations_file = l.as<std::string>();
+    if (const YAML::Node l = doc["hmr_locations"]) y.locations_file = l.as<std::string>();
   } catch (const YAML::Exception& e) {
     return fail(std::string("bad value: ") + e.what());
   }
-  if (!std::isfinite(resolution) || resolution <= 0.0) return fail("resolution must be positive");
+  if (!std::isfinite(y.resolution) || y.resolution <= 0.0) return fail("resolution must be positive");
   if (origin.size() != 3 || !std::all_of(origin.begin(), origin.end(), [](double v) { return std::isfinite(v); }))
     return fail("origin must be [x, y, yaw]");
   if (origin[2] != 0.0) return fail("rotated maps (origin yaw != 0) are not supported");
-  if (!(free_thresh >= 0.0 && free_thresh <= occupied_thresh && occupied_thresh <= 1.0))
+  if (!(y.free_thresh >= 0.0 && y.free_thresh <= y.occupied_thresh && y.occupied_thresh <= 1.0))
     return fail("thresholds must satisfy 0 <= free_thresh <= occupied_thresh <= 1");
+  y.origin = Eigen::Vector2d(origin[0], origin[1]);
+  return y;
+}
 
-  const std::filesystem::path dir = yaml_file.parent_path();
-  const Pgm pgm = read_pgm(dir / image);  // an absolute path replaces dir
-  OccupancyGrid grid(pgm.width, pgm.height, resolution, Eigen::Vector2d(origin[0], origin[1]));
+OccupancyGrid ros_grid(const Pgm& pgm, const RosMapYaml& yaml) {
+  OccupancyGrid grid(pgm.width, pgm.height, yaml.resolution, yaml.origin);
   for (int r = 0; r < pgm.height; ++r) {
     for (int c = 0; c < pgm.width; ++c) {
       const double gray = pgm.gray[static_cast<std::size_t>(r) * static_cast<std::size_t>(pgm.width) +
                                    static_cast<std::size_t>(c)];
-      const double occupancy = negate ? gray / 255.0 : (255.0 - gray) / 255.0;
+      const double occupancy = yaml.negate ? gray / 255.0 : (255.0 - gray) / 255.0;
       // map_server calls a pixel free below free_thresh, occupied above occupied_thresh and unknown
       // in between; a robot must not drive into the unknown, so only free pixels are free.
-      grid.set_free({c, pgm.height - 1 - r}, occupancy < free_thresh);  // image row 0 is the top
+      grid.set_free({c, pgm.height - 1 - r}, occupancy < yaml.free_thresh);  // image row 0 is the top
     }
   }
+  return grid;
+}
 
-  const std::filesystem::path json_path = dir / locations_file;
+// The side file's named points ({"locations": [{"name", "kind", "x", "y"}, ...]}), in the
+// cells of `grid`; check_locations checks them.
+std::vector<NamedLocation> read_ros_locations(const std::filesystem::path& json_path, const OccupancyGrid& grid) {
   const std::string json_name = json_path.string();
-  const auto json_fail = [&](const std::string& problem) -> Map { throw MapError(json_name + ": " + problem); };
+  const auto fail = [&](const std::string& problem) -> std::vector<NamedLocation> {
+    throw MapError(json_name + ": " + problem);
+  };
   std::vector<NamedLocation> locations;
   try {
-    const nlohmann::json doc_json = nlohmann::json::parse(read_file(json_path));
-    if (!doc_json.is_object() || !doc_json.contains("locations") || !doc_json["locations"].is_array())
-      return json_fail("expected {\"locations\": [...]}");
-    for (const nlohmann::json& entry : doc_json["locations"]) {
+    const nlohmann::json doc = nlohmann::json::parse(read_file(json_path));
+    if (!doc.is_object() || !doc.contains("locations") || !doc["locations"].is_array())
+      return fail("expected {\"locations\": [...]}");
+    for (const nlohmann::json& entry : doc["locations"]) {
       const std::string at = "location " + std::to_string(locations.size() + 1);
-      if (!entry.is_object()) return json_fail(at + ": expected an object");
+      if (!entry.is_object()) return fail(at + ": expected an object");
       for (const char* key : {"name", "x", "y", "kind"})
-        if (!entry.contains(key)) return json_fail(at + ": missing '" + key + "'");
+        if (!entry.contains(key)) return fail(at + ": missing '" + key + "'");
       if (!entry["name"].is_string() || !entry["kind"].is_string() || !entry["x"].is_number() ||
           !entry["y"].is_number())
-        return json_fail(at + ": 'name' and 'kind' must be strings, 'x' and 'y' numbers");
+        return fail(at + ": 'name' and 'kind' must be strings, 'x' and 'y' numbers");
       const std::string kind = entry["kind"].get<std::string>();
       if (kind != "service" && kind != "dock")
-        return json_fail(at + ": kind must be \"service\" or \"dock\", not \"" + kind + "\"");
+        return fail(at + ": kind must be \"service\" or \"dock\", not \"" + kind + "\"");
       NamedLocation l;
       l.name = entry["name"].get<std::string>();
       l.kind = kind == "dock" ? LocationKind::dock : LocationKind::service;
@@ -319,140 +334,171 @@ Map load_ros(const std::filesystem::path& yaml_file) {
       locations.push_back(std::move(l));
     }
   } catch (const nlohmann::json::exception& e) {
-    return json_fail(std::string("invalid JSON: ") + e.what());
+    return fail(std::string("invalid JSON: ") + e.what());
   }
-  check_locations(grid, locations, [&](std::size_t) { return json_name; });
-  return Map::from_grid(yaml_file.stem().string(), std::move(grid), std::move(locations), yaml_name);
+  return locations;
+}
+
+Map load_ros(const std::filesystem::path& yaml_file) {
+  const RosMapYaml yaml = read_ros_yaml(yaml_file);
+  const std::filesystem::path dir = yaml_file.parent_path();
+  OccupancyGrid grid = ros_grid(read_pgm(dir / yaml.image), yaml);  // an absolute path replaces dir
+  const std::filesystem::path json_path = dir / yaml.locations_file;
+  std::vector<NamedLocation> locations = read_ros_locations(json_path, grid);
+  check_locations(grid, locations, [&](std::size_t) { return json_path.string(); });
+  return Map::from_grid(yaml_file.stem().string(), std::move(grid), std::move(locations), yaml_file.string());
 }
 
 // ---------------------------------------------------------------------------------------------
 // Our text format (docs/map.md)
 
-Map parse_text(std::string_view text, std::string_view source_name) {
-  const std::string source(source_name);
-  std::size_t line_no = 0;
-  const auto fail = [&](const std::string& problem) -> Map {
-    throw MapError(source + ":" + std::to_string(line_no) + ": " + problem);
-  };
+// Reads the format line by line: statements until 'grid', then its rows and 'end', then more
+// statements. Every problem is a MapError "source:line: ...", or "source: ..." for what is
+// missing at the end. One reader reads one text.
+class TextMapReader {
+ public:
+  explicit TextMapReader(std::string_view source_name) : source_(source_name) {}
 
-  bool header_seen = false;
-  std::optional<std::string> name;
-  std::optional<double> resolution;
-  std::optional<Eigen::Vector2d> origin;
-  int width = 0, height = 0;
-  bool grid_seen = false, in_grid = false;
-  std::vector<std::string_view> rows;  // top row first, as written
-  std::vector<NamedLocation> locations;
-  std::vector<std::size_t> location_lines;
-
-  std::size_t pos = 0;
-  while (pos < text.size()) {
-    const std::size_t eol = std::min(text.find('\n', pos), text.size());
-    const std::string_view raw = text.substr(pos, eol - pos);
-    pos = eol + 1;
-    ++line_no;
-
-    if (in_grid) {
-      const std::string_view row = trim(raw);
-      if (static_cast<int>(rows.size()) < height) {
-        if (row == "end")
-          return fail("grid ended after " + std::to_string(rows.size()) + " rows, expected " + std::to_string(height));
-        if (static_cast<int>(row.size()) != width)
-          return fail("grid row " + std::to_string(rows.size() + 1) + " has " + std::to_string(row.size()) +
-                      " cells, expected " + std::to_string(width));
-        if (const auto bad = row.find_first_not_of("#."); bad != std::string_view::npos)
-          return fail("grid row " + std::to_string(rows.size() + 1) + ": unexpected character '" +
-                      std::string(1, row[bad]) + "' at column " + std::to_string(bad) +
-                      " ('#' is a wall, '.' free floor)");
-        rows.push_back(row);
-      } else {
-        if (row != "end") return fail("expected 'end' after the " + std::to_string(height) + " grid rows");
-        in_grid = false;
-      }
-      continue;
+  Map read(std::string_view text) {
+    std::size_t pos = 0;
+    while (pos < text.size()) {
+      const std::size_t eol = std::min(text.find('\n', pos), text.size());
+      const std::string_view raw = text.substr(pos, eol - pos);
+      pos = eol + 1;
+      ++line_no_;
+      if (in_grid_) grid_line(trim(raw));
+      else statement_line(raw);
     }
+    return finish();
+  }
 
+ private:
+  [[noreturn]] void fail(const std::string& problem) const {
+    throw MapError(source_ + ":" + std::to_string(line_no_) + ": " + problem);
+  }
+  [[noreturn]] void fail_file(const std::string& problem) const { throw MapError(source_ + ": " + problem); }
+
+  void grid_line(std::string_view row) {
+    if (static_cast<int>(rows_.size()) == height_) {
+      if (row != "end") fail("expected 'end' after the " + std::to_string(height_) + " grid rows");
+      in_grid_ = false;
+      return;
+    }
+    if (row == "end")
+      fail("grid ended after " + std::to_string(rows_.size()) + " rows, expected " + std::to_string(height_));
+    if (static_cast<int>(row.size()) != width_)
+      fail("grid row " + std::to_string(rows_.size() + 1) + " has " + std::to_string(row.size()) +
+           " cells, expected " + std::to_string(width_));
+    if (const auto bad = row.find_first_not_of("#."); bad != std::string_view::npos)
+      fail("grid row " + std::to_string(rows_.size() + 1) + ": unexpected character '" + std::string(1, row[bad]) +
+           "' at column " + std::to_string(bad) + " ('#' is a wall, '.' free floor)");
+    rows_.push_back(row);
+  }
+
+  void statement_line(std::string_view raw) {
     const std::string_view line = trim(raw.substr(0, raw.find('#')));
-    if (line.empty()) continue;
+    if (line.empty()) return;
     const std::vector<std::string_view> words = split_words(line);
     const std::string_view keyword = words[0];
     const auto expect_args = [&](std::size_t n, const char* usage) {
       if (words.size() != n + 1) fail("'" + std::string(keyword) + "' expects " + usage);
     };
 
-    if (!header_seen) {
-      if (keyword != "hmr-map") return fail("expected the header 'hmr-map 1'");
+    if (!header_seen_) {
+      if (keyword != "hmr-map") fail("expected the header 'hmr-map 1'");
       expect_args(1, "the format version (hmr-map 1)");
-      if (words[1] != "1") return fail("unsupported format version '" + std::string(words[1]) + "' (this reader knows 1)");
-      header_seen = true;
+      if (words[1] != "1") fail("unsupported format version '" + std::string(words[1]) + "' (this reader knows 1)");
+      header_seen_ = true;
     } else if (keyword == "name") {
       expect_args(1, "a name");
-      if (name) return fail("duplicate 'name'");
-      if (!valid_name(words[1])) return fail("invalid map name '" + std::string(words[1]) + "'");
-      name = std::string(words[1]);
+      if (name_) fail("duplicate 'name'");
+      if (!valid_name(words[1])) fail("invalid map name '" + std::string(words[1]) + "'");
+      name_ = std::string(words[1]);
     } else if (keyword == "resolution") {
       expect_args(1, "metres per cell");
-      if (resolution) return fail("duplicate 'resolution'");
-      resolution = parse_number<double>(words[1]);
-      if (!resolution || *resolution <= 0.0) return fail("resolution must be a positive number of metres per cell");
+      if (resolution_) fail("duplicate 'resolution'");
+      resolution_ = parse_number<double>(words[1]);
+      if (!resolution_ || *resolution_ <= 0.0) fail("resolution must be a positive number of metres per cell");
     } else if (keyword == "origin") {
       expect_args(2, "the world x y of the lower-left corner");
-      if (origin) return fail("duplicate 'origin'");
+      if (origin_) fail("duplicate 'origin'");
       const auto x = parse_number<double>(words[1]);
       const auto y = parse_number<double>(words[2]);
-      if (!x || !y) return fail("origin must be two numbers");
-      origin = Eigen::Vector2d(*x, *y);
+      if (!x || !y) fail("origin must be two numbers");
+      origin_ = Eigen::Vector2d(*x, *y);
     } else if (keyword == "grid") {
       expect_args(2, "width and height in cells");
-      if (grid_seen) return fail("duplicate 'grid'");
-      const auto w = parse_number<int>(words[1]);
-      const auto h = parse_number<int>(words[2]);
-      if (!w || !h || *w <= 0 || *h <= 0 || *w > 100'000 || *h > 100'000)
-        return fail("grid size must be two positive whole numbers");
-      width = *w;
-      height = *h;
-      grid_seen = in_grid = true;
+      grid_statement(words[1], words[2]);
     } else if (keyword == "location" || keyword == "dock") {
       expect_args(3, "a name, a column and a row (row 0 is the bottom row)");
-      const auto col = parse_number<int>(words[2]);
-      const auto row = parse_number<int>(words[3]);
-      if (!col || !row) return fail("column and row must be whole numbers");
-      NamedLocation l;
-      l.name = std::string(words[1]);
-      l.kind = keyword == "dock" ? LocationKind::dock : LocationKind::service;
-      l.cell = {*col, *row};
-      locations.push_back(std::move(l));
-      location_lines.push_back(line_no);
+      location_statement(keyword == "dock" ? LocationKind::dock : LocationKind::service, words[1], words[2], words[3]);
     } else if (keyword == "end") {
-      return fail("'end' without a grid");
+      fail("'end' without a grid");
     } else {
-      return fail("unknown keyword '" + std::string(keyword) + "'");
+      fail("unknown keyword '" + std::string(keyword) + "'");
     }
   }
 
-  if (in_grid)
-    return fail("file ended inside the grid (" + std::to_string(rows.size()) + " of " + std::to_string(height) +
-                " rows, then 'end')");
-  const auto fail_file = [&](const std::string& problem) -> Map { throw MapError(source + ": " + problem); };
-  if (!header_seen) return fail_file("empty map: expected the header 'hmr-map 1'");
-  if (!resolution) return fail_file("missing 'resolution'");
-  if (!origin) return fail_file("missing 'origin'");
-  if (!grid_seen) return fail_file("missing 'grid'");
+  void grid_statement(std::string_view width, std::string_view height) {
+    if (grid_seen_) fail("duplicate 'grid'");
+    const auto w = parse_number<int>(width);
+    const auto h = parse_number<int>(height);
+    if (!w || !h || *w <= 0 || *h <= 0 || *w > 100'000 || *h > 100'000)
+      fail("grid size must be two positive whole numbers");
+    width_ = *w;
+    height_ = *h;
+    grid_seen_ = in_grid_ = true;
+  }
 
-  OccupancyGrid grid(width, height, *resolution, *origin);
-  for (int t = 0; t < height; ++t)
-    for (int col = 0; col < width; ++col)
-      grid.set_free({col, height - 1 - t}, rows[static_cast<std::size_t>(t)][static_cast<std::size_t>(col)] == '.');
-  for (NamedLocation& l : locations)
-    if (grid.contains(l.cell)) l.position = grid.center_of(l.cell);
-    else l.position = Eigen::Vector2d::Constant(std::nan(""));
-  check_locations(grid, locations,
-                  [&](std::size_t i) { return source + ":" + std::to_string(location_lines[i]); });
+  void location_statement(LocationKind kind, std::string_view name, std::string_view col, std::string_view row) {
+    const auto c = parse_number<int>(col);
+    const auto r = parse_number<int>(row);
+    if (!c || !r) fail("column and row must be whole numbers");
+    NamedLocation l;
+    l.name = std::string(name);
+    l.kind = kind;
+    l.cell = {*c, *r};
+    locations_.push_back(std::move(l));
+    location_lines_.push_back(line_no_);
+  }
 
-  std::string map_name = name ? *name : std::filesystem::path(source).stem().string();
-  if (map_name.empty()) map_name = "map";
-  return Map::from_grid(std::move(map_name), std::move(grid), std::move(locations), source);
-}
+  Map finish() {
+    if (in_grid_)
+      fail("file ended inside the grid (" + std::to_string(rows_.size()) + " of " + std::to_string(height_) +
+           " rows, then 'end')");
+    if (!header_seen_) fail_file("empty map: expected the header 'hmr-map 1'");
+    if (!resolution_) fail_file("missing 'resolution'");
+    if (!origin_) fail_file("missing 'origin'");
+    if (!grid_seen_) fail_file("missing 'grid'");
+
+    OccupancyGrid grid(width_, height_, *resolution_, *origin_);
+    for (int t = 0; t < height_; ++t)
+      for (int col = 0; col < width_; ++col)
+        grid.set_free({col, height_ - 1 - t},
+                      rows_[static_cast<std::size_t>(t)][static_cast<std::size_t>(col)] == '.');
+    for (NamedLocation& l : locations_)
+      if (grid.contains(l.cell)) l.position = grid.center_of(l.cell);
+      else l.position = Eigen::Vector2d::Constant(std::nan(""));
+    check_locations(grid, locations_,
+                    [&](std::size_t i) { return source_ + ":" + std::to_string(location_lines_[i]); });
+
+    std::string map_name = name_ ? *name_ : std::filesystem::path(source_).stem().string();
+    if (map_name.empty()) map_name = "map";
+    return Map::from_grid(std::move(map_name), std::move(grid), std::move(locations_), source_);
+  }
+
+  const std::string source_;
+  std::size_t line_no_ = 0;
+  bool header_seen_ = false;
+  std::optional<std::string> name_;
+  std::optional<double> resolution_;
+  std::optional<Eigen::Vector2d> origin_;
+  int width_ = 0, height_ = 0;
+  bool grid_seen_ = false, in_grid_ = false;
+  std::vector<std::string_view> rows_;  // top row first, as written; views into the text
+  std::vector<NamedLocation> locations_;
+  std::vector<std::size_t> location_lines_;
+};
 
 }  // namespace
 
@@ -465,7 +511,9 @@ Map Map::load(const std::filesystem::path& file) {
   throw MapError(file.string() + ": unknown map format '" + ext + "' (expected .map or .yaml)");
 }
 
-Map Map::from_text(std::string_view text, std::string_view source_name) { return parse_text(text, source_name); }
+Map Map::from_text(std::string_view text, std::string_view source_name) {
+  return TextMapReader(source_name).read(text);
+}
 
 Map Map::from_grid(std::string name, OccupancyGrid grid, std::vector<NamedLocation> locations,
                    std::string_view source_name) {
