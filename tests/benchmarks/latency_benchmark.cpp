@@ -510,31 +510,17 @@ void print_breakdown(const std::vector<Posted>& posted, const AwardWatch& awards
                 percentile(values[i], 0.5), percentile(values[i], 0.9));
 }
 
-int run(const Options& o) {
-  const fs::path bin = hmr::launch::own_directory();
-  hmr::launch::FleetProcesses fleet(o.launch, bin);
+// Until every robot is alive in the server's view (hmr_load --wait-robots, the integration test)
+// and every agent's award writer is matched with our reader, then the discovery grace.
+void wait_for_fleet(const Options& o, hmr::launch::FleetProcesses& fleet, httplib::Client& http,
+                    const AwardWatch& awards, Progress& progress) {
   const std::size_t agents = fleet.agent_count();
-  std::printf("hmr_latency_benchmark: started sim_world, request_server and %zu robot agents (domain %llu, %s "
-              "discovery, x%.0f, port %llu); logs in %s\n",
-              agents, static_cast<unsigned long long>(o.launch.domain), o.launch.discovery.c_str(), o.launch.rtf,
-              static_cast<unsigned long long>(o.launch.port), o.run_dir.c_str());
-
-  // After the launcher set CYCLONEDDS_URI: this participant discovers the fleet as its parts do.
-  hmr::dds::Participant participant(static_cast<std::uint32_t>(o.launch.domain));
-  AwardWatch awards(participant);
-  std::optional<Breakdown> breakdown;
-  if (o.breakdown) breakdown.emplace(participant, hmr::Fleet::load(fleet.fleet_file()).classes.size());
-  auto http = client(o.launch.port);
-  Progress progress;
-
-  // Up: every robot alive in the server's view (hmr_load --wait-robots, the integration test) and
-  // every agent's award writer matched with our reader.
   const auto up_started = Clock::now();
   const auto up_by = up_started + wall_seconds(o.up_timeout_s);
   while (true) {
     check_fleet(fleet);
     std::size_t alive = 0;
-    if (const auto res = http->Get("/api/v1/robots"); res && res->status == 200) {
+    if (const auto res = http.Get("/api/v1/robots"); res && res->status == 200) {
       const json robots = json::parse(res->body);  // named: a range over a temporary's items() dangles
       for (const auto& [id, state] : robots.items()) alive += state.value("alive", false);
     }
@@ -562,12 +548,100 @@ int run(const Options& o) {
   std::printf("fleet up after %.1f s; %.0f s of discovery grace\n", ms_between(up_started, Clock::now()) / 1000,
               o.grace_s);
   sleep_checking(fleet, Clock::now() + wall_seconds(o.grace_s));
+}
 
+// The map's service locations, as the server serves them: where requests go.
+std::vector<std::string> service_places(httplib::Client& http) {
   std::vector<std::string> places;
-  const json map = get_json(*http, "/api/v1/map");
+  const json map = get_json(http, "/api/v1/map");
   for (const json& l : map.at("locations"))
     if (l.value("kind", "") == "service") places.push_back(l.at("name").get<std::string>());
   if (places.size() < 2) throw Abort("the map has fewer than two service locations");
+  return places;
+}
+
+// Resident memory of the fleet's processes (MB).
+struct Memory {
+  std::vector<double> agents;
+  std::map<std::string, double> others;  // sim_world, request_server
+};
+
+Memory resident_memory(const hmr::launch::FleetProcesses& fleet) {
+  Memory m;
+  for (pid_t pid : fleet.agent_pids())
+    if (const auto mb = resident_mb(pid)) m.agents.push_back(*mb);
+  for (const auto& c : fleet.children())
+    if (c.name == "sim_world" || c.name == "request_server")
+      if (const auto mb = resident_mb(c.pid)) m.others[c.name] = *mb;
+  return m;
+}
+
+void print_latency(const Options& o, const std::vector<Posted>& first, const Outcome& warmup,
+                   const std::vector<Posted>& single, const Outcome& latency) {
+  if (single.empty() && first.empty()) return;
+  std::printf("\nallocation latency, HTTP 201 to final award on hmr/awards (one request at a time, >= %llu ms apart)\n",
+              static_cast<unsigned long long>(o.spacing_ms));
+  std::printf("  %-9s %8s %9s %9s %10s %9s %9s %9s %9s\n", "phase", "requests", "assigned", "rejected", "unawarded",
+              "p50 (ms)", "p90 (ms)", "p99 (ms)", "max (ms)");
+  const auto row = [](const char* phase, std::size_t n, const Outcome& r) {
+    std::printf("  %-9s %8zu %9zu %9zu %10zu %9.1f %9.1f %9.1f %9.1f\n", phase, n, r.assigned, r.rejected, r.unawarded,
+                percentile(r.latencies_ms, 0.5), percentile(r.latencies_ms, 0.9), percentile(r.latencies_ms, 0.99),
+                percentile(r.latencies_ms, 1.0));
+  };
+  if (!first.empty()) row("warm-up", first.size(), warmup);
+  if (!single.empty()) {
+    row("measured", single.size(), latency);
+    // The request reaches the robots before its 201 reaches the client, so an award can come
+    // first (a negative latency): from the POST itself, nothing is hidden behind the answer.
+    const auto& v = latency.from_post_ms;
+    std::printf("  %-9s %8zu %9s %9s %10s %9.1f %9.1f %9.1f %9.1f\n", "from POST", v.size(), "", "", "",
+                percentile(v, 0.5), percentile(v, 0.9), percentile(v, 0.99), percentile(v, 1.0));
+  }
+}
+
+void print_throughput(const Options& o, const Burst& burst, const Outcome& throughput) {
+  if (burst.posted.empty()) return;
+  const double post_s = ms_between(burst.started, burst.last_answer) / 1000;
+  // Until the last final award: meaningless while some have none.
+  const double allocate_s = throughput.unawarded ? 0 : ms_between(burst.started, throughput.last_award) / 1000;
+  std::printf("\nthroughput, a burst from %llu client threads (latency from each 201 under load)\n",
+              static_cast<unsigned long long>(o.burst_clients));
+  std::printf("  %8s %9s %9s %10s %12s %12s %9s %9s\n", "requests", "assigned", "rejected", "unawarded", "posted/s",
+              "allocated/s", "p50 (ms)", "p99 (ms)");
+  std::printf("  %8zu %9zu %9zu %10zu %12s %12s %9.1f %9.1f\n", burst.posted.size(), throughput.assigned,
+              throughput.rejected, throughput.unawarded, rate_text(burst.posted.size(), post_s).c_str(),
+              rate_text(burst.posted.size(), allocate_s).c_str(), percentile(throughput.latencies_ms, 0.5),
+              percentile(throughput.latencies_ms, 0.99));
+  std::printf("  (%.2f s from the first POST to the last 201, %.2f s to the last final award)\n", post_s, allocate_s);
+}
+
+void print_memory(const Memory& memory) {
+  std::printf("\nresident memory after the run (VmRSS)\n");
+  std::printf("  robot_agent: median %.1f MB, max %.1f MB (%zu processes)", percentile(memory.agents, 0.5),
+              percentile(memory.agents, 1.0), memory.agents.size());
+  for (const auto& [name, mb] : memory.others) std::printf("; %s %.1f MB", name.c_str(), mb);
+  std::printf("\n");
+}
+
+int run(const Options& o) {
+  const fs::path bin = hmr::launch::own_directory();
+  hmr::launch::FleetProcesses fleet(o.launch, bin);
+  const std::size_t agents = fleet.agent_count();
+  std::printf("hmr_latency_benchmark: started sim_world, request_server and %zu robot agents (domain %llu, %s "
+              "discovery, x%.0f, port %llu); logs in %s\n",
+              agents, static_cast<unsigned long long>(o.launch.domain), o.launch.discovery.c_str(), o.launch.rtf,
+              static_cast<unsigned long long>(o.launch.port), o.run_dir.c_str());
+
+  // After the launcher set CYCLONEDDS_URI: this participant discovers the fleet as its parts do.
+  hmr::dds::Participant participant(static_cast<std::uint32_t>(o.launch.domain));
+  AwardWatch awards(participant);
+  std::optional<Breakdown> breakdown;
+  if (o.breakdown) breakdown.emplace(participant, hmr::Fleet::load(fleet.fleet_file()).classes.size());
+  auto http = client(o.launch.port);
+  Progress progress;
+  wait_for_fleet(o, fleet, *http, awards, progress);
+
+  const std::vector<std::string> places = service_places(*http);
   const auto draws = draw_requests(o.warmup_requests + o.latency_requests + o.burst_requests, o.seed, places,
                                    hmr::Fleet::load(fleet.fleet_file()));
   const auto latency_draws = draws.begin() + static_cast<std::ptrdiff_t>(o.warmup_requests);
@@ -586,14 +660,7 @@ int run(const Options& o) {
   const Burst burst = o.burst_requests ? burst_phase(o, {burst_draws, draws.end()}, *http, awards, fleet, progress) : Burst{};
   const Outcome throughput = outcome(burst.posted, awards);
 
-  // Memory once the fleet has done all of the above, before it stops.
-  std::vector<double> agent_mb;
-  for (pid_t pid : fleet.agent_pids())
-    if (const auto mb = resident_mb(pid)) agent_mb.push_back(*mb);
-  std::map<std::string, double> other_mb;
-  for (const auto& c : fleet.children())
-    if (c.name == "sim_world" || c.name == "request_server")
-      if (const auto mb = resident_mb(c.pid)) other_mb[c.name] = *mb;
+  const Memory memory = resident_memory(fleet);  // once the fleet has done all of the above, before it stops
   fleet.stop();
 
   const std::string size = o.launch.robots_per_class
@@ -601,46 +668,10 @@ int run(const Options& o) {
                                : std::string("the whole fleet");
   std::printf("\n%zu robot agents (%s), %s discovery, x%.0f, seed %llu\n", agents, size.c_str(),
               o.launch.discovery.c_str(), o.launch.rtf, static_cast<unsigned long long>(o.seed));
-  if (!single.empty() || !first.empty()) {
-    std::printf("\nallocation latency, HTTP 201 to final award on hmr/awards (one request at a time, >= %llu ms apart)\n",
-                static_cast<unsigned long long>(o.spacing_ms));
-    std::printf("  %-9s %8s %9s %9s %10s %9s %9s %9s %9s\n", "phase", "requests", "assigned", "rejected", "unawarded",
-                "p50 (ms)", "p90 (ms)", "p99 (ms)", "max (ms)");
-    const auto row = [](const char* phase, std::size_t n, const Outcome& r) {
-      std::printf("  %-9s %8zu %9zu %9zu %10zu %9.1f %9.1f %9.1f %9.1f\n", phase, n, r.assigned, r.rejected, r.unawarded,
-                  percentile(r.latencies_ms, 0.5), percentile(r.latencies_ms, 0.9), percentile(r.latencies_ms, 0.99),
-                  percentile(r.latencies_ms, 1.0));
-    };
-    if (!first.empty()) row("warm-up", first.size(), warmup);
-    if (!single.empty()) {
-      row("measured", single.size(), latency);
-      // The request reaches the robots before its 201 reaches the client, so an award can come
-      // first (a negative latency): from the POST itself, nothing is hidden behind the answer.
-      const auto& v = latency.from_post_ms;
-      std::printf("  %-9s %8zu %9s %9s %10s %9.1f %9.1f %9.1f %9.1f\n", "from POST", v.size(), "", "", "",
-                  percentile(v, 0.5), percentile(v, 0.9), percentile(v, 0.99), percentile(v, 1.0));
-    }
-  }
-  if (!burst.posted.empty()) {
-    const double post_s = ms_between(burst.started, burst.last_answer) / 1000;
-    // Until the last final award: meaningless while some have none.
-    const double allocate_s = throughput.unawarded ? 0 : ms_between(burst.started, throughput.last_award) / 1000;
-    std::printf("\nthroughput, a burst from %llu client threads (latency from each 201 under load)\n",
-                static_cast<unsigned long long>(o.burst_clients));
-    std::printf("  %8s %9s %9s %10s %12s %12s %9s %9s\n", "requests", "assigned", "rejected", "unawarded", "posted/s",
-                "allocated/s", "p50 (ms)", "p99 (ms)");
-    std::printf("  %8zu %9zu %9zu %10zu %12s %12s %9.1f %9.1f\n", burst.posted.size(), throughput.assigned,
-                throughput.rejected, throughput.unawarded, rate_text(burst.posted.size(), post_s).c_str(),
-                rate_text(burst.posted.size(), allocate_s).c_str(), percentile(throughput.latencies_ms, 0.5),
-                percentile(throughput.latencies_ms, 0.99));
-    std::printf("  (%.2f s from the first POST to the last 201, %.2f s to the last final award)\n", post_s, allocate_s);
-  }
+  print_latency(o, first, warmup, single, latency);
+  print_throughput(o, burst, throughput);
   if (breakdown) print_breakdown(single, awards, *breakdown);
-  std::printf("\nresident memory after the run (VmRSS)\n");
-  std::printf("  robot_agent: median %.1f MB, max %.1f MB (%zu processes)", percentile(agent_mb, 0.5),
-              percentile(agent_mb, 1.0), agent_mb.size());
-  for (const auto& [name, mb] : other_mb) std::printf("; %s %.1f MB", name.c_str(), mb);
-  std::printf("\n");
+  print_memory(memory);
 
   if (const std::size_t overtaken = warmup.award_before_answer + latency.award_before_answer + throughput.award_before_answer)
     std::printf("\nnote: %zu final awards arrived before their request's 201 (negative latencies, kept as measured)\n",
