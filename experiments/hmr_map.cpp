@@ -125,13 +125,9 @@ int main(int argc, char** argv) {
   cli.parse_or_exit(argc, argv);
   const std::string render_ext = std::filesystem::path(render_file).extension().string();
   if (!render_file.empty() && render_ext != ".ppm" && render_ext != ".pgm") {
-    std::cerr << "hmr_map: --render writes .ppm or .pgm files, not '" << render_ext << "'\nTry 'hmr_map --help'.\n";
-    return 2;
+    cli.usage_error("--render writes .ppm or .pgm files, not '" + render_ext + "'");
   }
-  if (scale < 1 || scale > 64) {
-    std::cerr << "hmr_map: --scale needs a whole number of pixels from 1 to 64\nTry 'hmr_map --help'.\n";
-    return 2;
-  }
+  if (scale < 1 || scale > 64) cli.usage_error("--scale needs a whole number of pixels from 1 to 64");
 
   try {
     const auto t0 = std::chrono::steady_clock::now();

@@ -44,12 +44,6 @@ void log_line(const std::string& message) {
   std::cerr << "request_server: " << message << std::endl;
 }
 
-// A misuse the parser cannot see (a number out of range): said as the parser says its own.
-[[noreturn]] void usage_error(const std::string& problem) {
-  std::cerr << "request_server: " << problem << "\nTry 'request_server --help'.\n";
-  std::exit(2);
-}
-
 // The options, or exit 0 on --help and 2 on misuse.
 Options parse_options(int argc, char** argv) {
   Options o;
@@ -73,9 +67,9 @@ Options parse_options(int argc, char** argv) {
   cli.option("domain", "N", "DDS domain id of the fleet (CYCLONEDDS_URI selects the discovery config)", o.domain);
   cli.flag("standalone", "Run without DDS: no robots", o.standalone);
   cli.parse_or_exit(argc, argv);
-  if (o.port > 65535) usage_error("--port must be from 0 to 65535");
-  if (o.http_threads < 1 || o.http_threads > 4096) usage_error("--http-threads must be from 1 to 4096");
-  if (o.keep_alive_s < 1 || o.keep_alive_s > 3600) usage_error("--keep-alive must be from 1 to 3600 seconds");
+  if (o.port > 65535) cli.usage_error("--port must be from 0 to 65535");
+  if (o.http_threads < 1 || o.http_threads > 4096) cli.usage_error("--http-threads must be from 1 to 4096");
+  if (o.keep_alive_s < 1 || o.keep_alive_s > 3600) cli.usage_error("--keep-alive must be from 1 to 3600 seconds");
   return o;
 }
 

@@ -74,5 +74,12 @@ TEST(CommandLineDeathTest, MisuseExitsWithTwoAndSaysWhy) {
   EXPECT_EXIT(run({"tool", "--help"}), ::testing::ExitedWithCode(0), "");
 }
 
+TEST(CommandLineDeathTest, AMisuseFoundAfterParsingIsSaidTheSameWay) {
+  Parsed p;
+  const CommandLine cli = make(p);
+  EXPECT_EXIT(cli.usage_error("--count must be even"), ::testing::ExitedWithCode(2),
+              "^tool: --count must be even\nTry 'tool --help'.\n$");
+}
+
 }  // namespace
 }  // namespace hmr

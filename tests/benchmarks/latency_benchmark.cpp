@@ -721,14 +721,10 @@ int main(int argc, char** argv) {
   cli.option("grace", "S", "Wall seconds to wait once the fleet is up, before measuring", o.grace_s);
   cli.option("award-timeout", "S", "Wall seconds to wait for a request's final award", o.award_timeout_s);
   cli.parse_or_exit(argc, argv);
-  auto refuse = [](const std::string& problem) {
-    std::cerr << "hmr_latency_benchmark: " << problem << "\nTry 'hmr_latency_benchmark --help'.\n";
-    return 2;
-  };
-  if (o.latency_requests + o.burst_requests == 0) return refuse("nothing to measure: --latency-requests and --burst-requests are both 0");
-  if (o.burst_requests > 0 && o.burst_clients == 0) return refuse("--burst-clients must be at least 1");
-  if (o.window_s <= 0) return refuse("--window must be positive");
-  if (o.launch.rtf <= 0) return refuse("--rtf must be positive");
+  if (o.latency_requests + o.burst_requests == 0) cli.usage_error("nothing to measure: --latency-requests and --burst-requests are both 0");
+  if (o.burst_requests > 0 && o.burst_clients == 0) cli.usage_error("--burst-clients must be at least 1");
+  if (o.window_s <= 0) cli.usage_error("--window must be positive");
+  if (o.launch.rtf <= 0) cli.usage_error("--rtf must be positive");
   o.launch.run_dir = o.run_dir;
 
   hmr::launch::install_stop_handlers();

@@ -92,8 +92,8 @@ std::string CommandLine::usage() const {
   return out.str();
 }
 
-void CommandLine::fail(const std::string& message) const {
-  std::cerr << program_ << ": " << message << "\nTry '" << program_ << " --help'.\n";
+void CommandLine::usage_error(const std::string& problem) const {
+  std::cerr << program_ << ": " << problem << "\nTry '" << program_ << " --help'.\n";
   std::exit(2);
 }
 
@@ -116,21 +116,21 @@ void CommandLine::parse_or_exit(int argc, char** argv) const {
       const Option* match = nullptr;
       for (const auto& o : options_)
         if (o.name == name) match = &o;
-      if (!match) fail("unknown option --" + name);
+      if (!match) usage_error("unknown option --" + name);
       if (match->takes_value && !inline_value) {
-        if (i + 1 >= argc) fail("--" + name + " needs a value (" + match->value_name + ")");
+        if (i + 1 >= argc) usage_error("--" + name + " needs a value (" + match->value_name + ")");
         value = argv[++i];
       } else if (!match->takes_value && inline_value) {
-        fail("--" + name + " takes no value");
+        usage_error("--" + name + " takes no value");
       }
-      if (const std::string error = match->set(value); !error.empty()) fail("--" + name + ": " + error);
+      if (const std::string error = match->set(value); !error.empty()) usage_error("--" + name + ": " + error);
       continue;
     }
-    if (next_positional >= positionals_.size()) fail("unexpected argument '" + arg + "'");
+    if (next_positional >= positionals_.size()) usage_error("unexpected argument '" + arg + "'");
     *positionals_[next_positional++].target = arg;
   }
   for (std::size_t p = next_positional; p < positionals_.size(); ++p)
-    if (positionals_[p].required) fail("missing " + positionals_[p].value_name);
+    if (positionals_[p].required) usage_error("missing " + positionals_[p].value_name);
 }
 
 }  // namespace hmr

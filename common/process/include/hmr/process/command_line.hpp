@@ -26,6 +26,9 @@ class CommandLine {
   // Prints usage and exits 0 on --help; prints the problem and exits 2 on misuse.
   void parse_or_exit(int argc, char** argv) const;
   std::string usage() const;
+  // A misuse the parser cannot see (a number out of range, options that exclude each other),
+  // said as the parser says its own: "<program>: <problem>", a pointer to --help, exit 2.
+  [[noreturn]] void usage_error(const std::string& problem) const;
 
  private:
   struct Option {
@@ -39,7 +42,6 @@ class CommandLine {
     bool required;
   };
   void add(Option option);
-  [[noreturn]] void fail(const std::string& message) const;
 
   std::string program_, summary_;
   std::vector<Option> options_;
