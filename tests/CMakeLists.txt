@@ -40,6 +40,7 @@ hmr_add_test(test_offline offline_allocator_test.cpp LINK hmr::eval)
 # Robot agent
 hmr_add_test(test_fleet_clock fleet_clock_test.cpp LINK hmr::dds)
 hmr_add_test(test_agent_core agent_core_test.cpp LINK hmr_agent hmr::eval)
+hmr_add_test(test_agent_routing agent_routing_test.cpp LINK hmr_agent)
 
 # Request server
 find_package(SQLite3 REQUIRED)  # the store tests look into the database file themselves

@@ -4,11 +4,14 @@
 #include <sys/socket.h>
 
 #include <algorithm>
+#include <atomic>
 #include <condition_variable>
 #include <filesystem>
+#include <latch>
 #include <cstdlib>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -522,33 +525,124 @@ TEST(DdsParticipant, SocketsReceiveOnlyTheMulticastGroupsTheyJoined) {
   EXPECT_EQ(receiving_all, 0) << receiving_all << " of " << udp << " UDP sockets receive every group of the host";
 }
 
+// What a reader's data listener got, from whichever thread it runs on.
+struct Heard {
+  std::mutex mutex;
+  std::condition_variable arrived;
+  std::vector<std::int64_t> ids;  // as heard
+  std::set<std::int64_t> distinct;
+  bool on_test_thread = false;
+  bool after_destruction = false;  // a call came once the reader was gone
+  bool reader_gone = false;
+
+  dds::Reader<msg::Award>::Listener listener() {
+    return [this, test_thread = std::this_thread::get_id()](std::vector<msg::Award> awards) {
+      std::lock_guard lock(mutex);
+      on_test_thread |= std::this_thread::get_id() == test_thread;
+      after_destruction |= reader_gone;
+      for (const auto& m : awards) {
+        ids.push_back(m.request_id);
+        distinct.insert(m.request_id);
+      }
+      arrived.notify_all();
+    };
+  }
+  // Until `n` distinct ids are heard, or 10 s pass; those ids, sorted.
+  std::vector<std::int64_t> wait_for(std::size_t n) {
+    std::unique_lock lock(mutex);
+    arrived.wait_for(lock, 10000ms, [&] { return distinct.size() >= n; });
+    return {distinct.begin(), distinct.end()};
+  }
+};
+
+std::vector<std::int64_t> ids_from(std::int64_t first, std::int64_t last) {
+  std::vector<std::int64_t> ids;
+  for (std::int64_t id = first; id <= last; ++id) ids.push_back(id);
+  return ids;
+}
+
 // A listening reader is handed its samples as they arrive, no WaitSet of ours woken: what the
 // robot agents handle auction messages with. From another process they come on Cyclone's
 // receive thread; from a writer in the same process, on the writing thread itself, inside
 // write() (why robot_agent's core lock is recursive).
-TEST(DdsListener, TakesSamplesOnCyclonesThreadAsTheyArrive) {
+TEST(DdsListener, IsHandedTheSamplesOnCyclonesThreadAsTheyArrive) {
   Participant a(31), b(31);
   auto writer = dds::make_writer<msg::Award>(a);
-  auto reader = dds::make_reader<msg::Award>(b);
-  std::mutex mutex;
-  std::condition_variable arrived;
-  std::vector<std::int64_t> got;
-  bool on_test_thread = false;
-  const auto test_thread = std::this_thread::get_id();
-  reader.on_data_available([&] {
-    const auto awards = reader.take();
-    std::lock_guard lock(mutex);
-    on_test_thread |= std::this_thread::get_id() == test_thread;
-    for (const auto& m : awards) got.push_back(m.request_id);
-    arrived.notify_all();
-  });
-  EXPECT_THROW(reader.on_data_available([] {}), dds::Error);  // one listener per reader
+  Heard heard;
+  auto reader = dds::make_reader<msg::Award>(b, heard.listener());
   for (std::int64_t id = 1; id <= 3; ++id) writer.write({.request_id = id});
-  std::unique_lock lock(mutex);
-  ASSERT_TRUE(arrived.wait_for(lock, 10000ms, [&] { return got.size() >= 3; })) << got.size() << " of 3 arrived";
-  std::sort(got.begin(), got.end());
-  EXPECT_EQ(got, (std::vector<std::int64_t>{1, 2, 3}));
-  EXPECT_TRUE(on_test_thread);
+  EXPECT_EQ(heard.wait_for(3), ids_from(1, 3));
+  std::lock_guard lock(heard.mutex);
+  EXPECT_TRUE(heard.on_test_thread);
+  EXPECT_TRUE(reader.take().empty()) << "the listener took them";
+}
+
+// The listener is the reader's from its creation: what a writer's history holds for it
+// (transient-local awards), delivered as the reader matches the writer, reaches the listener
+// with nothing written after it to wake it again.
+TEST(DdsListener, IsHandedTheHistoryItsReaderGetsAsItIsMade) {
+  Participant a(35), b(35);
+  auto writer = dds::make_writer<msg::Award>(a);
+  for (std::int64_t id = 1; id <= 5; ++id) writer.write({.request_id = id});
+  Heard heard;
+  auto reader = dds::make_reader<msg::Award>(b, heard.listener());
+  EXPECT_EQ(heard.wait_for(5), ids_from(1, 5));
+  EXPECT_TRUE(reader.take().empty());
+}
+
+// All that a writer writes before, while and after the reader is made, and while it is moved,
+// reaches the listener, with none missed or left in the reader.
+TEST(DdsListener, MissesNothingWrittenBeforeOrWhileTheReaderIsMade) {
+  Participant a(33), b(33);
+  auto writer = dds::make_writer<msg::Award>(a);
+  constexpr std::int64_t kBefore = 50;
+  for (std::int64_t id = 1; id <= kBefore; ++id) writer.write({.request_id = id});
+  std::latch writing(1);
+  std::atomic<bool> made = false;
+  std::int64_t last = kBefore;
+  std::thread more([&] {
+    for (std::int64_t after = 0; after < 50; ++last) {  // until 50 more once the reader is made
+      writer.write({.request_id = last + 1});
+      if (last == kBefore) writing.count_down();
+      if (made) ++after;
+    }
+  });
+  writing.wait();
+  Heard heard;
+  std::optional<dds::Reader<msg::Award>> reader(dds::make_reader<msg::Award>(b, heard.listener()));
+  auto moved = std::move(*reader);  // the listener does not depend on the Reader's address
+  reader.reset();
+  made = true;
+  more.join();
+  // Cyclone may deliver the sample written just as the reader matched twice, from the writer's
+  // history and live (same instance and sequence number): counted once. None may be missing.
+  EXPECT_EQ(heard.wait_for(static_cast<std::size_t>(last)), ids_from(1, last));
+  EXPECT_TRUE(moved.take().empty());
+}
+
+// Destroying a listening reader waits for a call in progress, and no call follows: the listener
+// may use what outlives the reader and nothing else.
+TEST(DdsListener, IsNotCalledOnceItsReaderIsGone) {
+  Participant a(34), b(34);
+  auto writer = dds::make_writer<msg::Award>(a);
+  Heard heard;
+  std::optional<dds::Reader<msg::Award>> reader(dds::make_reader<msg::Award>(b, heard.listener()));
+  std::atomic<bool> stop = false;
+  std::thread writing([&] {
+    for (std::int64_t id = 1; !stop; ++id) writer.write({.request_id = id});
+  });
+  ASSERT_GE(heard.wait_for(20).size(), 20u);
+  reader.reset();  // while samples keep coming
+  {
+    std::lock_guard lock(heard.mutex);
+    heard.reader_gone = true;
+  }
+  for (std::int64_t id = -1; id >= -100; --id) writer.write({.request_id = id});
+  stop = true;
+  writing.join();
+  std::lock_guard lock(heard.mutex);
+  EXPECT_FALSE(heard.after_destruction);
+  EXPECT_TRUE(std::none_of(heard.ids.begin(), heard.ids.end(), [](std::int64_t id) { return id < 0; }));
 }
 
 TEST(DdsWaitSet, WakesOnAGuardTriggeredFromAnotherThread) {

@@ -66,9 +66,8 @@ class AwardWatch {
   };
 
   explicit AwardWatch(hmr::dds::Participant& participant)
-      : reader_(hmr::dds::make_reader<hmr::msg::Award>(participant)) {
-    reader_.on_data_available([this] { receive(); });
-  }
+      : reader_(hmr::dds::make_reader<hmr::msg::Award>(
+            participant, [this](std::vector<hmr::msg::Award> awards) { receive(awards); })) {}
 
   // The agents' award writers this reader is matched with: an auctioneer not matched yet would
   // be heard late, through transient-local history, and its awards look slow.
@@ -92,9 +91,8 @@ class AwardWatch {
   }
 
  private:
-  void receive() {
+  void receive(const std::vector<hmr::msg::Award>& awards) {
     const Clock::time_point received = Clock::now();
-    const auto awards = reader_.take();
     bool any = false;
     {
       std::lock_guard lock(mutex_);

@@ -305,40 +305,21 @@ std::size_t ReaderBase::matched_writers() const {
 
 // The condition a WaitSet waits on: samples not yet read or taken, of any instance state, so
 // dispose and no-writers notifications wake it too; read() clears it as well as take(). Should
-// it fail, the base Entity deletes the reader.
-ReaderBase::ReaderBase(std::int32_t participant, std::int32_t topic, const Qos& qos)
-    : detail::Entity(check(dds_create_reader(participant, topic, to_dds(qos, EntityKind::reader).get(), nullptr),
-                           "dds_create_reader")),
+// it fail, the base Entity deletes the reader. A data listener is set by dds_create_reader itself,
+// before the reader matches any writer (Cyclone copies the listener object).
+ReaderBase::ReaderBase(std::int32_t participant, std::int32_t topic, const Qos& qos, DataAvailable on_data, void* arg)
+    : detail::Entity(check(
+          [&] {
+            std::unique_ptr<dds_listener_t, decltype(&dds_delete_listener)> listener(
+                on_data ? dds_create_listener(arg) : nullptr, &dds_delete_listener);
+            if (listener) dds_lset_data_available(listener.get(), on_data);
+            return dds_create_reader(participant, topic, to_dds(qos, EntityKind::reader).get(), listener.get());
+          }(),
+          "dds_create_reader")),
       unread_condition_(check(dds_create_readcondition(Access::handle(*this), DDS_NOT_READ_SAMPLE_STATE |
                                                                                    DDS_ANY_VIEW_STATE |
                                                                                    DDS_ANY_INSTANCE_STATE),
                               "dds_create_readcondition")) {}
-
-ReaderBase::~ReaderBase() {
-  if (on_data_) destroy();
-}
-
-void ReaderBase::on_data_available(std::function<void()> on_data) {
-  if (on_data_) throw Error("on_data_available: a reader takes one listener", DDS_RETCODE_PRECONDITION_NOT_MET);
-  on_data_ = std::make_unique<std::function<void()>>(std::move(on_data));
-  const auto call = [](dds_entity_t, void* arg) {
-    try {
-      (*static_cast<std::function<void()>*>(arg))();
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "hmr::dds: a data listener threw: %s\n", e.what());
-    } catch (...) {
-      std::fprintf(stderr, "hmr::dds: a data listener threw\n");
-    }
-  };
-  std::unique_ptr<dds_listener_t, decltype(&dds_delete_listener)> listener(dds_create_listener(on_data_.get()),
-                                                                          &dds_delete_listener);
-  dds_lset_data_available(listener.get(), call);
-  check(dds_set_listener(Access::handle(*this), listener.get()), "dds_set_listener");
-}
-
-template <class M>
-Reader<M>::Reader(Participant& participant, Topic<M>& topic, const Qos& qos)
-    : ReaderBase(Access::handle(participant), Access::handle(topic), qos) {}
 
 namespace {
 
@@ -384,38 +365,67 @@ std::int32_t filtered(Topic<M>& topic, std::function<bool(const M&)>* keep) {
   return Access::handle(topic);
 }
 
+template <class M>
+std::vector<M> take_valid(dds_entity_t reader) {
+  std::vector<M> out;
+  collect<M>(reader, Op::take, [&](const auto& c, const dds_sample_info_t& info) {
+    if (info.valid_data) out.push_back(Wire<M>::from_c(c));
+  });
+  return out;
+}
+
+// The data listener's entry point, on Cyclone's thread: takes through the handle Cyclone passes,
+// so it depends on nothing but the listener itself. Nothing may unwind through Cyclone's frames.
+template <class M>
+void hand_to_listener(dds_entity_t reader, void* listener) {
+  try {
+    std::vector<M> taken = take_valid<M>(reader);
+    if (!taken.empty()) (*static_cast<typename Reader<M>::Listener*>(listener))(std::move(taken));
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hmr::dds: a data listener threw: %s\n", e.what());
+  } catch (...) {
+    std::fprintf(stderr, "hmr::dds: a data listener threw\n");
+  }
+}
+
 }  // namespace
 
 template <class M>
-Reader<M>::Reader(Participant& participant, Topic<M>& topic, const Qos& qos, std::function<bool(const M&)> keep)
-    : Reader(participant, topic, qos, std::make_unique<std::function<bool(const M&)>>(std::move(keep))) {}
+Reader<M>::Reader(Participant& participant, Topic<M>& topic, const Qos& qos, Listener on_data)
+    : Reader(participant, topic, qos, std::make_unique<Callbacks>(Callbacks{{}, {}, std::move(on_data)})) {}
 
 template <class M>
-Reader<M>::Reader(Participant& participant, Topic<M>& topic, const Qos& qos,
-                  std::unique_ptr<std::function<bool(const M&)>> keep)
-    : ReaderBase(Access::handle(participant), filtered(topic, keep.get()), qos), keep_(std::move(keep)) {}
+Reader<M>::Reader(Participant& participant, Topic<M>& topic, const Qos& qos, std::function<bool(const M&)> keep,
+                  Listener on_data)
+    : Reader(participant, topic, qos,
+             std::make_unique<Callbacks>(Callbacks{{}, std::move(keep), std::move(on_data)})) {}
 
 template <class M>
-Reader<M>::Reader(Participant& participant, Topic<M>& topic, const Qos& qos, std::string addressee)
-    : Reader(participant, topic, qos, std::make_unique<std::string>(std::move(addressee))) {}
+Reader<M>::Reader(Participant& participant, Topic<M>& topic, const Qos& qos, std::string addressee, Listener on_data)
+    : Reader(participant, topic, qos,
+             std::make_unique<Callbacks>(Callbacks{std::move(addressee), {}, std::move(on_data)})) {}
 
+// Should the reader fail, `callbacks` is still the parameter's and goes only after the base
+// Entity has deleted the reader.
 template <class M>
-Reader<M>::Reader(Participant& participant, Topic<M>& topic, const Qos& qos, std::unique_ptr<std::string> addressee)
-    : ReaderBase(Access::handle(participant), filtered(topic, addressee.get()), qos), addressee_(std::move(addressee)) {}
+Reader<M>::Reader(Participant& participant, Topic<M>& topic, const Qos& qos, std::unique_ptr<Callbacks> callbacks)
+    : ReaderBase(Access::handle(participant),
+                 callbacks->addressee ? filtered(topic, &*callbacks->addressee)
+                 : callbacks->keep    ? filtered(topic, &callbacks->keep)
+                                      : Access::handle(topic),
+                 qos, callbacks->on_data ? &hand_to_listener<M> : nullptr, &callbacks->on_data),
+      callbacks_(std::move(callbacks)) {}
 
-// The filter's argument must outlive the reader: delete the reader first.
+// The callbacks must outlive the reader: delete the reader first (Cyclone waits for a listener
+// call in progress).
 template <class M>
 Reader<M>::~Reader() {
-  if (addressee_ || keep_) destroy();
+  destroy();
 }
 
 template <class M>
 std::vector<M> Reader<M>::take() {
-  std::vector<M> out;
-  collect<M>(Access::handle(*this), Op::take, [&](const auto& c, const dds_sample_info_t& info) {
-    if (info.valid_data) out.push_back(Wire<M>::from_c(c));
-  });
-  return out;
+  return take_valid<M>(Access::handle(*this));
 }
 
 template <class M>

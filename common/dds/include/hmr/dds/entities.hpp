@@ -173,37 +173,46 @@ class ReaderBase : public detail::Entity {
   ReaderBase(ReaderBase&& other) noexcept = default;
   ReaderBase& operator=(ReaderBase&& other) noexcept = default;
   std::size_t matched_writers() const;
-  // Calls `on_data` on Cyclone's receive thread as soon as samples arrive, instead of a WaitSet
-  // waking a thread of ours: one hand-off between threads less for each message (with the
-  // configs' synchronous delivery). `on_data` should take what is there, be quick, and never
-  // throw (what it throws is logged on stderr and dropped). Once, before data can arrive.
-  void on_data_available(std::function<void()> on_data);
 
  protected:
-  ReaderBase(std::int32_t participant, std::int32_t topic, const Qos& qos);
-  // The condition is a child of the reader: deleted with it. A listener's function must outlive
-  // the reader: then the reader is deleted first (Cyclone waits for a call in progress).
-  ~ReaderBase();
+  // What Cyclone calls on its receive thread when data arrives, with the reader's handle and
+  // `arg`; set as the reader is created (dds_create_reader), so nothing arrives unnoticed.
+  using DataAvailable = void (*)(std::int32_t reader, void* arg);
+  ReaderBase(std::int32_t participant, std::int32_t topic, const Qos& qos, DataAvailable on_data = nullptr,
+             void* arg = nullptr);
+  ~ReaderBase() = default;
 
  private:
   friend struct detail::Access;
-  std::int32_t unread_condition_ = 0;
-  std::unique_ptr<std::function<void()>> on_data_;
+  std::int32_t unread_condition_ = 0;  // a child of the reader: deleted with it
 };
 
 template <class M>
 class Reader : public ReaderBase {
  public:
-  Reader(Participant& participant, Topic<M>& topic, const Qos& qos);
+  // A data listener, as cyclonedds-cxx's DataReader takes one: called with the valid samples
+  // taken as soon as they arrive (a sample that only reports an instance state change is taken
+  // and dropped), instead of a WaitSet waking a thread of ours: one hand-off between threads
+  // less for each message (with the configs' synchronous delivery). It runs on Cyclone's
+  // receive thread, or inside write() when the writer is in this process; it may run before the
+  // Reader's constructor has returned and while the Reader is moved, so it must not refer to
+  // the Reader (it needs not: it is handed what was taken). It should be quick and never throw
+  // (what it throws is logged on stderr and dropped). Destroying the Reader waits for a call in
+  // progress; none follows.
+  using Listener = std::function<void(std::vector<M> taken)>;
+
+  // No listener: the samples wait in the reader to be taken (or a WaitSet to wake for them).
+  Reader(Participant& participant, Topic<M>& topic, const Qos& qos, Listener on_data = {});
   // Keeps only the samples addressed to `addressee` (the `auctioneer` of a Bid or AwardReply, the
-  // `robot` of an Offer): Cyclone drops
-  // the others before they reach the reader, so they neither wake nor cost the process more
-  // than their reception. `topic` must be this reader's own topic entity, made for it.
-  Reader(Participant& participant, Topic<M>& topic, const Qos& qos, std::string addressee);
+  // `robot` of an Offer): Cyclone drops the others before they reach the reader, so they neither
+  // wake nor cost the process more than their reception. `topic` must be this reader's own
+  // topic entity, made for it.
+  Reader(Participant& participant, Topic<M>& topic, const Qos& qos, std::string addressee, Listener on_data = {});
   // Keeps only the samples `keep` accepts, as above; `keep` runs on Cyclone's receive thread and
   // must be pure. A pair of readers with complementary filters splits a topic in two, e.g. what
-  // must wake a process at once (attached to its WaitSet) and what it takes when it wakes anyway.
-  Reader(Participant& participant, Topic<M>& topic, const Qos& qos, std::function<bool(const M&)> keep);
+  // must wake a process at once (listened to) and what it takes when it wakes anyway.
+  Reader(Participant& participant, Topic<M>& topic, const Qos& qos, std::function<bool(const M&)> keep,
+         Listener on_data = {});
   Reader(Reader&&) noexcept = default;
   Reader& operator=(Reader&&) noexcept = default;
   ~Reader();
@@ -214,10 +223,15 @@ class Reader : public ReaderBase {
   std::vector<Sample<M>> read_samples();
 
  private:
-  Reader(Participant& participant, Topic<M>& topic, const Qos& qos, std::unique_ptr<std::string> addressee);
-  Reader(Participant& participant, Topic<M>& topic, const Qos& qos, std::unique_ptr<std::function<bool(const M&)>> keep);
-  std::unique_ptr<std::string> addressee_;  // the filter's argument, while the reader lives
-  std::unique_ptr<std::function<bool(const M&)>> keep_;  // likewise
+  // What Cyclone calls back with, on the heap so that it stays put while the Reader moves: the
+  // filter's argument (an addressee or `keep`) and the listener.
+  struct Callbacks {
+    std::optional<std::string> addressee;
+    std::function<bool(const M&)> keep;
+    Listener on_data;
+  };
+  Reader(Participant& participant, Topic<M>& topic, const Qos& qos, std::unique_ptr<Callbacks> callbacks);
+  std::unique_ptr<Callbacks> callbacks_;  // outlives the reader entity: ~Reader deletes it first
 };
 
 // Triggered by hand, from any thread: wakes a WaitSet for shutdown, timers, ... Not from a

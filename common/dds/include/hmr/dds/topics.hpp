@@ -3,6 +3,7 @@
 #pragma once
 
 #include <string>
+#include <utility>
 
 #include "hmr/dds/entities.hpp"
 #include "hmr/msg/messages.hpp"
@@ -18,7 +19,8 @@ struct TopicSpec {
 };
 
 // A writer or reader of M's topic with its QoS. The Topic entity is only needed while creating
-// it (Cyclone keeps the type alive for the writer), so none is held.
+// it (Cyclone keeps the type alive for the writer), so none is held. Every reader may be given
+// its data listener (Reader<M>::Listener), set as it is created: nothing it receives comes before it.
 template <class M>
 Writer<M> make_writer(Participant& participant) {
   Topic<M> topic(participant, TopicSpec<M>::name());
@@ -26,9 +28,9 @@ Writer<M> make_writer(Participant& participant) {
 }
 
 template <class M>
-Reader<M> make_reader(Participant& participant) {
+Reader<M> make_reader(Participant& participant, typename Reader<M>::Listener on_data = {}) {
   Topic<M> topic(participant, TopicSpec<M>::name());
-  return Reader<M>(participant, topic, TopicSpec<M>::reader_qos());
+  return Reader<M>(participant, topic, TopicSpec<M>::reader_qos(), std::move(on_data));
 }
 
 // Bids and award replies go to one robot, the auctioneer named in them, yet every agent reads
@@ -48,25 +50,29 @@ std::string auctioneer_partition(int robot_class, int group);  // bids: "auction
 std::string auctioneer_partition(int robot_class);             // offers, replies: "auctioneers/CL1"
 
 template <class M>
-Reader<M> make_addressed_reader(Participant& participant, std::string addressee, const std::string& partition) {
+Reader<M> make_addressed_reader(Participant& participant, std::string addressee, const std::string& partition,
+                                typename Reader<M>::Listener on_data = {}) {
   Topic<M> topic(participant, TopicSpec<M>::name());  // its own entity: the filter is set on it
-  return Reader<M>(participant, topic, TopicSpec<M>::reader_qos().partition(partition), std::move(addressee));
+  return Reader<M>(participant, topic, TopicSpec<M>::reader_qos().partition(partition), std::move(addressee),
+                   std::move(on_data));
 }
 
 // A reader of M's topic that keeps only what `keep` accepts (a pure function of the sample, run on
 // Cyclone's receive thread). Each gets its own Topic entity, which carries the filter.
 template <class M>
-Reader<M> make_filtered_reader(Participant& participant, std::function<bool(const M&)> keep) {
+Reader<M> make_filtered_reader(Participant& participant, std::function<bool(const M&)> keep,
+                               typename Reader<M>::Listener on_data = {}) {
   Topic<M> topic(participant, TopicSpec<M>::name());
-  return Reader<M>(participant, topic, TopicSpec<M>::reader_qos(), std::move(keep));
+  return Reader<M>(participant, topic, TopicSpec<M>::reader_qos(), std::move(keep), std::move(on_data));
 }
 
 // The same, in `partition`.
 template <class M>
 Reader<M> make_filtered_reader(Participant& participant, const std::string& partition,
-                               std::function<bool(const M&)> keep) {
+                               std::function<bool(const M&)> keep, typename Reader<M>::Listener on_data = {}) {
   Topic<M> topic(participant, TopicSpec<M>::name());
-  return Reader<M>(participant, topic, TopicSpec<M>::reader_qos().partition(partition), std::move(keep));
+  return Reader<M>(participant, topic, TopicSpec<M>::reader_qos().partition(partition), std::move(keep),
+                   std::move(on_data));
 }
 
 // One robot's own data (its body's WorldRobot) travels in the robot's partition, so its agent
@@ -82,9 +88,10 @@ Writer<M> make_writer(Participant& participant, const std::string& partition) {
 }
 
 template <class M>
-Reader<M> make_reader(Participant& participant, const std::string& partition) {
+Reader<M> make_reader(Participant& participant, const std::string& partition,
+                      typename Reader<M>::Listener on_data = {}) {
   Topic<M> topic(participant, TopicSpec<M>::name());
-  return Reader<M>(participant, topic, TopicSpec<M>::reader_qos().partition(partition));
+  return Reader<M>(participant, topic, TopicSpec<M>::reader_qos().partition(partition), std::move(on_data));
 }
 
 extern template struct TopicSpec<msg::ServiceRequest>;
