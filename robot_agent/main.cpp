@@ -4,6 +4,7 @@
 // unregistered, so the others see it leave at once rather than after the liveliness lease).
 #include <malloc.h>
 
+#include <chrono>
 #include <cstdint>
 #include <iostream>
 #include <stdexcept>
@@ -66,10 +67,11 @@ hmr::agent::NodeConfig node_config(const Options& o, hmr::RobotId id, const hmr:
   node.own_clock_factor = o.rtf;
   hmr::agent::AgentConfig& config = node.agent;
   config.self = id;
-  config.bid_window_ms = static_cast<hmr::Millis>(o.bid_window);
-  config.reply_window_ms = static_cast<hmr::Millis>(o.reply_window);
-  config.discovery_grace_ms = static_cast<hmr::Millis>(o.grace);
-  config.state_period_ms = static_cast<hmr::Millis>(o.state_period);
+  using std::chrono::milliseconds;
+  config.bid_window = milliseconds(o.bid_window);
+  config.reply_window = milliseconds(o.reply_window);
+  config.discovery_grace = milliseconds(o.grace);
+  config.state_period = milliseconds(o.state_period);
   config.driven_by_body = !o.no_world;
   config.planning.capacity = o.capacity == "on-board" ? hmr::CapacityRule::on_board : hmr::CapacityRule::whole_list;
   config.planning.energy_reserve = o.energy_reserve;

@@ -15,6 +15,15 @@
 namespace hmr::agent {
 namespace {
 
+using namespace std::chrono_literals;
+
+// Simulated and wall time do not pass for each other: either in the other's place fails to compile.
+template <class Sim, class Wall>
+concept Ticks = requires(AgentCore& core, Sim sim, Wall wall, Outbox& out) { core.tick(sim, wall, out); };
+static_assert(Ticks<Millis, WallTime>);
+static_assert(!Ticks<Millis, Millis>);
+static_assert(!Ticks<WallTime, WallTime>);
+
 // Several agents exchanging their outboxes, messages delivered one at a time in a seeded
 // random order (as a network may reorder across senders), with explicit sim and wall clocks.
 // This drives the protocol logic alone; the DDS integration tests run the real processes.
@@ -36,7 +45,7 @@ class Fleetlet {
         a->on_peer(b->id(), true, sim_, wall_, ignored);
       }
     tick_all();
-    wall_ += base.discovery_grace_ms;  // discovery settles
+    wall_ += base.discovery_grace;  // discovery settles
     tick_all();
   }
 
@@ -88,7 +97,7 @@ class Fleetlet {
       const std::size_t k = pick(rng_);  // reorder among the oldest few
       auto [sender, message] = queue_[k];
       queue_.erase(queue_.begin() + static_cast<std::ptrdiff_t>(k));
-      wall_ += 1;
+      wall_ += 1ms;
       for (auto& a : agents_) {
         if (a->id() == sender || dead_.contains(a->id())) continue;
         Outbox out;
@@ -98,7 +107,7 @@ class Fleetlet {
     }
   }
   // Lets protocol timers fire: wall time jumps, every agent ticks, queued messages settle.
-  void run_timers(Millis wall_step, int rounds) {
+  void run_timers(std::chrono::milliseconds wall_step, int rounds) {
     for (int i = 0; i < rounds; ++i) {
       wall_ += wall_step;
       tick_all();
@@ -163,7 +172,8 @@ class Fleetlet {
   std::vector<std::unique_ptr<AgentCore>> agents_;
   std::deque<std::pair<RobotId, Message>> queue_;
   std::set<RobotId> dead_;
-  Millis sim_ = 0, wall_ = 0;
+  Millis sim_ = 0;
+  WallTime wall_;
 };
 
 class AgentCoreTest : public ::testing::Test {
@@ -244,7 +254,7 @@ TEST_F(AgentCoreTest, BiddingStagesPickAlgorithm4sWinnerFromEveryServingRobot) {
     const auto requests = stream(9, 100 + seed, seed % 2 ? DeadlineConfig::e : DeadlineConfig::mixed);
     for (std::size_t i = 0; i + 1 < requests.size(); ++i) f.post(wire(requests[i]));
     f.settle();
-    f.run_timers(600, 30);
+    f.run_timers(600ms, 30);
     const ServiceRequest& probe = requests.back();
     std::vector<Bid> every;
     for (auto& a : f.agents())
@@ -253,7 +263,7 @@ TEST_F(AgentCoreTest, BiddingStagesPickAlgorithm4sWinnerFromEveryServingRobot) {
     const std::size_t bids_before = f.bids.size(), calls_before = f.calls.size();
     f.post(wire(probe));
     f.settle();
-    f.run_timers(600, 3);
+    f.run_timers(600ms, 3);
     std::optional<msg::Award> outcome;
     for (const auto& a : f.awards)
       if (a.request_id == probe.id) outcome = a;
@@ -286,7 +296,7 @@ TEST_F(AgentCoreTest, ConcurrentAuctionsNeverOverCommitNorDoubleAssign) {
     const auto requests = stream(40, seed);
     for (const auto& r : requests) f.post(wire(r));  // before any message is delivered
     f.settle();
-    f.run_timers(600, 30);
+    f.run_timers(600ms, 30);
     expect_settled(f, requests);
     for (auto& a : f.agents()) {
       const auto view = a->execution().planning_view(0);
@@ -323,15 +333,15 @@ TEST_F(AgentCoreTest, ACallThatOvertakesItsRequestIsAnsweredAtOnceFromTheRequest
   const auto first = bidding_classes(fleet, requests[0].type, 0);
   const unsigned stage = std::find(first.begin(), first.end(), config.self.cls) != first.end() ? 0 : 1;
   Outbox out;
-  robot.on_call({requests[0].id, 0, stage, "R1_0", 500, wire(requests[0])}, 0, 0, out);
+  robot.on_call({requests[0].id, 0, stage, "R1_0", 500, wire(requests[0])}, 0, WallTime{}, out);
   ASSERT_EQ(out.bids.size(), 1u);  // hmr/requests not read yet: the call is enough
   EXPECT_EQ(out.bids[0].request_id, requests[0].id);
   EXPECT_EQ(out.bids[0].robot, config.self.str());
-  robot.on_request(wire(requests[0]), 0, 3, out);  // arriving later, it is known already
+  robot.on_request(wire(requests[0]), 0, WallTime{} + 3ms, out);  // arriving later, it is known already
   EXPECT_EQ(out.bids.size(), 1u);
   EXPECT_TRUE(out.calls.empty());
   Outbox none;
-  robot.on_call({requests[0].id + 1, 0, stage, "R1_0", 500}, 0, 0, none);  // no request in it, none known
+  robot.on_call({requests[0].id + 1, 0, stage, "R1_0", 500}, 0, WallTime{}, none);  // no request in it, none known
   EXPECT_TRUE(none.bids.empty());
 }
 
@@ -343,10 +353,10 @@ TEST_F(AgentCoreTest, ALateOfferIsDeclinedOrLetGoOnceALaterRoundSettledIt) {
   config.self = {0, 1};  // CL0 serves every type
   AgentCore robot(config, fleet, map, 0);
   Outbox out;
-  for (const auto& r : requests) robot.on_request(wire(r), 0, 0, out);
+  for (const auto& r : requests) robot.on_request(wire(r), 0, WallTime{}, out);
   const RequestId late = requests[0].id, rejected = requests[1].id;
   // A call of round 1 is known: round 0's offer is stale.
-  robot.on_call({late, 1, 1, "R1_0", 500, wire(requests[0])}, 0, 0, out);
+  robot.on_call({late, 1, 1, "R1_0", 500, wire(requests[0])}, 0, WallTime{}, out);
   Outbox first;
   robot.on_offer({late, 0, "R1_0", "R0_1", 0}, 0, first);
   ASSERT_EQ(first.replies.size(), 1u);
@@ -365,7 +375,7 @@ TEST_F(AgentCoreTest, ALateOfferIsDeclinedOrLetGoOnceALaterRoundSettledIt) {
   EXPECT_EQ(second.awards[0].robot, "R0_1");
   EXPECT_EQ(second.awards[0].auctioneer, "R2_0");
   Outbox third;
-  robot.on_award({rejected, 1, "R2_0", "", msg::AwardState::REJECTED, msg::Infeasibility::CAPACITY, 0}, 0, 0, third);
+  robot.on_award({rejected, 1, "R2_0", "", msg::AwardState::REJECTED, msg::Infeasibility::CAPACITY, 0}, 0, WallTime{}, third);
   EXPECT_TRUE(robot.execution().srl().empty());
 }
 
@@ -379,22 +389,22 @@ TEST_F(AgentCoreTest, ALateWinnersAwardGivesWayToTheLaterRoundsWhicheverComesFir
     AgentCore robot(config, fleet, map, 0);
     Outbox out;
     const RequestId id = requests[0].id;
-    robot.on_request(wire(requests[0]), 0, 0, out);
+    robot.on_request(wire(requests[0]), 0, WallTime{}, out);
     const msg::Award later{id, 1, "R1_0", "R0_2", msg::AwardState::ASSIGNED, msg::Infeasibility::FEASIBLE, 0};
     Outbox accepted;
     if (later_first) {
-      robot.on_award(later, 0, 0, out);
+      robot.on_award(later, 0, WallTime{}, out);
       robot.on_offer({id, 0, "R1_0", "R0_1", 0}, 0, accepted);  // resolved: ignored
       EXPECT_TRUE(accepted.awards.empty());
     } else {
       robot.on_offer({id, 0, "R1_0", "R0_1", 0}, 0, accepted);
       ASSERT_EQ(accepted.awards.size(), 1u);
       ASSERT_EQ(robot.execution().srl().size(), 1u);
-      robot.on_award(accepted.awards[0], 0, 0, out);  // its own award, heard back
+      robot.on_award(accepted.awards[0], 0, WallTime{}, out);  // its own award, heard back
       EXPECT_EQ(robot.execution().srl().size(), 1u);
-      robot.on_award(later, 0, 0, out);
+      robot.on_award(later, 0, WallTime{}, out);
     }
-    robot.on_award({id, 0, "R1_0", "R0_1", msg::AwardState::ASSIGNED, msg::Infeasibility::FEASIBLE, 0}, 0, 0, out);
+    robot.on_award({id, 0, "R1_0", "R0_1", msg::AwardState::ASSIGNED, msg::Infeasibility::FEASIBLE, 0}, 0, WallTime{}, out);
     EXPECT_TRUE(robot.execution().srl().empty()) << (later_first ? "later round first" : "late acceptance first");
   }
 }
@@ -406,8 +416,8 @@ TEST_F(AgentCoreTest, OnlyRobotsOfClassesServingTheTypeBidAndAreWaitedFor) {
   ASSERT_FALSE(fleet.robot_class(3).serves(1));
   Outbox out;
   AgentCore& cl3 = f.agent({3, 0});
-  cl3.on_request(wire(requests[0]), 0, 0, out);
-  for (unsigned stage = 0; stage < kBiddingStages; ++stage) cl3.on_call({requests[0].id, 0, stage, "R1_0", 500}, 0, 0, out);
+  cl3.on_request(wire(requests[0]), 0, WallTime{}, out);
+  for (unsigned stage = 0; stage < kBiddingStages; ++stage) cl3.on_call({requests[0].id, 0, stage, "R1_0", 500}, 0, WallTime{}, out);
   EXPECT_TRUE(out.bids.empty());
   f.post(wire(requests[0]));
   f.settle();  // closes on the CL0 bids alone, without waiting out the window
@@ -425,7 +435,7 @@ TEST_F(AgentCoreTest, AnAuctionDoesNotWaitForeverForASilentRobot) {
   f.post(wire(requests[0]));
   f.settle();
   EXPECT_TRUE(f.awards.empty());  // still waiting for it
-  f.run_timers(600, 3);           // the bid window closes
+  f.run_timers(600ms, 3);           // the bid window closes
   ASSERT_FALSE(f.awards.empty());
   expect_settled(f, requests);
 }
@@ -441,9 +451,9 @@ TEST_F(AgentCoreTest, WhenNoRobotAskedHasAnsweredTheAuctionWaitsMoreWindows) {
       if (RobotId{cls, i} != chosen) f.muted.insert({cls, i});
   f.post(wire(requests[0]));
   f.settle();
-  f.run_timers(600, 3);  // past one window: waiting on
+  f.run_timers(600ms, 3);  // past one window: waiting on
   EXPECT_TRUE(f.awards.empty());
-  f.run_timers(600, 3 * 4);  // the extensions (3 windows more) run out: decided without them
+  f.run_timers(600ms, 3 * 4);  // the extensions (3 windows more) run out: decided without them
   ASSERT_FALSE(f.awards.empty());
   expect_settled(f, requests);
 }
@@ -585,7 +595,7 @@ TEST_F(AgentCoreTest, ARobotTakenForFailedLetsGoWhatTheFleetGaveAnother) {
   // auctioneer would rightly have given it back (one holder either way).
   f.muted.insert(holder);
   f.settle();
-  f.run_timers(600, 6);
+  f.run_timers(600ms, 6);
   ASSERT_EQ(f.awards.back().state, msg::AwardState::ASSIGNED);
   EXPECT_GE(f.awards.back().round, 1u);
   EXPECT_NE(f.awards.back().robot, holder.str());
@@ -598,7 +608,7 @@ TEST_F(AgentCoreTest, WinnersDriveTheirSchedulesAndReportEvents) {
   const auto requests = stream(10, 7, DeadlineConfig::five_to_ten_e);
   for (const auto& r : requests) f.post(wire(r));
   f.settle();
-  f.run_timers(600, 10);
+  f.run_timers(600ms, 10);
   f.advance_sim(3600000);  // an hour of plan time: everything delivered
   std::map<RequestId, int> delivered;
   for (const auto& e : f.events)

@@ -17,11 +17,6 @@ namespace hmr::server {
 
 namespace {
 
-Millis wall_ms() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
-
 std::optional<TaskEvent::Kind> kind_of(msg::TaskEventKind k) {
   switch (k) {
     case msg::TaskEventKind::PICKED_UP: return TaskEvent::Kind::picked_up;
@@ -71,7 +66,8 @@ DdsFleetLink::DdsFleetLink(std::uint32_t domain, const Fleet& fleet, const Dista
       states_(dds::make_reader<msg::RobotState>(participant_)),
       clocks_(dds::make_reader<msg::Clock>(participant_)),
       stop_(participant_),
-      clock_(wall_ms() - start),  // counts on from `start` until the world's clock is heard
+      // Counts on from `start` until the world's clock is heard: its wall start is `start` ago.
+      clock_(WallClock::now() - std::chrono::milliseconds(start)),
       start_(start) {}
 
 DdsFleetLink::~DdsFleetLink() {
@@ -141,7 +137,7 @@ void DdsFleetLink::retract(RequestId id) {
 
 Millis DdsFleetLink::now() const {
   std::lock_guard lock(clock_mutex_);
-  return std::max(clock_.now(wall_ms()), start_);
+  return std::max(clock_.now(WallClock::now()), start_);
 }
 
 bool DdsFleetLink::wait_for_world(std::chrono::milliseconds timeout) const {
@@ -181,7 +177,7 @@ void DdsFleetLink::receive(RequestService& service) {
     {
       const auto clocks = clocks_.take();
       std::lock_guard lock(clock_mutex_);
-      for (const auto& c : clocks) clock_.on_clock(c, wall_ms());
+      for (const auto& c : clocks) clock_.on_clock(c, WallClock::now());
     }
     for (const msg::Award& a : awards_.take()) {
       publish_held(a.request_id);  // allocated: now the whole fleet may learn it

@@ -48,7 +48,7 @@ std::optional<RobotId> AgentCore::responsible(RequestId id) const {
 
 bool AgentCore::responsible_for(RequestId id) const { return responsible(id) == config_.self; }
 
-void AgentCore::on_request(const msg::ServiceRequest& m, Millis sim, Millis wall, Outbox& out) {
+void AgentCore::on_request(const msg::ServiceRequest& m, Millis sim, WallTime wall, Outbox& out) {
   if (requests_.contains(m.id)) return;  // re-published after a server restart: known already
   const auto request = from_message(m, fleet_, map_.distances());
   if (!request) return;
@@ -65,7 +65,15 @@ void AgentCore::on_request(const msg::ServiceRequest& m, Millis sim, Millis wall
     answer(known, 0, auctioneer->str(), sim, out);
 }
 
-void AgentCore::open_auction(RequestId id, Millis sim, Millis wall, Outbox& out, bool announce) {
+namespace {
+
+// A call's closing time is fleet time, its window wall time: read 1:1 (the field only informs;
+// auctions close on the wall clock).
+Millis closes_at(Millis sim, std::chrono::milliseconds window) { return sim + window.count(); }
+
+}  // namespace
+
+void AgentCore::open_auction(RequestId id, Millis sim, WallTime wall, Outbox& out, bool announce) {
   KnownRequest& known = requests_.at(id);
   Auction& auction = auctions_[id];
   auction.round = known.seen_round ? known.last_round + 1 : 0;
@@ -88,7 +96,7 @@ void AgentCore::open_auction(RequestId id, Millis sim, Millis wall, Outbox& out,
     out.notes.push_back("request " + std::to_string(id) + ": round " + std::to_string(auction.round) + " opened" +
                         (offered_before ? " (no acceptance from " + offered_before->str() + ")" : ""));
   if (announce)
-    out.calls.push_back({id, auction.round, 0, config_.self.str(), sim + config_.bid_window_ms,
+    out.calls.push_back({id, auction.round, 0, config_.self.str(), closes_at(sim, config_.bid_window),
                          to_message(known.request, fleet_, map_.distances())});
   if (const auto early = early_bids_.find({id, auction.round}); early != early_bids_.end()) {
     auction.bids = std::move(early->second.bids);
@@ -99,7 +107,7 @@ void AgentCore::open_auction(RequestId id, Millis sim, Millis wall, Outbox& out,
   if (all_bids_in(auction)) end_stage(id, sim, wall, out);
 }
 
-void AgentCore::end_stage(RequestId id, Millis sim, Millis wall, Outbox& out) {
+void AgentCore::end_stage(RequestId id, Millis sim, WallTime wall, Outbox& out) {
   Auction& auction = auctions_.at(id);
   const KnownRequest& known = requests_.at(id);
   if (auction.stage == 0) {
@@ -116,7 +124,7 @@ void AgentCore::end_stage(RequestId id, Millis sim, Millis wall, Outbox& out) {
         auction.opened_wall = wall;
         auction.extensions = 0;
         auction.expected.insert(more.begin(), more.end());
-        out.calls.push_back({id, auction.round, 1, config_.self.str(), sim + config_.bid_window_ms,
+        out.calls.push_back({id, auction.round, 1, config_.self.str(), closes_at(sim, config_.bid_window),
                              to_message(known.request, fleet_, map_.distances())});
         return;
       }
@@ -130,7 +138,7 @@ bool AgentCore::all_bids_in(const Auction& auction) const {
                      [&](const RobotId& r) { return auction.bids.contains(r) || !alive_.contains(r); });
 }
 
-void AgentCore::on_call(const msg::AuctionCall& call, Millis sim, Millis wall, Outbox& out) {
+void AgentCore::on_call(const msg::AuctionCall& call, Millis sim, WallTime wall, Outbox& out) {
   (void)wall;
   auto known = requests_.find(call.request_id);
   if (known == requests_.end()) {
@@ -164,7 +172,7 @@ void AgentCore::answer(const KnownRequest& known, unsigned round, const std::str
                       static_cast<std::uint32_t>(execution_.plan_version()), auctioneer});
 }
 
-void AgentCore::on_bid(const msg::Bid& m, Millis sim, Millis wall, Outbox& out) {
+void AgentCore::on_bid(const msg::Bid& m, Millis sim, WallTime wall, Outbox& out) {
   const auto robot = RobotId::parse(m.robot);
   if (!robot || !fleet_.contains(*robot)) return;
   const auto it = auctions_.find(m.request_id);
@@ -191,7 +199,7 @@ void AgentCore::on_bid(const msg::Bid& m, Millis sim, Millis wall, Outbox& out) 
   if (all_bids_in(it->second)) end_stage(m.request_id, sim, wall, out);
 }
 
-void AgentCore::close_auction(RequestId id, Millis sim, Millis wall, Outbox& out) {
+void AgentCore::close_auction(RequestId id, Millis sim, WallTime wall, Outbox& out) {
   Auction& auction = auctions_.at(id);
   KnownRequest& known = requests_.at(id);
   std::vector<Bid> bids;
@@ -295,7 +303,7 @@ void AgentCore::on_offer(const msg::Offer& offer, Millis sim, Outbox& out) {
   out.replies.push_back({offer.request_id, offer.round, config_.self.str(), accepted, offer.auctioneer});
 }
 
-void AgentCore::on_award(const msg::Award& award, Millis sim, Millis wall, Outbox& out) {
+void AgentCore::on_award(const msg::Award& award, Millis sim, WallTime wall, Outbox& out) {
   (void)wall;
   const auto it = requests_.find(award.request_id);
   if (it == requests_.end()) return;
@@ -351,7 +359,7 @@ void AgentCore::on_award(const msg::Award& award, Millis sim, Millis wall, Outbo
   }
 }
 
-void AgentCore::on_reply(const msg::AwardReply& reply, Millis sim, Millis wall, Outbox& out) {
+void AgentCore::on_reply(const msg::AwardReply& reply, Millis sim, WallTime wall, Outbox& out) {
   const auto it = auctions_.find(reply.request_id);
   if (it == auctions_.end()) return;
   const auto robot = RobotId::parse(reply.robot);
@@ -385,7 +393,7 @@ bool AgentCore::drop(RequestId id, Millis sim, Outbox& out) {
   return true;
 }
 
-void AgentCore::on_task_event(const msg::TaskEvent& event, Millis sim, Millis wall, Outbox& out) {
+void AgentCore::on_task_event(const msg::TaskEvent& event, Millis sim, WallTime wall, Outbox& out) {
   const auto it = requests_.find(event.request_id);
   if (it == requests_.end()) return;
   if (event.kind == msg::TaskEventKind::PICKED_UP) it->second.picked_up = true;
@@ -399,7 +407,7 @@ void AgentCore::on_task_event(const msg::TaskEvent& event, Millis sim, Millis wa
     open_auction(event.request_id, sim, wall, out);
 }
 
-void AgentCore::on_peer(RobotId robot, bool alive, Millis sim, Millis wall, Outbox& out) {
+void AgentCore::on_peer(RobotId robot, bool alive, Millis sim, WallTime wall, Outbox& out) {
   if (robot == config_.self || !fleet_.contains(robot)) return;
   if (alive) {
     alive_.insert(robot);
@@ -427,7 +435,7 @@ void AgentCore::on_peer(RobotId robot, bool alive, Millis sim, Millis wall, Outb
   if (discovered_) take_over_orphans(sim, wall, out);
 }
 
-void AgentCore::take_over_orphans(Millis sim, Millis wall, Outbox& out) {
+void AgentCore::take_over_orphans(Millis sim, WallTime wall, Outbox& out) {
   for (auto& [id, known] : requests_) {
     if (known.resolution != Resolution::open || auctions_.contains(id)) continue;
     if (responsible_for(id)) open_auction(id, sim, wall, out);
@@ -499,9 +507,9 @@ void AgentCore::on_body(const msg::WorldRobot& body, Millis sim, Outbox& out) {
   command_body(out);
 }
 
-void AgentCore::tick(Millis sim, Millis wall, Outbox& out) {
-  if (first_tick_wall_ < 0) first_tick_wall_ = wall;
-  if (!discovered_ && wall - first_tick_wall_ >= config_.discovery_grace_ms) discovered_ = true;
+void AgentCore::tick(Millis sim, WallTime wall, Outbox& out) {
+  if (!first_tick_wall_) first_tick_wall_ = wall;
+  if (!discovered_ && wall - *first_tick_wall_ >= config_.discovery_grace) discovered_ = true;
   if (discovered_ && !took_over_) {
     took_over_ = true;
     take_over_orphans(sim, wall, out);
@@ -511,8 +519,8 @@ void AgentCore::tick(Millis sim, Millis wall, Outbox& out) {
 
   std::vector<RequestId> due_close, due_reoffer;
   for (const auto& [id, auction] : auctions_) {
-    if (!auction.offered_to && wall - auction.opened_wall >= config_.bid_window_ms) due_close.push_back(id);
-    if (auction.offered_to && wall - auction.offered_wall >= config_.reply_window_ms) due_reoffer.push_back(id);
+    if (!auction.offered_to && wall - auction.opened_wall >= config_.bid_window) due_close.push_back(id);
+    if (auction.offered_to && wall - auction.offered_wall >= config_.reply_window) due_reoffer.push_back(id);
   }
   for (RequestId id : due_close) {
     if (!auctions_.contains(id)) continue;
@@ -532,31 +540,31 @@ void AgentCore::tick(Millis sim, Millis wall, Outbox& out) {
     end_stage(id, sim, wall, out);
   }
   // Early bids whose auction never opened here (another robot ran it, or it was settled).
-  std::erase_if(early_bids_, [&](const auto& e) { return wall - e.second.first_wall >= 20 * config_.bid_window_ms; });
+  std::erase_if(early_bids_, [&](const auto& e) { return wall - e.second.first_wall >= 20 * config_.bid_window; });
   for (RequestId id : due_reoffer)
     if (auctions_.contains(id)) {
       auctions_.at(id).declined.insert(*auctions_.at(id).offered_to);
       open_auction(id, sim, wall, out);
     }
 
-  if (last_state_wall_ < 0 || wall - last_state_wall_ >= config_.state_period_ms ||
+  if (!last_state_wall_ || wall - *last_state_wall_ >= config_.state_period ||
       published_version_ != execution_.plan_version())
     publish_state(sim, wall, out);
 }
 
-Millis AgentCore::next_timer(Millis wall) const {
-  Millis next = last_state_wall_ < 0 ? wall : last_state_wall_ + config_.state_period_ms;
-  if (!discovered_ && first_tick_wall_ >= 0) next = std::min(next, first_tick_wall_ + config_.discovery_grace_ms);
+WallTime AgentCore::next_timer(WallTime wall) const {
+  WallTime next = last_state_wall_ ? *last_state_wall_ + config_.state_period : wall;
+  if (!discovered_ && first_tick_wall_) next = std::min(next, *first_tick_wall_ + config_.discovery_grace);
   for (const auto& [id, auction] : auctions_)
-    next = std::min(next, auction.offered_to ? auction.offered_wall + config_.reply_window_ms
-                                             : auction.opened_wall + config_.bid_window_ms);
+    next = std::min(next, auction.offered_to ? auction.offered_wall + config_.reply_window
+                                             : auction.opened_wall + config_.bid_window);
   return std::max(next, wall);
 }
 
-Millis AgentCore::next_sim_timer() const {
+std::optional<Millis> AgentCore::next_sim_timer() const {
   const auto& plan = execution_.plan();
-  if (plan.empty()) return kNever;
-  if (config_.driven_by_body && plan.front().kind != Segment::Kind::wait) return kNever;  // the body reports
+  if (plan.empty()) return std::nullopt;
+  if (config_.driven_by_body && plan.front().kind != Segment::Kind::wait) return std::nullopt;  // the body reports
   return plan.front().end;
 }
 
@@ -614,7 +622,7 @@ void AgentCore::command_body(Outbox& out) {
   out.motion = std::move(command);
 }
 
-void AgentCore::publish_state(Millis sim, Millis wall, Outbox& out) {
+void AgentCore::publish_state(Millis sim, WallTime wall, Outbox& out) {
   last_state_wall_ = wall;
   published_version_ = execution_.plan_version();
   msg::RobotState state;

@@ -12,11 +12,6 @@ namespace hmr::agent {
 
 namespace {
 
-Millis wall_ms() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
-
 std::string partition(const Route& route) {
   return route.reach == Reach::bid_group
              ? dds::auctioneer_partition(route.to.cls, dds::auctioneer_group(route.to.index))
@@ -88,7 +83,7 @@ AgentNode::AgentNode(NodeConfig config, const Fleet& fleet, const Map& map)
       shutdown_(participant_),
       timers_changed_(participant_),
       waitset_(participant_),
-      clock_(wall_ms(), config_.own_clock_factor) {
+      clock_(WallClock::now(), config_.own_clock_factor) {
   for (const dds::ReaderBase* r :
        std::initializer_list<const dds::ReaderBase*>{&cancels_, &presence_in_, &body_in_, &clocks_})
     waitset_.attach(*r);
@@ -102,10 +97,10 @@ void AgentNode::stop() { shutdown_.trigger(); }
 
 void AgentNode::run() {
   if (!wait_for_clock()) return;
-  core_.emplace(config_.agent, fleet_, map_, clock_.now(wall_ms()));
+  core_.emplace(config_.agent, fleet_, map_, clock_.now(WallClock::now()));
   {
     const Listening listening = listen();
-    presence_out_.write({name_, clock_.now(wall_ms())});
+    presence_out_.write({name_, clock_.now(WallClock::now())});
     std::fprintf(stderr, "%s: up on domain %llu (%s)\n", name_.c_str(), static_cast<unsigned long long>(config_.domain),
                  config_.own_clock ? "own clock" : "following sim_world");
     serve();
@@ -122,17 +117,17 @@ bool AgentNode::wait_for_clock() {
   dds::WaitSet clock_wait(participant_);
   clock_wait.attach(clocks_);
   clock_wait.attach(shutdown_);
-  const Millis start_wall = wall_ms();
-  Millis next_note = start_wall + 60000;
+  const WallTime start_wall = WallClock::now();
+  WallTime next_note = start_wall + std::chrono::minutes(1);
   while (true) {
-    for (const auto& c : clocks_.take()) clock_.on_clock(c, wall_ms());
+    for (const auto& c : clocks_.take()) clock_.on_clock(c, WallClock::now());
     if (clock_.world_present()) return true;
     if (shutdown_.triggered()) return false;
-    if (wall_ms() >= next_note) {
+    if (const WallTime wall = WallClock::now(); wall >= next_note) {
       std::fprintf(stderr, "%s: no clock from sim_world on domain %llu after %lld s; waiting\n", name_.c_str(),
                    static_cast<unsigned long long>(config_.domain),
-                   static_cast<long long>((wall_ms() - start_wall) / 1000));
-      next_note += 60000;
+                   static_cast<long long>(std::chrono::duration_cast<std::chrono::seconds>(wall - start_wall).count()));
+      next_note += std::chrono::minutes(1);
     }
     clock_wait.wait(std::chrono::milliseconds(200));
   }
@@ -145,7 +140,7 @@ AgentNode::Listening AgentNode::listen() {
   const std::string own_group = partition({routing_.self(), Reach::bid_group});
   const auto for_us = [this](const msg::RequestNotice& m) { return routing_.wakes_for(m); };
   const auto on_notice = handler<msg::RequestNotice>(
-      [](AgentCore& core, const msg::RequestNotice& m, Millis sim, Millis wall, Outbox& out) {
+      [](AgentCore& core, const msg::RequestNotice& m, Millis sim, WallTime wall, Outbox& out) {
         core.on_request(m.request, sim, wall, out);
       });
   return {
@@ -153,21 +148,21 @@ AgentNode::Listening AgentNode::listen() {
       dds::make_filtered_reader<msg::RequestNotice>(participant_, own_group, for_us, on_notice),
       dds::make_filtered_reader<msg::AuctionCall>(
           participant_, [this](const msg::AuctionCall& m) { return routing_.asked(m); },
-          handler<msg::AuctionCall>([](AgentCore& core, const msg::AuctionCall& m, Millis sim, Millis wall,
+          handler<msg::AuctionCall>([](AgentCore& core, const msg::AuctionCall& m, Millis sim, WallTime wall,
                                        Outbox& out) { core.on_call(m, sim, wall, out); })),
       dds::make_addressed_reader<msg::Bid>(
           participant_, name_, own_group,
-          handler<msg::Bid>([](AgentCore& core, const msg::Bid& m, Millis sim, Millis wall, Outbox& out) {
+          handler<msg::Bid>([](AgentCore& core, const msg::Bid& m, Millis sim, WallTime wall, Outbox& out) {
             core.on_bid(m, sim, wall, out);
           })),
       dds::make_addressed_reader<msg::Offer>(
           participant_, name_, own_class,
-          handler<msg::Offer>([](AgentCore& core, const msg::Offer& m, Millis sim, Millis, Outbox& out) {
+          handler<msg::Offer>([](AgentCore& core, const msg::Offer& m, Millis sim, WallTime, Outbox& out) {
             core.on_offer(m, sim, out);
           })),
       dds::make_addressed_reader<msg::AwardReply>(
           participant_, name_, own_class,
-          handler<msg::AwardReply>([](AgentCore& core, const msg::AwardReply& m, Millis sim, Millis wall,
+          handler<msg::AwardReply>([](AgentCore& core, const msg::AwardReply& m, Millis sim, WallTime wall,
                                       Outbox& out) { core.on_reply(m, sim, wall, out); })),
   };
 }
@@ -176,7 +171,7 @@ template <class M>
 typename dds::Reader<M>::Listener AgentNode::handler(Feed<M> feed) {
   return [this, feed](std::vector<M> taken) {
     std::lock_guard lock(mutex_);
-    const Millis wall = wall_ms();
+    const WallTime wall = WallClock::now();
     const Millis sim = clock_.now(wall);
     Outbox out;
     for (const M& m : taken) feed(*core_, m, sim, wall, out);
@@ -185,21 +180,23 @@ typename dds::Reader<M>::Listener AgentNode::handler(Feed<M> feed) {
   };
 }
 
-Millis AgentNode::next_due(Millis wall) const {
-  Millis due = core_->next_timer(wall);
-  if (const Millis sim_due = core_->next_sim_timer(); sim_due != AgentCore::kNever)
-    due = std::min(due, wall + clock_.wall_until(sim_due, wall));
+WallTime AgentNode::next_due(WallTime wall) const {
+  WallTime due = core_->next_timer(wall);
+  if (const std::optional<Millis> sim_due = core_->next_sim_timer())
+    due = std::min(due, wall + clock_.wall_until(*sim_due, wall));
   return due;
 }
 
 void AgentNode::serve() {
   std::unique_lock lock(mutex_);
   while (true) {
-    const Millis wall = wall_ms();
-    const Millis timeout = std::clamp<Millis>(next_due(wall) - wall, 1, 250);
+    using std::chrono::milliseconds;
+    const WallTime wall = WallClock::now();
+    const milliseconds timeout =
+        std::clamp(std::chrono::ceil<milliseconds>(next_due(wall) - wall), milliseconds(1), milliseconds(250));
     main_wakes_at_ = wall + timeout;
     lock.unlock();
-    const auto ready = waitset_.wait(std::chrono::milliseconds(timeout));
+    const auto ready = waitset_.wait(timeout);
     lock.lock();
     timers_changed_.reset();
     if (std::find(ready.begin(), ready.end(), shutdown_id_) != ready.end()) return;
@@ -209,7 +206,7 @@ void AgentNode::serve() {
 
 void AgentNode::take_what_came() {
   Outbox out;
-  const Millis wall = wall_ms();
+  const WallTime wall = WallClock::now();
   for (const auto& c : clocks_.take()) clock_.on_clock(c, wall);
   const Millis sim = clock_.now(wall);
   note_peers(sim, wall, out);
@@ -226,7 +223,7 @@ void AgentNode::take_what_came() {
 }
 
 // A peer's presence instance alive or not (its writer gone: process ended or lease lapsed).
-void AgentNode::note_peers(Millis sim, Millis wall, Outbox& out) {
+void AgentNode::note_peers(Millis sim, WallTime wall, Outbox& out) {
   for (const auto& s : presence_in_.take_samples()) {
     const bool alive = s.instance_state == dds::InstanceState::alive;
     auto [it, fresh] = peers_.try_emplace(s.data.robot, !alive);

@@ -5,7 +5,7 @@
 // given by the caller (docs/protocol.md, "Auction protocol"), so tests drive it directly.
 #pragma once
 
-#include <limits>
+#include <chrono>
 #include <map>
 #include <optional>
 #include <set>
@@ -18,23 +18,24 @@
 #include "hmr/map.hpp"
 #include "hmr/msg/messages.hpp"
 #include "hmr/planner.hpp"
+#include "hmr/wall_time.hpp"
 
 namespace hmr::agent {
 
 struct AgentConfig {
   RobotId self;
-  Millis bid_window_ms = 500;     // wall time an auction waits for the bids of live robots
+  std::chrono::milliseconds bid_window{500};  // wall time an auction waits for the bids of live robots
   // A stage whose window ends without a single bid from the live robots it asked waits this
   // many windows more: an overloaded fleet answers late, not never (a burst on 2 cores once
   // rejected 46 of 200 requests for want of bids a window late). One silent robot among
   // answering ones still never holds an auction up.
   unsigned silent_stage_extensions = 3;
-  Millis reply_window_ms = 1500;  // wall time an offer waits for the winner's answer
-  unsigned max_rounds = 6;        // offers declined this often: the request is rejected
-  Millis state_period_ms = 1000;  // wall time between RobotState messages
+  std::chrono::milliseconds reply_window{1500};  // wall time an offer waits for the winner's answer
+  unsigned max_rounds = 6;                       // offers declined this often: the request is rejected
+  std::chrono::milliseconds state_period{1000};  // wall time between RobotState messages
   // Before this much wall time has passed (or every robot of the fleet is seen), a robot does
   // not take over auctions: its view of who is alive is still filling.
-  Millis discovery_grace_ms = 3000;
+  std::chrono::milliseconds discovery_grace{3000};
   bool driven_by_body = false;    // a world (or real body) reports arrivals; else plan time rules
   // A body that drives a command yet moves less than `blocked_distance_m` in `blocked_after_ms`
   // of simulated time is blocked (a jam, a queue for a charging slot): the robot hands back the
@@ -66,35 +67,34 @@ class AgentCore {
   AgentCore(const AgentCore&) = delete;  // the execution refers to the planner member
   AgentCore& operator=(const AgentCore&) = delete;
 
-  // `sim`: fleet time in ms (the world's clock); `wall`: a monotonic clock in ms, for protocol
+  // `sim`: fleet time in ms (the world's clock); `wall`: the steady clock, for protocol
   // timeouts, which are about message delays and not about simulated travel.
-  void on_request(const msg::ServiceRequest& request, Millis sim, Millis wall, Outbox& out);
+  void on_request(const msg::ServiceRequest& request, Millis sim, WallTime wall, Outbox& out);
   void on_cancel(const msg::RequestCancel& cancel, Millis sim, Outbox& out);
-  void on_call(const msg::AuctionCall& call, Millis sim, Millis wall, Outbox& out);
-  void on_bid(const msg::Bid& bid, Millis sim, Millis wall, Outbox& out);
+  void on_call(const msg::AuctionCall& call, Millis sim, WallTime wall, Outbox& out);
+  void on_bid(const msg::Bid& bid, Millis sim, WallTime wall, Outbox& out);
   void on_offer(const msg::Offer& offer, Millis sim, Outbox& out);
-  void on_award(const msg::Award& award, Millis sim, Millis wall, Outbox& out);
-  void on_reply(const msg::AwardReply& reply, Millis sim, Millis wall, Outbox& out);
+  void on_award(const msg::Award& award, Millis sim, WallTime wall, Outbox& out);
+  void on_reply(const msg::AwardReply& reply, Millis sim, WallTime wall, Outbox& out);
   // This robot lets a request go that it has not picked up (it can no longer do it): it says
   // so (DROPPED) and the fleet auctions it again. False if it does not hold it or has it on board.
   bool drop(RequestId id, Millis sim, Outbox& out);
   bool blocked() const { return blocked_; }
   // A robot let a request go (DROPPED): it is auctioned again. Pickups and deliveries tell
   // which requests a robot that fails takes with it.
-  void on_task_event(const msg::TaskEvent& event, Millis sim, Millis wall, Outbox& out);
+  void on_task_event(const msg::TaskEvent& event, Millis sim, WallTime wall, Outbox& out);
   // Another robot appeared or its presence lost liveliness (process gone): the requests it held
   // and had not picked up are auctioned again, by the same rule as any other.
-  void on_peer(RobotId robot, bool alive, Millis sim, Millis wall, Outbox& out);
+  void on_peer(RobotId robot, bool alive, Millis sim, WallTime wall, Outbox& out);
   // This robot's body: pose, battery, and whether the commanded motion is done.
   void on_body(const msg::WorldRobot& body, Millis sim, Outbox& out);
   // Timers (auction windows, state period) and, without a body, plan-time execution.
-  void tick(Millis sim, Millis wall, Outbox& out);
+  void tick(Millis sim, WallTime wall, Outbox& out);
   // The next wall time at which tick has something to do.
-  Millis next_timer(Millis wall) const;
+  WallTime next_timer(WallTime wall) const;
   // The next simulated time at which tick has something to do (a wait in the plan ends; without
-  // a body, any segment); kNever when nothing is due. The caller converts it with its clock.
-  Millis next_sim_timer() const;
-  static constexpr Millis kNever = std::numeric_limits<Millis>::max();
+  // a body, any segment); none when nothing is due. The caller converts it with its clock.
+  std::optional<Millis> next_sim_timer() const;
 
   const RobotExecution& execution() const { return execution_; }
   RobotId id() const { return config_.self; }
@@ -118,11 +118,11 @@ class AgentCore {
   struct Auction {
     unsigned round = 0;
     unsigned stage = 0;          // bidding stage (hmr/auction.hpp)
-    Millis opened_wall = 0;      // of the stage
+    WallTime opened_wall;        // of the stage
     std::set<RobotId> expected;  // live robots of the stages asked, when asked
     std::map<RobotId, Bid> bids;
     std::optional<RobotId> offered_to;
-    Millis offered_wall = 0;
+    WallTime offered_wall;
     std::set<RobotId> declined;  // robots that declined in earlier rounds
     unsigned extensions = 0;     // windows added to this stage for want of any bid
   };
@@ -132,18 +132,18 @@ class AgentCore {
   bool all_bids_in(const Auction& auction) const;  // from every expected robot still alive
   // `announce` false: round 0 of a request just published, whose first-stage robots bid on the
   // request itself; any other round or stage is asked for with a call.
-  void open_auction(RequestId id, Millis sim, Millis wall, Outbox& out, bool announce = true);
-  void end_stage(RequestId id, Millis sim, Millis wall, Outbox& out);  // widen to stage 1, or close
-  void close_auction(RequestId id, Millis sim, Millis wall, Outbox& out);
+  void open_auction(RequestId id, Millis sim, WallTime wall, Outbox& out, bool announce = true);
+  void end_stage(RequestId id, Millis sim, WallTime wall, Outbox& out);  // widen to stage 1, or close
+  void close_auction(RequestId id, Millis sim, WallTime wall, Outbox& out);
   void answer(const KnownRequest& known, unsigned round, const std::string& auctioneer, Millis sim, Outbox& out);
   bool take_offer(const KnownRequest& known, const std::string& auctioneer, Millis sim, Outbox& out);
   std::size_t rank(RequestId id, const std::string& auctioneer) const;
   void accept(RequestId id, const RobotId& robot, Millis sim, Outbox& out);  // writes the award, then ends
   void end_assigned(RequestId id, const RobotId& robot);  // our auction of `id` ended with `robot` holding it
-  void take_over_orphans(Millis sim, Millis wall, Outbox& out);
+  void take_over_orphans(Millis sim, WallTime wall, Outbox& out);
   void publish_events(const std::vector<ExecutionEvent>& events, Outbox& out);
   void command_body(Outbox& out);
-  void publish_state(Millis sim, Millis wall, Outbox& out);
+  void publish_state(Millis sim, WallTime wall, Outbox& out);
 
   AgentConfig config_;
   const Fleet& fleet_;
@@ -157,7 +157,7 @@ class AgentCore {
   // Bids that came before their auction opened here (a robot bids on a request as soon as it
   // sees it, and may be faster than its auctioneer): kept briefly for the round they name.
   struct EarlyBids {
-    Millis first_wall = 0;
+    WallTime first_wall;
     std::map<RobotId, Bid> bids;
   };
   std::map<std::pair<RequestId, unsigned>, EarlyBids> early_bids_;
@@ -170,9 +170,9 @@ class AgentCore {
   std::uint32_t command_id_ = 0;
   std::optional<Segment> commanded_;       // the segment the body was last told to drive
   bool holding_ = false;                   // the last command was HOLD with nothing planned
-  Millis last_state_wall_ = -1;
+  std::optional<WallTime> last_state_wall_;  // none: no state published yet
   std::uint64_t published_version_ = ~std::uint64_t{0};
-  Millis first_tick_wall_ = -1;
+  std::optional<WallTime> first_tick_wall_;
   bool discovered_ = false;  // the view of live robots is complete enough to take over auctions
   bool took_over_ = false;
   std::optional<double> body_x_, body_y_;

@@ -54,13 +54,13 @@ class AgentNode {
   Listening listen();
   void serve();           // run()'s thread, until stop()
   void take_what_came();  // one wakeup of run()'s thread
-  void note_peers(Millis sim, Millis wall, Outbox& out);
+  void note_peers(Millis sim, WallTime wall, Outbox& out);
   // What one listener feeds the core with, wrapped in the lock, the clock and the answers.
   template <class M>
-  using Feed = void (*)(AgentCore& core, const M& message, Millis sim, Millis wall, Outbox& out);
+  using Feed = void (*)(AgentCore& core, const M& message, Millis sim, WallTime wall, Outbox& out);
   template <class M>
   typename dds::Reader<M>::Listener handler(Feed<M> feed);
-  Millis next_due(Millis wall) const;  // the wall time at which the core next has something to do
+  WallTime next_due(WallTime wall) const;  // when the core next has something to do
   void publish(const Outbox& out, Millis sim);
   template <class M>
   void send(std::map<std::string, dds::Writer<M>>& writers, const M& message);
@@ -102,7 +102,7 @@ class AgentNode {
   // on the writing thread, which holds the lock already.
   std::recursive_mutex mutex_;
   std::optional<AgentCore> core_;  // once the fleet's time is known
-  Millis main_wakes_at_ = 0;       // the wall time run()'s thread sleeps until
+  WallTime main_wakes_at_;         // what run()'s thread sleeps until
   std::map<std::string, bool> peers_;  // robot -> alive, as last seen
 };
 

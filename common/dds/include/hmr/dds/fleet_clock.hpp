@@ -1,25 +1,29 @@
 // The fleet's simulation time as a process sees it: the world's clock messages when a world
 // runs (extrapolated between them at its real-time factor), else wall time since start scaled
-// by a factor of the process's own. Pure: the caller passes the wall time.
+// by a factor of the process's own. Pure: the caller passes the wall time. Simulated time is
+// Millis, wall time WallTime and std::chrono durations (hmr/wall_time.hpp).
 #pragma once
 
 #include <algorithm>
+#include <chrono>
 
 #include "hmr/msg/messages.hpp"
 #include "hmr/time.hpp"
+#include "hmr/wall_time.hpp"
 
 namespace hmr {
 
 class FleetClock {
  public:
   // Without a world: sim time = (wall − wall_start) × factor. With one, extrapolation runs at
-  // most `max_extrapolation_ms` of wall past the last clock message: a world that stalls (a
-  // starved CPU) stalls every process's time with it instead of letting each run ahead by its own
+  // most `max_extrapolation` of wall past the last clock message: a world that stalls (a starved
+  // CPU) stalls every process's time with it instead of letting each run ahead by its own
   // amount, which would leave the fleet disagreeing about "now".
-  explicit FleetClock(Millis wall_start, double factor = 1.0, Millis max_extrapolation_ms = 500)
-      : wall_start_(wall_start), factor_(factor), max_extrapolation_ms_(max_extrapolation_ms) {}
+  explicit FleetClock(WallTime wall_start, double factor = 1.0,
+                      std::chrono::milliseconds max_extrapolation = std::chrono::milliseconds(500))
+      : wall_start_(wall_start), factor_(factor), max_extrapolation_(max_extrapolation) {}
 
-  void on_clock(const msg::Clock& clock, Millis wall) {
+  void on_clock(const msg::Clock& clock, WallTime wall) {
     // Never step backwards: time already handed out (and used in a plan) is a floor until the
     // world's clock passes it. The floor does not carry over as an offset, so a process that got
     // ahead converges back onto the world's time.
@@ -29,28 +33,35 @@ class FleetClock {
     last_factor_ = clock.real_time_factor;
     last_wall_ = wall;
   }
-  Millis now(Millis wall) const {
-    if (!world_) return static_cast<Millis>(static_cast<double>(wall - wall_start_) * factor_);
-    const Millis since = std::clamp<Millis>(wall - last_wall_, 0, max_extrapolation_ms_);
-    return std::max(floor_, last_time_ + static_cast<Millis>(static_cast<double>(since) * last_factor_));
+  Millis now(WallTime wall) const {
+    if (!world_) return simulated(wall - wall_start_, factor_);
+    const WallClock::duration since =
+        std::clamp<WallClock::duration>(wall - last_wall_, WallClock::duration::zero(), max_extrapolation_);
+    return std::max(floor_, last_time_ + simulated(since, last_factor_));
   }
   bool world_present() const { return world_; }
   double real_time_factor() const { return world_ ? last_factor_ : factor_; }
   // Wall time until sim time reaches `sim` (for sleeping until a planned moment).
-  Millis wall_until(Millis sim, Millis wall) const {
+  std::chrono::milliseconds wall_until(Millis sim, WallTime wall) const {
     const double factor = real_time_factor();
     const Millis ahead = sim - now(wall);
-    return ahead <= 0 || factor <= 0 ? 0 : static_cast<Millis>(static_cast<double>(ahead) / factor) + 1;
+    if (ahead <= 0 || factor <= 0) return std::chrono::milliseconds(0);
+    return std::chrono::milliseconds(static_cast<Millis>(static_cast<double>(ahead) / factor) + 1);
   }
 
  private:
-  Millis wall_start_;
+  // The simulated ms that `wall` of wall time make at `factor`.
+  static Millis simulated(WallClock::duration wall, double factor) {
+    return static_cast<Millis>(std::chrono::duration<double, std::milli>(wall).count() * factor);
+  }
+
+  WallTime wall_start_;
   double factor_;
-  Millis max_extrapolation_ms_;
+  std::chrono::milliseconds max_extrapolation_;
   bool world_ = false;  // a world's clock message has arrived
   Millis last_time_ = 0;
   double last_factor_ = 1.0;
-  Millis last_wall_ = 0;
+  WallTime last_wall_;
   Millis floor_ = 0;
 };
 
