@@ -23,6 +23,7 @@ struct Options {
   std::uint64_t domain = 0, bid_window = 500, reply_window = 1500, grace = 3000, state_period = 1000;
   bool no_world = false;
   double rtf = 1.0, energy_reserve = 0.1, speed_factor = 0, hard_margin = -1, blocked_after = 120;
+  hmr::RobotId id;  // parsed from `robot`
 };
 
 // Exits on --help and on malformed options.
@@ -56,6 +57,9 @@ Options parse_options(int argc, char** argv) {
   cli.flag("no-world", "Run without sim_world: the plan's times are the robot's (simulated on the spot)", o.no_world);
   cli.option("rtf", "X", "With --no-world: real-time factor of the agent's own clock", o.rtf);
   cli.parse_or_exit(argc, argv);
+  const auto id = hmr::RobotId::parse(o.robot);
+  if (!id) cli.usage_error("--robot needs an id like R0_3, not '" + o.robot + "'");
+  o.id = *id;
   return o;
 }
 
@@ -93,19 +97,13 @@ int main(int argc, char** argv) {
   mallopt(M_ARENA_MAX, 2);
   const Options options = parse_options(argc, argv);
   hmr::block_stop_signals();
-  const auto id = hmr::RobotId::parse(options.robot);
-  if (!id) {
-    std::cerr << "robot_agent: --robot needs an id like R0_3, not '" << options.robot
-              << "'\nTry 'robot_agent --help'.\n";
-    return 2;
-  }
   try {
     const hmr::Fleet fleet = hmr::Fleet::load(options.fleet_file);
     const hmr::Map map = hmr::Map::load(options.map_file);
     fleet.check_against(map.distances(), options.fleet_file);
-    if (!fleet.contains(*id))
+    if (!fleet.contains(options.id))
       throw std::runtime_error("robot " + options.robot + " is not in the fleet " + options.fleet_file);
-    hmr::agent::AgentNode node(node_config(options, *id, fleet), fleet, map);
+    hmr::agent::AgentNode node(node_config(options, options.id, fleet), fleet, map);
     hmr::on_stop_signal([&node](const char*) { node.stop(); });
     node.run();
   } catch (const std::exception& e) {
