@@ -365,7 +365,7 @@ TEST_F(AgentCoreTest, ALateOfferIsDeclinedOrLetGoOnceALaterRoundSettledIt) {
   EXPECT_EQ(second.awards[0].robot, "R0_1");
   EXPECT_EQ(second.awards[0].auctioneer, "R2_0");
   Outbox third;
-  robot.on_award({rejected, 1, "R2_0", "", msg::AwardState::REJECTED, msg::Infeasibility::CAPACITY, 0}, 0, 0, third);
+  robot.on_award({rejected, 1, "R2_0", "", msg::AwardState::REJECTED, Infeasibility::capacity, 0}, 0, 0, third);
   EXPECT_TRUE(robot.execution().srl().empty());
 }
 
@@ -380,7 +380,7 @@ TEST_F(AgentCoreTest, ALateWinnersAwardGivesWayToTheLaterRoundsWhicheverComesFir
     Outbox out;
     const RequestId id = requests[0].id;
     robot.on_request(wire(requests[0]), 0, 0, out);
-    const msg::Award later{id, 1, "R1_0", "R0_2", msg::AwardState::ASSIGNED, msg::Infeasibility::FEASIBLE, 0};
+    const msg::Award later{id, 1, "R1_0", "R0_2", msg::AwardState::ASSIGNED, Infeasibility::none, 0};
     Outbox accepted;
     if (later_first) {
       robot.on_award(later, 0, 0, out);
@@ -394,7 +394,7 @@ TEST_F(AgentCoreTest, ALateWinnersAwardGivesWayToTheLaterRoundsWhicheverComesFir
       EXPECT_EQ(robot.execution().srl().size(), 1u);
       robot.on_award(later, 0, 0, out);
     }
-    robot.on_award({id, 0, "R1_0", "R0_1", msg::AwardState::ASSIGNED, msg::Infeasibility::FEASIBLE, 0}, 0, 0, out);
+    robot.on_award({id, 0, "R1_0", "R0_1", msg::AwardState::ASSIGNED, Infeasibility::none, 0}, 0, 0, out);
     EXPECT_TRUE(robot.execution().srl().empty()) << (later_first ? "later round first" : "late acceptance first");
   }
 }
@@ -457,7 +457,7 @@ TEST_F(AgentCoreTest, ImpossibleRequestsAreRejectedWithAReason) {
   f.settle();
   ASSERT_EQ(f.awards.size(), 1u);
   EXPECT_EQ(f.awards[0].state, msg::AwardState::REJECTED);
-  EXPECT_EQ(f.awards[0].reason, msg::Infeasibility::DEADLINE);
+  EXPECT_EQ(f.awards[0].reason, Infeasibility::deadline);
 }
 
 TEST_F(AgentCoreTest, ADroppedRequestIsAuctionedAgain) {
@@ -473,7 +473,7 @@ TEST_F(AgentCoreTest, ADroppedRequestIsAuctionedAgain) {
   ASSERT_TRUE(holder.drop(requests[0].id, 0, out));
   ASSERT_TRUE(holder.execution().srl().empty());
   ASSERT_EQ(out.events.size(), 1u);
-  EXPECT_EQ(out.events[0].kind, msg::TaskEventKind::DROPPED);
+  EXPECT_EQ(out.events[0].kind, TaskEventKind::dropped);
   const std::size_t awards_before = f.awards.size();
   f.broadcast(out.events[0]);
   f.settle();
@@ -510,7 +510,7 @@ TEST_F(AgentCoreTest, ABlockedRobotHandsBackWhatItHasNotPickedUpAndBidsOnNothing
   holder.on_body(body(121000, 10.6), 121000, out);  // under 1 m in over 120 s
   EXPECT_TRUE(holder.blocked());
   ASSERT_EQ(out.events.size(), 1u);
-  EXPECT_EQ(out.events[0].kind, msg::TaskEventKind::DROPPED);
+  EXPECT_EQ(out.events[0].kind, TaskEventKind::dropped);
   EXPECT_EQ(out.events[0].request_id, requests[0].id);
   EXPECT_TRUE(holder.execution().srl().empty());
   // The fleet gives it to another robot; a new request does not go to the blocked one either.
@@ -547,8 +547,8 @@ TEST_F(AgentCoreTest, WhatAFailedRobotHadNotPickedUpIsAuctionedAgain) {
   // The holder of the first request picks it up; then the holder of the second dies.
   const RequestId on_board = requests[0].id, waiting = requests[1].id;
   if (first[on_board] == first[waiting]) GTEST_SKIP() << "one robot won both: seed gives no contrast";
-  f.broadcast({first[on_board], 1, msg::TaskEventKind::PICKED_UP, on_board, 0, "", 0, 0, 0});
-  f.broadcast({first[waiting], 1, msg::TaskEventKind::PICKED_UP, on_board, 0, "", 0, 0, 0});  // not its request: ignored
+  f.broadcast({first[on_board], 1, TaskEventKind::picked_up, on_board, 0, "", 0, 0, 0});
+  f.broadcast({first[waiting], 1, TaskEventKind::picked_up, on_board, 0, "", 0, 0, 0});  // not its request: ignored
   const RobotId dead = *RobotId::parse(first[waiting]);
   const std::size_t calls_before = f.calls.size();
   f.kill(dead);
@@ -602,7 +602,7 @@ TEST_F(AgentCoreTest, WinnersDriveTheirSchedulesAndReportEvents) {
   f.advance_sim(3600000);  // an hour of plan time: everything delivered
   std::map<RequestId, int> delivered;
   for (const auto& e : f.events)
-    if (e.kind == msg::TaskEventKind::DELIVERED) ++delivered[e.request_id];
+    if (e.kind == TaskEventKind::delivered) ++delivered[e.request_id];
   int assigned = 0;
   for (const auto& a : f.awards)
     if (a.state == msg::AwardState::ASSIGNED) {

@@ -70,13 +70,13 @@ int main(int argc, char** argv) {
     std::set<std::string> seen, seen_done;
     const auto others = static_cast<std::size_t>(peers - 1);
     long seen_all_ms = -1;
-    msg::RobotState state{.robot = self, .status = msg::RobotStatus::FREE};
+    msg::RobotState state{.robot = self, .status = RobotStatus::free};
     auto next_publish = Clock::now();
     while (hold || Clock::now() < deadline) {
       const bool done = !hold && seen.size() >= others;
       if (done && seen_all_ms < 0) {
         seen_all_ms = static_cast<long>(std::chrono::duration_cast<milliseconds>(Clock::now() - start).count());
-        state.status = msg::RobotStatus::BUSY;
+        state.status = RobotStatus::busy;
         next_publish = Clock::now();  // tell the others at once
       }
       if (Clock::now() >= next_publish) {
@@ -98,7 +98,7 @@ int main(int argc, char** argv) {
       for (const auto& s : reader.take()) {
         if (s.robot == self || s.robot.rfind(prefix, 0) != 0) continue;
         seen.insert(s.robot);
-        if (s.status == msg::RobotStatus::BUSY) seen_done.insert(s.robot);
+        if (s.status == RobotStatus::busy) seen_done.insert(s.robot);
       }
     }
     std::printf("dds_peer %ld: deadline passed having seen %zu of %zu peers (%zu done), VmRSS %ld kB\n", id,

@@ -4,6 +4,8 @@
 #include <sys/socket.h>
 
 #include <algorithm>
+#include <cstdint>
+#include <limits>
 #include <condition_variable>
 #include <filesystem>
 #include <cstdlib>
@@ -11,6 +13,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <type_traits>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -38,15 +41,8 @@ const bool isolated = [] {
                 1) == 0;
 }();
 
-// ---- Example messages: every field set to a value unlike its default, keys distinct.
-
-template <class M>
-std::vector<M> examples();
-
-const std::string kLong(5000, 'x');
-
-template <>
-std::vector<msg::ServiceRequest> examples() {
+// Two requests with every field set, keys distinct: what the durability and instance tests send.
+std::vector<msg::ServiceRequest> two_requests() {
   return {{.id = 42,
            .pickup = "Pharmacy",
            .dropoff = "GeneralWard1",
@@ -55,151 +51,60 @@ std::vector<msg::ServiceRequest> examples() {
            .arrival_ms = 1000,
            .earliest_ms = 2000,
            .deadline_ms = 90000,
-           .constraint = msg::TimeConstraint::SOFT},
-          {.id = -7,
-           .pickup = "",
-           .dropoff = "Salle d'opération",
-           .type = kLong,
-           .constraint = msg::TimeConstraint::HARD}};
+           .constraint = TimeConstraint::soft},
+          {.id = -7, .pickup = "", .dropoff = "Salle d'opération", .type = std::string(5000, 'x')}};
 }
 
-template <>
-std::vector<msg::RequestCancel> examples() {
-  return {{.id = 42, .time_ms = 123456}, {.id = 1ll << 40, .time_ms = -1}};
+// ---- Round trip of every message type between two participants (serialized to CDR and back)
+
+// Sets every member of `value` by type to a value unlike `unlike` (the member's default) and
+// unlike the other members' (`next` counts them), so a member the conversion drops, leaves
+// out or swaps shows. Strings and sequences get `length` characters or elements.
+template <class T>
+void fill(T& value, const T& unlike, std::int64_t& next, std::size_t length) {
+  const std::int64_t k = ++next;
+  if constexpr (msg::HasFields<T>) {
+    msg::Fields<T>::visit(value, unlike, [&](const char*, auto& member, const auto& default_member) {
+      fill(member, default_member, next, length);
+    });
+  } else if constexpr (std::is_same_v<T, std::string>) {
+    value = "m" + std::to_string(k) + " é";
+    value.resize(std::max(length, value.size()), 'x');
+  } else if constexpr (requires { typename T::value_type; }) {  // a std::vector
+    value.resize(length);
+    for (auto& element : value) fill(element, typename T::value_type{}, next, length);
+  } else if constexpr (std::is_same_v<T, bool>) {
+    value = !unlike;
+  } else if constexpr (std::is_enum_v<T>) {
+    value = static_cast<T>(static_cast<int>(unlike) == 1 ? 0 : 1);
+  } else if constexpr (std::is_integral_v<T>) {  // the far ends of the range: the wire keeps every bit
+    value = std::is_signed_v<T> && k % 2 ? static_cast<T>(std::numeric_limits<T>::min() + k)
+                                          : static_cast<T>(std::numeric_limits<T>::max() - k);
+  } else {
+    static_assert(std::is_floating_point_v<T>, "a member type this test cannot fill");
+    value = (k % 2 ? -1 : 1) * (static_cast<T>(k) + 0.125);
+  }
 }
 
-template <>
-std::vector<msg::RequestNotice> examples() {
-  return {{.id = 42, .request = examples<msg::ServiceRequest>()[0]}, {.id = -1}};
+// The default message, then two filled ones (keys differ), the second with long strings and
+// sequences that Cyclone must fragment.
+template <class M>
+std::vector<M> samples() {
+  std::int64_t next = 0;
+  std::vector<M> out(3);
+  fill(out[1], M{}, next, 3);
+  fill(out[2], M{}, next, 2000);
+  return out;
 }
 
-template <>
-std::vector<msg::AuctionCall> examples() {
-  return {{.request_id = 42,
-           .round = 0,
-           .stage = 1,
-           .auctioneer = "R1_3",
-           .closes_ms = 5000,
-           .request = examples<msg::ServiceRequest>()[0]},
-          {.request_id = 42, .round = 4'000'000'000u, .auctioneer = "", .closes_ms = 1}};
+template <class M>
+std::string differing_members(const M& a, const M& b) {
+  std::string names;
+  msg::Fields<M>::visit(a, b, [&](const char* name, const auto& x, const auto& y) {
+    if (!(x == y)) names += std::string(names.empty() ? "" : ", ") + name;
+  });
+  return names;
 }
-
-template <>
-std::vector<msg::Bid> examples() {
-  return {{.request_id = 42,
-           .round = 2,
-           .robot = "R2_1",
-           .status = msg::Infeasibility::ENERGY,
-           .penalty_ms = 300,
-           .marginal_penalty_ms = 120,
-           .completion_ms = 77000,
-           .efficiency = 0.25,
-           .used_energy_j = 1234.5,
-           .remaining_energy_j = 98765.25,
-           .plan_version = 9,
-           .auctioneer = "R0_12"},
-          {.request_id = 42, .round = 2, .robot = "R2_2", .status = msg::Infeasibility::DEADLINE}};
-}
-
-template <>
-std::vector<msg::Offer> examples() {
-  return {{.request_id = 42, .round = 2, .auctioneer = "R1_0", .robot = "R3_4", .time_ms = 4242},
-          {.request_id = -1, .round = 0, .auctioneer = "", .robot = ""}};
-}
-
-template <>
-std::vector<msg::Award> examples() {
-  return {{.request_id = 42,
-           .round = 1,
-           .auctioneer = "R1_0",
-           .robot = "R3_4",
-           .state = msg::AwardState::ASSIGNED,
-           .reason = msg::Infeasibility::CAPACITY,
-           .time_ms = 4242},
-          {.request_id = 43, .round = 0, .auctioneer = "R1_0", .robot = "", .state = msg::AwardState::REJECTED}};
-}
-
-template <>
-std::vector<msg::AwardReply> examples() {
-  return {{.request_id = 42, .round = 3, .robot = "R3_4", .accepted = true, .auctioneer = "R1_1"},
-          {.request_id = 42, .round = 4, .robot = "R3_5", .accepted = false}};
-}
-
-template <>
-std::vector<msg::TaskEvent> examples() {
-  return {{.robot = "R1_0",
-           .sequence = 1ull << 50,
-           .kind = msg::TaskEventKind::ROBOT_FAILED,
-           .request_id = 42,
-           .time_ms = 5555,
-           .location = "Dock2",
-           .energy_j = 321.5,
-           .load_kg = 12.25,
-           .penalty_ms = 17},
-          {.robot = "R1_1", .sequence = 1, .kind = msg::TaskEventKind::CHARGE_END, .location = ""}};
-}
-
-template <>
-std::vector<msg::RobotState> examples() {
-  std::vector<std::int64_t> many(1000);
-  for (std::size_t i = 0; i < many.size(); ++i) many[i] = static_cast<std::int64_t>(i * i) - 7;
-  return {{.robot = "R2_0",
-           .time_ms = 8000,
-           .x = 1.5,
-           .y = -2.25,
-           .yaw = 3.0,
-           .energy_j = 5e5,
-           .load_kg = 3.5,
-           .status = msg::RobotStatus::CHARGING,
-           .location = "Dock1",
-           .srl = {42, -1, 7},
-           .plan_version = 12},
-          {.robot = "R2_1", .status = msg::RobotStatus::FAILED, .srl = many},
-          {.robot = "R2_2", .srl = {}}};
-}
-
-template <>
-std::vector<msg::MotionCommand> examples() {
-  std::vector<msg::Waypoint> long_path;
-  for (int i = 0; i < 2000; ++i) long_path.push_back({0.5 * i, -0.25 * i});
-  return {{.robot = "R1_0",
-           .command_id = 77,
-           .goal = msg::MotionGoal::CHARGE,
-           .path = {{1, 2}, {3.5, -4.25}},
-           .max_speed_mps = 1.2,
-           .load_kg = 8.5,
-           .charge_ms = 60000},
-          {.robot = "R1_1", .command_id = 1, .goal = msg::MotionGoal::FOLLOW, .path = long_path},
-          {.robot = "R1_2", .goal = msg::MotionGoal::HOLD, .path = {}}};
-}
-
-template <>
-std::vector<msg::RobotPresence> examples() {
-  return {{.robot = "R2_7", .since_ms = 123456}, {.robot = "R0_0"}};
-}
-
-template <>
-std::vector<msg::WorldRobot> examples() {
-  return {{.robot = "R3_0",
-           .time_ms = 99,
-           .x = 10.5,
-           .y = 20.25,
-           .yaw = -1.5,
-           .speed_mps = 0.75,
-           .energy_j = 4321,
-           .charging = true,
-           .command_id = 5,
-           .command_done = true},
-          {.robot = "R3_1", .command_done = false}};
-}
-
-// Unkeyed and keep-last 1: one sample at a time.
-template <>
-std::vector<msg::Clock> examples() {
-  return {{.time_ms = 123456789, .real_time_factor = 8.5}};
-}
-
-// ---- Round trip of every type between two participants (serialized to CDR and back).
 
 template <class M>
 void expect_round_trip() {
@@ -209,28 +114,40 @@ void expect_round_trip() {
   auto writer = dds::make_writer<M>(sender);
   ASSERT_TRUE(test::poll_until([&] { return writer.matched_readers() == 1 && reader.matched_writers() == 1; }));
 
-  const std::vector<M> sent = examples<M>();
-  for (const M& m : sent) writer.write(m);
-  EXPECT_TRUE(writer.wait_for_acks(10000ms));
-  const std::vector<M> got = test::take_at_least(receiver, reader, sent.size());
-  ASSERT_EQ(got.size(), sent.size());
-  EXPECT_TRUE(std::is_permutation(got.begin(), got.end(), sent.begin()));  // instances come in key order
+  const std::vector<M> sent = samples<M>();
+  for (std::size_t i = 0; i < sent.size(); ++i) {
+    std::optional<M> last;
+    bool arrived = false;
+    // One at a time, so that an unkeyed topic's keep-last 1 keeps it; a best-effort topic may
+    // lose a sample, so it is written again until it arrives.
+    for (int attempt = 0; attempt < 20 && !arrived; ++attempt) {
+      writer.write(sent[i]);
+      for (const M& got : test::take_at_least(receiver, reader, 1, 500ms)) {
+        arrived |= got == sent[i];
+        last = got;
+      }
+    }
+    EXPECT_TRUE(arrived) << "sample " << i << (last ? " came back changed in " + differing_members(*last, sent[i])
+                                                    : std::string(" never arrived"));
+  }
 }
 
-TEST(DdsRoundTrip, ServiceRequest) { expect_round_trip<msg::ServiceRequest>(); }
-TEST(DdsRoundTrip, RequestNotice) { expect_round_trip<msg::RequestNotice>(); }
-TEST(DdsRoundTrip, RequestCancel) { expect_round_trip<msg::RequestCancel>(); }
-TEST(DdsRoundTrip, AuctionCall) { expect_round_trip<msg::AuctionCall>(); }
-TEST(DdsRoundTrip, Bid) { expect_round_trip<msg::Bid>(); }
-TEST(DdsRoundTrip, Offer) { expect_round_trip<msg::Offer>(); }
-TEST(DdsRoundTrip, Award) { expect_round_trip<msg::Award>(); }
-TEST(DdsRoundTrip, AwardReply) { expect_round_trip<msg::AwardReply>(); }
-TEST(DdsRoundTrip, TaskEvent) { expect_round_trip<msg::TaskEvent>(); }
-TEST(DdsRoundTrip, RobotState) { expect_round_trip<msg::RobotState>(); }
-TEST(DdsRoundTrip, MotionCommand) { expect_round_trip<msg::MotionCommand>(); }
-TEST(DdsRoundTrip, RobotPresence) { expect_round_trip<msg::RobotPresence>(); }
-TEST(DdsRoundTrip, WorldRobot) { expect_round_trip<msg::WorldRobot>(); }
-TEST(DdsRoundTrip, Clock) { expect_round_trip<msg::Clock>(); }
+#define HMR_ROUND_TRIP_TEST(M) \
+  TEST(DdsRoundTrip, M) { expect_round_trip<msg::M>(); }
+HMR_MESSAGE_TOPICS(HMR_ROUND_TRIP_TEST)
+#undef HMR_ROUND_TRIP_TEST
+
+// The member lists see every member: a struct's list counts as many as its aggregate has.
+TEST(MessageFields, CountEveryMember) {
+  struct Three {
+    int a = 0;
+    std::string b;
+    std::vector<msg::Waypoint> c;
+  };
+  EXPECT_EQ(msg::detail::member_count<Three>(), 3u);
+  EXPECT_EQ(msg::detail::member_count<msg::ServiceRequest>(), 9u);
+  EXPECT_EQ(msg::Fields<msg::RequestNotice>::count, 2u);
+}
 
 // ---- Topic table: the choices of docs/protocol.md.
 
@@ -266,6 +183,17 @@ TEST(DdsTopics, NamesAndQosAreTheDocumentedOnes) {
   expect(dds::TopicSpec<msg::MotionCommand>{}, "hmr/motion_commands", R::reliable, D::transient_local, 1);
   expect(dds::TopicSpec<msg::WorldRobot>{}, "hmr/world_robots", R::best_effort, D::volatile_, 1);
   expect(dds::TopicSpec<msg::Clock>{}, "hmr/clock", R::best_effort, D::volatile_, 1);
+}
+
+// A new message's topic needs a name of its own: two types on one name would not match.
+TEST(DdsTopics, EveryTypeHasATopicNameOfItsOwn) {
+  std::vector<std::string> names;
+#define HMR_TOPIC_NAME(M) names.push_back(dds::TopicSpec<msg::M>::name());
+  HMR_MESSAGE_TOPICS(HMR_TOPIC_NAME)
+#undef HMR_TOPIC_NAME
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(std::adjacent_find(names.begin(), names.end()), names.end());
+  for (const auto& name : names) EXPECT_EQ(name.rfind("hmr/", 0), 0u) << name;
 }
 
 TEST(DdsQos, BuilderKeepsEverySetting) {
@@ -305,7 +233,7 @@ TEST(DdsQos, CycloneChecksTheCombination) {
 TEST(DdsDurability, TransientLocalLateJoinerGetsTheHistory) {
   Participant server(12), agent(12);
   auto writer = dds::make_writer<msg::ServiceRequest>(server);
-  const auto sent = examples<msg::ServiceRequest>();
+  const auto sent = two_requests();
   for (const auto& m : sent) writer.write(m);
 
   auto late = dds::make_reader<msg::ServiceRequest>(agent);  // joins after the writes
@@ -381,7 +309,7 @@ TEST(DdsInstances, DisposeIsSeenAsDisposedWithTheKey) {
   Participant server(15), agent(15);
   auto reader = dds::make_reader<msg::ServiceRequest>(agent);
   auto writer = dds::make_writer<msg::ServiceRequest>(server);
-  const auto sent = examples<msg::ServiceRequest>();
+  const auto sent = two_requests();
   for (const auto& m : sent) writer.write(m);
   ASSERT_EQ(test::take_at_least(agent, reader, sent.size()).size(), sent.size());
 
@@ -400,7 +328,7 @@ TEST(DdsInstances, DisposeIsSeenAsDisposedWithTheKey) {
 TEST(DdsInstances, LateJoinerGetsADisposedRequestOnlyAsDisposed) {
   Participant server(15), agent(15);
   auto writer = dds::make_writer<msg::ServiceRequest>(server);
-  const auto sent = examples<msg::ServiceRequest>();
+  const auto sent = two_requests();
   for (const auto& m : sent) writer.write(m);
   writer.dispose(sent[0]);
 
@@ -423,7 +351,7 @@ TEST(DdsInstances, LateJoinerGetsADisposedRequestOnlyAsDisposed) {
 TEST(DdsInstances, LateJoinerDoesNotGetADisposedAndUnregisteredRequest) {
   Participant server(15), agent(15);
   auto writer = dds::make_writer<msg::ServiceRequest>(server);
-  const auto sent = examples<msg::ServiceRequest>();
+  const auto sent = two_requests();
   for (const auto& m : sent) writer.write(m);
   writer.dispose(sent[0]);
   writer.unregister(sent[0]);

@@ -10,6 +10,20 @@ namespace {
 using Kind = ExecutionEvent::Kind;
 using test::request;
 
+// The names the trace, the logs and GET /api/v1/robots print (docs/trace.md, docs/http_api.md).
+TEST(ExecutionNames, StatusesAndEventKindsKeepTheirNames) {
+  EXPECT_STREQ(to_string(RobotStatus::free), "free");
+  EXPECT_STREQ(to_string(RobotStatus::busy), "busy");
+  EXPECT_STREQ(to_string(RobotStatus::charging), "charging");
+  EXPECT_STREQ(to_string(RobotStatus::failed), "failed");
+  EXPECT_STREQ(to_string(Kind::picked_up), "picked_up");
+  EXPECT_STREQ(to_string(Kind::delivered), "delivered");
+  EXPECT_STREQ(to_string(Kind::charge_start), "charge_start");
+  EXPECT_STREQ(to_string(Kind::charge_end), "charge_end");
+  EXPECT_STREQ(to_string(Kind::dropped), "dropped");
+  EXPECT_STREQ(to_string(Kind::robot_failed), "robot_failed");
+}
+
 class ExecutionTest : public ::testing::Test {
  protected:
   DistanceTable map = test::line_world();

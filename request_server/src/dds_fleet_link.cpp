@@ -22,28 +22,6 @@ Millis wall_ms() {
       .count();
 }
 
-std::optional<TaskEvent::Kind> kind_of(msg::TaskEventKind k) {
-  switch (k) {
-    case msg::TaskEventKind::PICKED_UP: return TaskEvent::Kind::picked_up;
-    case msg::TaskEventKind::DELIVERED: return TaskEvent::Kind::delivered;
-    case msg::TaskEventKind::CHARGE_START: return TaskEvent::Kind::charge_start;
-    case msg::TaskEventKind::CHARGE_END: return TaskEvent::Kind::charge_end;
-    case msg::TaskEventKind::DROPPED: return TaskEvent::Kind::dropped;
-    case msg::TaskEventKind::ROBOT_FAILED: return TaskEvent::Kind::robot_failed;
-  }
-  return std::nullopt;
-}
-
-const char* status_text(msg::RobotStatus s) {
-  switch (s) {
-    case msg::RobotStatus::FREE: return "free";
-    case msg::RobotStatus::BUSY: return "busy";
-    case msg::RobotStatus::CHARGING: return "charging";
-    case msg::RobotStatus::FAILED: return "failed";
-  }
-  return "unknown";
-}
-
 }  // namespace
 
 DdsFleetLink::DdsFleetLink(std::uint32_t domain, const Fleet& fleet, const DistanceTable& map, Millis start)
@@ -188,15 +166,14 @@ void DdsFleetLink::receive(RequestService& service) {
       if (a.state == msg::AwardState::ASSIGNED) {
         if (const auto robot = RobotId::parse(a.robot)) service.on_awarded(a.request_id, *robot, a.time_ms, a.round);
       } else if (a.state == msg::AwardState::REJECTED) {
-        service.on_rejected(a.request_id, to_string(from_message(a.reason)), a.time_ms, a.round);
+        service.on_rejected(a.request_id, to_string(a.reason), a.time_ms, a.round);
       }
     }
     for (const msg::TaskEvent& e : events_.take()) {
       const auto robot = RobotId::parse(e.robot);
-      const auto kind = kind_of(e.kind);
-      if (!robot || !kind) continue;
+      if (!robot) continue;
       TaskEvent event;
-      event.kind = *kind;
+      event.kind = e.kind;
       event.robot = *robot;
       event.request = e.request_id;
       event.t = e.time_ms;
@@ -215,7 +192,7 @@ void DdsFleetLink::receive(RequestService& service) {
                       {"yaw", s.data.yaw},
                       {"energy_j", s.data.energy_j},
                       {"load_kg", s.data.load_kg},
-                      {"status", status_text(s.data.status)},
+                      {"status", to_string(s.data.status)},
                       {"location", s.data.location},
                       {"srl", s.data.srl},
                       {"plan_version", s.data.plan_version}});

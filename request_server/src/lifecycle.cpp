@@ -22,18 +22,6 @@ std::optional<RequestStatus> parse_status(std::string_view text) {
   return std::nullopt;
 }
 
-const char* to_string(TaskEvent::Kind kind) {
-  switch (kind) {
-    case TaskEvent::Kind::picked_up: return "picked_up";
-    case TaskEvent::Kind::delivered: return "delivered";
-    case TaskEvent::Kind::charge_start: return "charge_start";
-    case TaskEvent::Kind::charge_end: return "charge_end";
-    case TaskEvent::Kind::dropped: return "dropped";
-    case TaskEvent::Kind::robot_failed: return "robot_failed";
-  }
-  return "?";
-}
-
 bool about_request(TaskEvent::Kind kind) {
   return kind == TaskEvent::Kind::picked_up || kind == TaskEvent::Kind::delivered || kind == TaskEvent::Kind::dropped;
 }

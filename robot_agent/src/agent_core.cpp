@@ -10,17 +10,6 @@ namespace hmr::agent {
 
 namespace {
 
-msg::TaskEventKind to_msg(ExecutionEvent::Kind kind) {
-  switch (kind) {
-    case ExecutionEvent::Kind::picked_up: return msg::TaskEventKind::PICKED_UP;
-    case ExecutionEvent::Kind::delivered: return msg::TaskEventKind::DELIVERED;
-    case ExecutionEvent::Kind::charge_start: return msg::TaskEventKind::CHARGE_START;
-    case ExecutionEvent::Kind::charge_end: return msg::TaskEventKind::CHARGE_END;
-    case ExecutionEvent::Kind::dropped: return msg::TaskEventKind::DROPPED;
-  }
-  return msg::TaskEventKind::DROPPED;
-}
-
 bool same_segment(const Segment& a, const Segment& b) {
   return a.kind == b.kind && a.from == b.from && a.to == b.to && a.begin == b.begin;
 }
@@ -159,7 +148,7 @@ void AgentCore::answer(const KnownRequest& known, unsigned round, const std::str
     return;
   }
   const Bid bid = own_bid(sim, known.request);
-  out.bids.push_back({id, round, config_.self.str(), to_message(bid.status), bid.penalty, bid.marginal_penalty,
+  out.bids.push_back({id, round, config_.self.str(), bid.status, bid.penalty, bid.marginal_penalty,
                       bid.completion, bid.efficiency, bid.used_energy_j, bid.remaining_energy_j,
                       static_cast<std::uint32_t>(execution_.plan_version()), auctioneer});
 }
@@ -172,7 +161,7 @@ void AgentCore::on_bid(const msg::Bid& m, Millis sim, Millis wall, Outbox& out) 
   if (!early && (it->second.round != m.round || it->second.offered_to)) return;
   Bid bid;
   bid.robot = *robot;
-  bid.status = from_message(m.status);
+  bid.status = m.status;
   bid.penalty = m.penalty_ms;
   bid.marginal_penalty = m.marginal_penalty_ms;
   bid.completion = m.completion_ms;
@@ -206,7 +195,7 @@ void AgentCore::close_auction(RequestId id, Millis sim, Millis wall, Outbox& out
     out.notes.push_back("request " + std::to_string(id) + " rejected in round " + std::to_string(auction.round) + ": " +
                         to_string(reason) + " (" + std::to_string(bids.size()) + " bids, " +
                         std::to_string(auction.expected.size()) + " expected)");
-    out.awards.push_back({id, auction.round, config_.self.str(), "", msg::AwardState::REJECTED, to_message(reason), sim});
+    out.awards.push_back({id, auction.round, config_.self.str(), "", msg::AwardState::REJECTED, reason, sim});
     known.resolution = Resolution::rejected;
     known.award_round = auction.round;
     known.seen_award = true;
@@ -251,7 +240,7 @@ void AgentCore::accept(RequestId id, const RobotId& robot, Millis sim, Outbox& o
   out.notes.push_back("request " + std::to_string(id) + " assigned to " + robot.str() + " in round " +
                       std::to_string(auction.round));
   out.awards.push_back({id, auction.round, config_.self.str(), robot.str(), msg::AwardState::ASSIGNED,
-                        msg::Infeasibility::FEASIBLE, sim});
+                        Infeasibility::none, sim});
   end_assigned(id, robot);
 }
 
@@ -291,7 +280,7 @@ void AgentCore::on_offer(const msg::Offer& offer, Millis sim, Outbox& out) {
   out.notes.push_back(what + (accepted ? ": accepted" : ": declined"));
   if (accepted)
     out.awards.push_back({offer.request_id, offer.round, offer.auctioneer, config_.self.str(), msg::AwardState::ASSIGNED,
-                          msg::Infeasibility::FEASIBLE, sim});
+                          Infeasibility::none, sim});
   out.replies.push_back({offer.request_id, offer.round, config_.self.str(), accepted, offer.auctioneer});
 }
 
@@ -388,9 +377,9 @@ bool AgentCore::drop(RequestId id, Millis sim, Outbox& out) {
 void AgentCore::on_task_event(const msg::TaskEvent& event, Millis sim, Millis wall, Outbox& out) {
   const auto it = requests_.find(event.request_id);
   if (it == requests_.end()) return;
-  if (event.kind == msg::TaskEventKind::PICKED_UP) it->second.picked_up = true;
-  if (event.kind == msg::TaskEventKind::DELIVERED) it->second.resolution = Resolution::delivered;
-  if (event.kind != msg::TaskEventKind::DROPPED) return;
+  if (event.kind == TaskEventKind::picked_up) it->second.picked_up = true;
+  if (event.kind == TaskEventKind::delivered) it->second.resolution = Resolution::delivered;
+  if (event.kind != TaskEventKind::dropped) return;
   const bool own = event.robot == config_.self.str();  // already reopened when we dropped it
   if (!own && (it->second.resolution != Resolution::assigned || it->second.robot != event.robot)) return;
   it->second.resolution = Resolution::open;
@@ -569,7 +558,7 @@ void AgentCore::publish_events(const std::vector<ExecutionEvent>& events, Outbox
         it->second.robot.clear();
       }
     }
-    out.events.push_back({config_.self.str(), ++event_sequence_, to_msg(e.kind), e.request, e.time,
+    out.events.push_back({config_.self.str(), ++event_sequence_, e.kind, e.request, e.time,
                           e.location == kNoLocation ? "" : map_.distances().name(e.location), e.energy_j, e.load_kg,
                           e.penalty});
   }
@@ -626,11 +615,7 @@ void AgentCore::publish_state(Millis sim, Millis wall, Outbox& out) {
   state.yaw = body_yaw_;
   state.energy_j = execution_.energy_at(sim);
   state.load_kg = execution_.load_kg();
-  switch (execution_.status()) {
-    case RobotStatus::free: state.status = msg::RobotStatus::FREE; break;
-    case RobotStatus::busy: state.status = msg::RobotStatus::BUSY; break;
-    case RobotStatus::charging: state.status = msg::RobotStatus::CHARGING; break;
-  }
+  state.status = execution_.status();
   state.location = map_.distances().name(execution_.location());
   for (const Stop& s : execution_.planning_view(sim).sequence)
     if (s.kind == StopKind::dropoff) state.srl.push_back(execution_.srl()[s.request].request.id);

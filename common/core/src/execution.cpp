@@ -10,17 +10,19 @@ const char* to_string(RobotStatus status) {
     case RobotStatus::free: return "free";
     case RobotStatus::busy: return "busy";
     case RobotStatus::charging: return "charging";
+    case RobotStatus::failed: return "failed";
   }
   return "unknown";
 }
 
-const char* to_string(ExecutionEvent::Kind kind) {
+const char* to_string(TaskEventKind kind) {
   switch (kind) {
-    case ExecutionEvent::Kind::picked_up: return "picked_up";
-    case ExecutionEvent::Kind::delivered: return "delivered";
-    case ExecutionEvent::Kind::charge_start: return "charge_start";
-    case ExecutionEvent::Kind::charge_end: return "charge_end";
-    case ExecutionEvent::Kind::dropped: return "dropped";
+    case TaskEventKind::picked_up: return "picked_up";
+    case TaskEventKind::delivered: return "delivered";
+    case TaskEventKind::charge_start: return "charge_start";
+    case TaskEventKind::charge_end: return "charge_end";
+    case TaskEventKind::dropped: return "dropped";
+    case TaskEventKind::robot_failed: return "robot_failed";
   }
   return "unknown";
 }

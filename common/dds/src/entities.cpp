@@ -498,20 +498,7 @@ std::vector<WaitSet::Id> WaitSet::wait(std::chrono::milliseconds timeout) {
   template class Topic<msg::M>;   \
   template class Writer<msg::M>;  \
   template class Reader<msg::M>;
-HMR_DDS_INSTANTIATE(ServiceRequest)
-HMR_DDS_INSTANTIATE(RequestNotice)
-HMR_DDS_INSTANTIATE(RequestCancel)
-HMR_DDS_INSTANTIATE(AuctionCall)
-HMR_DDS_INSTANTIATE(Bid)
-HMR_DDS_INSTANTIATE(Offer)
-HMR_DDS_INSTANTIATE(Award)
-HMR_DDS_INSTANTIATE(AwardReply)
-HMR_DDS_INSTANTIATE(TaskEvent)
-HMR_DDS_INSTANTIATE(RobotState)
-HMR_DDS_INSTANTIATE(MotionCommand)
-HMR_DDS_INSTANTIATE(RobotPresence)
-HMR_DDS_INSTANTIATE(WorldRobot)
-HMR_DDS_INSTANTIATE(Clock)
+HMR_MESSAGE_TOPICS(HMR_DDS_INSTANTIATE)
 #undef HMR_DDS_INSTANTIATE
 
 }  // namespace hmr::dds

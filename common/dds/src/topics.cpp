@@ -64,19 +64,8 @@ Qos TopicSpec<M>::writer_qos() {
   return spec(std::type_identity<M>{}).qos.autodispose_unregistered(false);
 }
 
-template struct TopicSpec<msg::ServiceRequest>;
-template struct TopicSpec<msg::RequestNotice>;
-template struct TopicSpec<msg::RequestCancel>;
-template struct TopicSpec<msg::AuctionCall>;
-template struct TopicSpec<msg::Bid>;
-template struct TopicSpec<msg::Offer>;
-template struct TopicSpec<msg::Award>;
-template struct TopicSpec<msg::AwardReply>;
-template struct TopicSpec<msg::TaskEvent>;
-template struct TopicSpec<msg::RobotState>;
-template struct TopicSpec<msg::MotionCommand>;
-template struct TopicSpec<msg::RobotPresence>;
-template struct TopicSpec<msg::WorldRobot>;
-template struct TopicSpec<msg::Clock>;
+#define HMR_DDS_SPEC(M) template struct TopicSpec<msg::M>;
+HMR_MESSAGE_TOPICS(HMR_DDS_SPEC)
+#undef HMR_DDS_SPEC
 
 }  // namespace hmr::dds

@@ -10,39 +10,34 @@
 namespace hmr::dds::detail {
 
 // Wire<M>::to_c fills a zeroed C sample with memory from dds_alloc (strings and sequence buffers
-// copied), which CSample releases with dds_sample_free; from_c copies everything out.
+// copied), which CSample releases with dds_sample_free; from_c copies everything out. Both walk
+// the message's member list (hmr/msg/fields.hpp), in wire.cpp, for every type of HMR_MESSAGE_TOPICS.
 template <class M>
 struct Wire;
 
-#define HMR_DDS_WIRE(M)                                                                  \
-  template <>                                                                            \
-  struct Wire<msg::M> {                                                                  \
-    using C = hmr_msg_##M;                                                               \
+#define HMR_DDS_WIRE(M)                                                                       \
+  template <>                                                                                 \
+  struct Wire<msg::M> {                                                                       \
+    using C = hmr_msg_##M;                                                                    \
     static const dds_topic_descriptor_t& descriptor() noexcept { return hmr_msg_##M##_desc; } \
-    static void to_c(const msg::M& in, C& out);                                          \
-    static msg::M from_c(const C& in);                                                   \
+    static void to_c(const msg::M& in, C& out);                                               \
+    static msg::M from_c(const C& in);                                                        \
   };
-HMR_DDS_WIRE(ServiceRequest)
-HMR_DDS_WIRE(RequestNotice)
-HMR_DDS_WIRE(RequestCancel)
-HMR_DDS_WIRE(AuctionCall)
-HMR_DDS_WIRE(Bid)
-HMR_DDS_WIRE(Offer)
-HMR_DDS_WIRE(Award)
-HMR_DDS_WIRE(AwardReply)
-HMR_DDS_WIRE(TaskEvent)
-HMR_DDS_WIRE(RobotState)
-HMR_DDS_WIRE(MotionCommand)
-HMR_DDS_WIRE(RobotPresence)
-HMR_DDS_WIRE(WorldRobot)
-HMR_DDS_WIRE(Clock)
+HMR_MESSAGE_TOPICS(HMR_DDS_WIRE)
 #undef HMR_DDS_WIRE
 
 // A C sample converted from a message, owning its copies for one write/dispose/unregister.
 template <class M>
 class CSample {
  public:
-  explicit CSample(const M& message) { Wire<M>::to_c(message, c_); }
+  explicit CSample(const M& message) {
+    try {
+      Wire<M>::to_c(message, c_);
+    } catch (...) {  // what was filled in before the failure
+      dds_sample_free(&c_, &Wire<M>::descriptor(), DDS_FREE_CONTENTS);
+      throw;
+    }
+  }
   ~CSample() { dds_sample_free(&c_, &Wire<M>::descriptor(), DDS_FREE_CONTENTS); }
   CSample(const CSample&) = delete;
   CSample& operator=(const CSample&) = delete;

@@ -4,8 +4,7 @@ namespace hmr {
 
 msg::ServiceRequest to_message(const ServiceRequest& r, const Fleet& fleet, const DistanceTable& map) {
   return {r.id,        map.name(r.pickup), map.name(r.dropoff), fleet.types.at(r.type).name,
-          r.demand_kg, r.arrival,          r.earliest,          r.deadline,
-          r.hard() ? msg::TimeConstraint::HARD : msg::TimeConstraint::SOFT};
+          r.demand_kg, r.arrival,          r.earliest,          r.deadline,  r.constraint};
 }
 
 std::optional<ServiceRequest> from_message(const msg::ServiceRequest& m, const Fleet& fleet, const DistanceTable& map) {
@@ -20,30 +19,8 @@ std::optional<ServiceRequest> from_message(const msg::ServiceRequest& m, const F
   r.arrival = m.arrival_ms;
   r.earliest = m.earliest_ms;
   r.deadline = m.deadline_ms;
-  r.constraint = m.constraint == msg::TimeConstraint::HARD ? TimeConstraint::hard : TimeConstraint::soft;
+  r.constraint = m.constraint;
   return r;
-}
-
-msg::Infeasibility to_message(Infeasibility reason) {
-  switch (reason) {
-    case Infeasibility::none: return msg::Infeasibility::FEASIBLE;
-    case Infeasibility::type: return msg::Infeasibility::TYPE_NOT_SERVED;
-    case Infeasibility::capacity: return msg::Infeasibility::CAPACITY;
-    case Infeasibility::energy: return msg::Infeasibility::ENERGY;
-    case Infeasibility::deadline: return msg::Infeasibility::DEADLINE;
-  }
-  return msg::Infeasibility::TYPE_NOT_SERVED;
-}
-
-Infeasibility from_message(msg::Infeasibility reason) {
-  switch (reason) {
-    case msg::Infeasibility::FEASIBLE: return Infeasibility::none;
-    case msg::Infeasibility::TYPE_NOT_SERVED: return Infeasibility::type;
-    case msg::Infeasibility::CAPACITY: return Infeasibility::capacity;
-    case msg::Infeasibility::ENERGY: return Infeasibility::energy;
-    case msg::Infeasibility::DEADLINE: return Infeasibility::deadline;
-  }
-  return Infeasibility::type;
 }
 
 }  // namespace hmr

@@ -12,11 +12,19 @@
 
 namespace hmr {
 
-enum class RobotStatus { free, busy, charging };  // the paper's free / busy / in charging mode
-const char* to_string(RobotStatus status);
+// The paper's free / busy / in charging mode, and failed: what the fleet says of a robot whose
+// process is gone (never RobotExecution). Travels as hmr_msg::RobotStatus, in this order.
+enum class RobotStatus { free, busy, charging, failed };
+const char* to_string(RobotStatus status);  // "free", "busy", "charging", "failed"
+
+// What happened to a request or a robot. RobotExecution reports the first five; robot_failed is
+// the fleet's word for a robot whose process is gone. Travels as hmr_msg::TaskEventKind, in
+// this order.
+enum class TaskEventKind { picked_up, delivered, charge_start, charge_end, dropped, robot_failed };
+const char* to_string(TaskEventKind kind);  // the trace's event names: "picked_up", ...
 
 struct ExecutionEvent {
-  enum class Kind { picked_up, delivered, charge_start, charge_end, dropped };
+  using Kind = TaskEventKind;
   Kind kind;
   Millis time = 0;
   RequestId request = -1;  // -1 for charging events
@@ -26,7 +34,6 @@ struct ExecutionEvent {
   Millis penalty = 0;      // delivered: eq. 1
   bool operator==(const ExecutionEvent&) const = default;
 };
-const char* to_string(ExecutionEvent::Kind kind);
 
 // What the robot is doing at one instant; a travel segment runs between two named points.
 struct Segment {

@@ -15,7 +15,7 @@ namespace hmr {
 
 using RequestId = std::int64_t;  // j: also drives auctioneer determination (algorithm 2)
 
-enum class TimeConstraint : std::uint8_t { hard, soft };
+enum class TimeConstraint : std::uint8_t { hard, soft };  // travels as hmr_msg::TimeConstraint, in this order
 
 struct ServiceRequest {
   RequestId id = 0;

@@ -54,7 +54,8 @@ struct PlanningOptions {
 };
 
 // Why a schedule or a bid is infeasible; `none` when it is feasible. Ordered: when every
-// insertion fails, a bid reports the largest reason any of them met.
+// insertion fails, a bid reports the largest reason any of them met. Travels as
+// hmr_msg::Infeasibility: its enumerators, in this order.
 enum class Infeasibility : std::uint8_t { none, type, capacity, energy, deadline };
 const char* to_string(Infeasibility reason);
 

@@ -20,6 +20,7 @@
 #include <string>
 #include <string_view>
 
+#include "hmr/execution.hpp"
 #include "hmr/fleet.hpp"
 #include "hmr/request.hpp"
 #include "hmr/time.hpp"
@@ -54,7 +55,7 @@ struct RequestState {
 
 // What a robot reports; mirrors hmr_msg::TaskEvent of idl/hmr_fleet.idl.
 struct TaskEvent {
-  enum class Kind : std::uint8_t { picked_up, delivered, charge_start, charge_end, dropped, robot_failed };
+  using Kind = TaskEventKind;  // its names are the trace's events (to_string)
   Kind kind = Kind::picked_up;
   RobotId robot;
   RequestId request = -1;  // -1 for charging and failure events
@@ -63,8 +64,6 @@ struct TaskEvent {
   std::optional<double> energy_j, load_kg;
   Millis penalty = 0;  // delivered: eq. 1
 };
-// The trace's event names: picked_up, delivered, charge_start, charge_end, dropped, robot_failed.
-const char* to_string(TaskEvent::Kind kind);
 // picked_up, delivered and dropped change a request; the others are traced only.
 bool about_request(TaskEvent::Kind kind);
 

@@ -250,25 +250,12 @@ class WaitSet : public detail::Entity {
   Id attached_ = 0;
 };
 
-// Every topic type: defined once in common/dds/src/entities.cpp.
+// Every topic type (HMR_MESSAGE_TOPICS): defined once in common/dds/src/entities.cpp.
 #define HMR_DDS_EXTERN(M)                \
   extern template class Topic<msg::M>;   \
   extern template class Writer<msg::M>;  \
   extern template class Reader<msg::M>;
-HMR_DDS_EXTERN(ServiceRequest)
-HMR_DDS_EXTERN(RequestNotice)
-HMR_DDS_EXTERN(RequestCancel)
-HMR_DDS_EXTERN(AuctionCall)
-HMR_DDS_EXTERN(Bid)
-HMR_DDS_EXTERN(Offer)
-HMR_DDS_EXTERN(Award)
-HMR_DDS_EXTERN(AwardReply)
-HMR_DDS_EXTERN(TaskEvent)
-HMR_DDS_EXTERN(RobotState)
-HMR_DDS_EXTERN(MotionCommand)
-HMR_DDS_EXTERN(RobotPresence)
-HMR_DDS_EXTERN(WorldRobot)
-HMR_DDS_EXTERN(Clock)
+HMR_MESSAGE_TOPICS(HMR_DDS_EXTERN)
 #undef HMR_DDS_EXTERN
 
 }  // namespace hmr::dds

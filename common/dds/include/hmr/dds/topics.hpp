@@ -9,7 +9,7 @@
 
 namespace hmr::dds {
 
-// Defined for every hmr::msg type that has a topic (all but Waypoint), in topics.cpp.
+// Defined for every hmr::msg type that has a topic (HMR_MESSAGE_TOPICS), in topics.cpp.
 template <class M>
 struct TopicSpec {
   static const char* name();  // e.g. "hmr/requests"
@@ -87,19 +87,8 @@ Reader<M> make_reader(Participant& participant, const std::string& partition) {
   return Reader<M>(participant, topic, TopicSpec<M>::reader_qos().partition(partition));
 }
 
-extern template struct TopicSpec<msg::ServiceRequest>;
-extern template struct TopicSpec<msg::RequestNotice>;
-extern template struct TopicSpec<msg::RequestCancel>;
-extern template struct TopicSpec<msg::AuctionCall>;
-extern template struct TopicSpec<msg::Bid>;
-extern template struct TopicSpec<msg::Offer>;
-extern template struct TopicSpec<msg::Award>;
-extern template struct TopicSpec<msg::AwardReply>;
-extern template struct TopicSpec<msg::TaskEvent>;
-extern template struct TopicSpec<msg::RobotState>;
-extern template struct TopicSpec<msg::MotionCommand>;
-extern template struct TopicSpec<msg::RobotPresence>;
-extern template struct TopicSpec<msg::WorldRobot>;
-extern template struct TopicSpec<msg::Clock>;
+#define HMR_DDS_EXTERN_SPEC(M) extern template struct TopicSpec<msg::M>;
+HMR_MESSAGE_TOPICS(HMR_DDS_EXTERN_SPEC)
+#undef HMR_DDS_EXTERN_SPEC
 
 }  // namespace hmr::dds

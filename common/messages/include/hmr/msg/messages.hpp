@@ -2,15 +2,41 @@
 // names, so the rest of the code never sees the C types idlc generates (common/dds/src only).
 // What each field means is documented in the IDL; topics and QoS in docs/protocol.md.
 // Every member has a default initializer, so designated initializers may leave any out.
+//
+// Each struct is followed by its member list (hmr/msg/fields.hpp), which the wire conversion
+// and the round-trip test walk; the enums are the core's (the IDL's are checked against them in
+// common/dds/src/wire.cpp). Adding a message: docs/protocol.md, "Adding a message".
 #pragma once
 
 #include <cstdint>
 #include <string>
 #include <vector>
 
-namespace hmr::msg {
+#include "hmr/execution.hpp"  // RobotStatus, TaskEventKind
+#include "hmr/msg/fields.hpp"
+#include "hmr/request.hpp"   // TimeConstraint
+#include "hmr/schedule.hpp"  // Infeasibility
 
-enum class TimeConstraint { HARD, SOFT };
+// Every message type that has a topic (all but Waypoint): X(Type) for each.
+// The DDS library makes from this one list the wire conversions, the readers' and writers'
+// instantiations and the topic table's declarations; the round-trip test, a test per type.
+#define HMR_MESSAGE_TOPICS(X) \
+  X(ServiceRequest)           \
+  X(RequestNotice)            \
+  X(RequestCancel)            \
+  X(AuctionCall)              \
+  X(Bid)                      \
+  X(Offer)                    \
+  X(Award)                    \
+  X(AwardReply)               \
+  X(TaskEvent)                \
+  X(RobotState)               \
+  X(MotionCommand)            \
+  X(RobotPresence)            \
+  X(WorldRobot)               \
+  X(Clock)
+
+namespace hmr::msg {
 
 struct ServiceRequest {
   std::int64_t id = 0;  // key
@@ -21,10 +47,12 @@ struct ServiceRequest {
   std::int64_t arrival_ms = 0;
   std::int64_t earliest_ms = 0;
   std::int64_t deadline_ms = 0;
-  TimeConstraint constraint = TimeConstraint::HARD;
+  TimeConstraint constraint = TimeConstraint::hard;
 
   bool operator==(const ServiceRequest&) const = default;
 };
+HMR_MESSAGE_FIELDS(ServiceRequest, id, pickup, dropoff, type, demand_kg, arrival_ms, earliest_ms, deadline_ms,
+                   constraint);
 
 struct RequestNotice {
   std::int64_t id = 0;  // key: request.id
@@ -32,6 +60,7 @@ struct RequestNotice {
 
   bool operator==(const RequestNotice&) const = default;
 };
+HMR_MESSAGE_FIELDS(RequestNotice, id, request);
 
 struct RequestCancel {
   std::int64_t id = 0;  // key
@@ -39,6 +68,7 @@ struct RequestCancel {
 
   bool operator==(const RequestCancel&) const = default;
 };
+HMR_MESSAGE_FIELDS(RequestCancel, id, time_ms);
 
 struct AuctionCall {
   std::int64_t request_id = 0;  // key
@@ -50,14 +80,13 @@ struct AuctionCall {
 
   bool operator==(const AuctionCall&) const = default;
 };
-
-enum class Infeasibility { FEASIBLE, TYPE_NOT_SERVED, CAPACITY, ENERGY, DEADLINE };
+HMR_MESSAGE_FIELDS(AuctionCall, request_id, round, stage, auctioneer, closes_ms, request);
 
 struct Bid {
   std::int64_t request_id = 0;  // key
   std::uint32_t round = 0;      // key
   std::string robot{};          // key
-  Infeasibility status = Infeasibility::FEASIBLE;
+  Infeasibility status = Infeasibility::none;
   std::int64_t penalty_ms = 0;
   std::int64_t marginal_penalty_ms = 0;
   std::int64_t completion_ms = 0;
@@ -69,6 +98,8 @@ struct Bid {
 
   bool operator==(const Bid&) const = default;
 };
+HMR_MESSAGE_FIELDS(Bid, request_id, round, robot, status, penalty_ms, marginal_penalty_ms, completion_ms, efficiency,
+                   used_energy_j, remaining_energy_j, plan_version, auctioneer);
 
 struct Offer {
   std::int64_t request_id = 0;  // key
@@ -79,6 +110,7 @@ struct Offer {
 
   bool operator==(const Offer&) const = default;
 };
+HMR_MESSAGE_FIELDS(Offer, request_id, round, auctioneer, robot, time_ms);
 
 enum class AwardState { ASSIGNED, REJECTED };
 
@@ -88,11 +120,12 @@ struct Award {
   std::string auctioneer{};
   std::string robot{};
   AwardState state = AwardState::ASSIGNED;
-  Infeasibility reason = Infeasibility::FEASIBLE;
+  Infeasibility reason = Infeasibility::none;
   std::int64_t time_ms = 0;
 
   bool operator==(const Award&) const = default;
 };
+HMR_MESSAGE_FIELDS(Award, request_id, round, auctioneer, robot, state, reason, time_ms);
 
 struct AwardReply {
   std::int64_t request_id = 0;  // key
@@ -103,13 +136,12 @@ struct AwardReply {
 
   bool operator==(const AwardReply&) const = default;
 };
-
-enum class TaskEventKind { PICKED_UP, DELIVERED, CHARGE_START, CHARGE_END, DROPPED, ROBOT_FAILED };
+HMR_MESSAGE_FIELDS(AwardReply, request_id, round, robot, accepted, auctioneer);
 
 struct TaskEvent {
   std::string robot{};  // key
   std::uint64_t sequence = 0;
-  TaskEventKind kind = TaskEventKind::PICKED_UP;
+  TaskEventKind kind = TaskEventKind::picked_up;
   std::int64_t request_id = -1;
   std::int64_t time_ms = 0;
   std::string location{};
@@ -119,8 +151,7 @@ struct TaskEvent {
 
   bool operator==(const TaskEvent&) const = default;
 };
-
-enum class RobotStatus { FREE, BUSY, CHARGING, FAILED };
+HMR_MESSAGE_FIELDS(TaskEvent, robot, sequence, kind, request_id, time_ms, location, energy_j, load_kg, penalty_ms);
 
 struct RobotState {
   std::string robot{};  // key
@@ -130,13 +161,14 @@ struct RobotState {
   double yaw = 0;
   double energy_j = 0;
   double load_kg = 0;
-  RobotStatus status = RobotStatus::FREE;
+  RobotStatus status = RobotStatus::free;
   std::string location{};
   std::vector<std::int64_t> srl{};
   std::uint32_t plan_version = 0;
 
   bool operator==(const RobotState&) const = default;
 };
+HMR_MESSAGE_FIELDS(RobotState, robot, time_ms, x, y, yaw, energy_j, load_kg, status, location, srl, plan_version);
 
 struct Waypoint {
   double x = 0;
@@ -144,6 +176,7 @@ struct Waypoint {
 
   bool operator==(const Waypoint&) const = default;
 };
+HMR_MESSAGE_FIELDS(Waypoint, x, y);
 
 enum class MotionGoal { HOLD, FOLLOW, CHARGE };
 
@@ -158,6 +191,7 @@ struct MotionCommand {
 
   bool operator==(const MotionCommand&) const = default;
 };
+HMR_MESSAGE_FIELDS(MotionCommand, robot, command_id, goal, path, max_speed_mps, load_kg, charge_ms);
 
 // Written once by each agent; its instance state tells peers whether the robot is alive.
 struct RobotPresence {
@@ -166,6 +200,7 @@ struct RobotPresence {
 
   bool operator==(const RobotPresence&) const = default;
 };
+HMR_MESSAGE_FIELDS(RobotPresence, robot, since_ms);
 
 struct WorldRobot {
   std::string robot{};  // key
@@ -181,6 +216,7 @@ struct WorldRobot {
 
   bool operator==(const WorldRobot&) const = default;
 };
+HMR_MESSAGE_FIELDS(WorldRobot, robot, time_ms, x, y, yaw, speed_mps, energy_j, charging, command_id, command_done);
 
 // No key: one instance, the latest tick.
 struct Clock {
@@ -189,5 +225,6 @@ struct Clock {
 
   bool operator==(const Clock&) const = default;
 };
+HMR_MESSAGE_FIELDS(Clock, time_ms, real_time_factor);
 
 }  // namespace hmr::msg

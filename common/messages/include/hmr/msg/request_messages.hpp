@@ -1,6 +1,5 @@
 // A service request as it travels between processes (msg::ServiceRequest names places and
-// types) and as the allocator holds it (ids into the map and fleet), and why a robot cannot
-// take one. One place for both ways.
+// types) and as the allocator holds it (ids into the map and fleet). One place for both ways.
 #pragma once
 
 #include <optional>
@@ -9,7 +8,6 @@
 #include "hmr/fleet.hpp"
 #include "hmr/msg/messages.hpp"
 #include "hmr/request.hpp"
-#include "hmr/schedule.hpp"
 
 namespace hmr {
 
@@ -17,8 +15,5 @@ msg::ServiceRequest to_message(const ServiceRequest& request, const Fleet& fleet
 // Nothing when the message names a place or type this map or fleet does not have.
 std::optional<ServiceRequest> from_message(const msg::ServiceRequest& message, const Fleet& fleet,
                                            const DistanceTable& map);
-
-msg::Infeasibility to_message(Infeasibility reason);
-Infeasibility from_message(msg::Infeasibility reason);
 
 }  // namespace hmr
