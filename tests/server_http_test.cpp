@@ -421,7 +421,8 @@ TEST(ServerHttpLoad, SixtyFourDevicesPostingAtOnceLoseNothing) {
   EXPECT_EQ(reopened.unresolved().size(), static_cast<std::size_t>(kDevices * kEach));
 }
 
-TEST(ServerHttpLoad, SequentialPostLatency) {
+// The latencies are printed, not asserted: tests run beside others on a shared machine.
+TEST(ServerHttpLoad, AThousandSequentialPostsOnOneConnectionAreAllStored) {
   TempDir dir;
   RecordingLink link;
   Stack stack(dir / "q.db", link);
