@@ -18,6 +18,7 @@
 
 #include "dds_test_support.hpp"
 #include "multicast_probe.hpp"
+#include "test_slot.hpp"
 #include "hmr/dds/entities.hpp"
 #include "hmr/dds/topics.hpp"
 
@@ -33,7 +34,7 @@ const std::string kConfigDir = std::string(HMR_DATA_DIR) + "/cyclonedds/";
 const std::string kUnicast = "file://" + kConfigDir + "unicast.xml";
 const std::string kMulticast = "file://" + kConfigDir + "multicast.xml";
 
-// Distinguishes this run's peers from those of a concurrent run on the same domain.
+// Distinguishes this test's peers from any others on its domain (a previous test's in this process).
 std::string run_token() {
   return std::to_string(getpid()) + "x" + std::to_string(Clock::now().time_since_epoch().count() % 100000);
 }
@@ -92,9 +93,12 @@ class Processes {
   std::map<pid_t, int> exited_;
 };
 
-std::vector<std::string> peer_args(long domain, const std::string& run, int id, int peers, long timeout_ms) {
+// Every test on its process's slot's domain, so that no other test's participants are on it.
+std::string domain() { return std::to_string(test::test_slot().domain()); }
+
+std::vector<std::string> peer_args(const std::string& run, int id, int peers, long timeout_ms) {
   return {HMR_DDS_PEER,
-          "--domain", std::to_string(domain),
+          "--domain", domain(),
           "--run", run,
           "--id", std::to_string(id),
           "--peers", std::to_string(peers),
@@ -102,11 +106,11 @@ std::vector<std::string> peer_args(long domain, const std::string& run, int id, 
 }
 
 // Starts n peers and waits for all of them; every one must have seen all the others.
-void expect_full_discovery(long domain, const std::string& uri, int n) {
+void expect_full_discovery(const std::string& uri, int n) {
   Processes peers;
   const std::string run = run_token();
   const auto start = Clock::now();
-  for (int id = 0; id < n; ++id) peers.spawn(peer_args(domain, run, id, n, 60000), uri);
+  for (int id = 0; id < n; ++id) peers.spawn(peer_args(run, id, n, 60000), uri);
   ASSERT_TRUE(test::poll_until([&] { return peers.all_exited(); }, 90000ms, 20ms)) << "peers still running";
   const auto elapsed = std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - start);
   int ok = 0;
@@ -116,13 +120,13 @@ void expect_full_discovery(long domain, const std::string& uri, int n) {
   ::testing::Test::RecordProperty("discovery_ms", static_cast<int>(elapsed.count()));
 }
 
-TEST(DdsMultiProcess, UnicastDiscoveryPastNineProcesses) { expect_full_discovery(21, kUnicast, 15); }
+TEST(DdsMultiProcess, UnicastDiscoveryPastNineProcesses) { expect_full_discovery(kUnicast, 15); }
 
 TEST(DdsMultiProcess, MulticastDiscovery) {
   if (const std::string why = test::multicast_unavailable(); !why.empty())
     GTEST_SKIP() << "multicast does not work on this machine (" << why << "); deploy/cyclonedds/multicast.xml "
                  << "needs it, unicast.xml does not";
-  expect_full_discovery(22, kMulticast, 15);
+  expect_full_discovery(kMulticast, 15);
 }
 
 // Why unicast.xml raises MaxAutoParticipantIndex: with Cyclone's default of 9 (indices 0..8), the
@@ -132,7 +136,7 @@ TEST(DdsMultiProcess, DefaultParticipantIndexLimitRefusesTheTenthProcess) {
   const std::string run = run_token();
   const std::string uri = kUnicast + ",<Discovery><MaxAutoParticipantIndex>9</MaxAutoParticipantIndex></Discovery>";
   constexpr int n = 12;
-  for (int id = 0; id < n; ++id) peers.spawn({HMR_DDS_PEER, "--domain", "24", "--run", run, "--id",
+  for (int id = 0; id < n; ++id) peers.spawn({HMR_DDS_PEER, "--domain", domain(), "--run", run, "--id",
                                               std::to_string(id), "--hold"}, uri);
   // Holding peers never exit by themselves; those without an index fail at once.
   const auto failed = [&] {
@@ -148,13 +152,13 @@ TEST(DdsMultiProcess, DefaultParticipantIndexLimitRefusesTheTenthProcess) {
 // is 30 s; unicast.xml's, used here, 10 s as well).
 TEST(DdsMultiProcess, KilledProcessTurnsNoWritersWithinTheLivelinessLease) {
   ASSERT_EQ(setenv("CYCLONEDDS_URI", kUnicast.c_str(), 1), 0);  // before this process's first participant
-  dds::Participant server(23);
+  dds::Participant server(test::test_slot().domain());
   auto reader = dds::make_reader<msg::RobotState>(server);
 
   Processes peers;
   const std::string run = run_token();
   const std::string robot = "peer-" + run + "-0";
-  const pid_t pid = peers.spawn({HMR_DDS_PEER, "--domain", "23", "--run", run, "--id", "0", "--hold"}, kUnicast);
+  const pid_t pid = peers.spawn({HMR_DDS_PEER, "--domain", domain(), "--run", run, "--id", "0", "--hold"}, kUnicast);
   const auto is_alive = [&](const dds::Sample<msg::RobotState>& s) { return s.valid_data && s.data.robot == robot; };
   const auto is_lost = [&](const dds::Sample<msg::RobotState>& s) {
     return !s.valid_data && s.data.robot == robot && s.instance_state == dds::InstanceState::no_writers;

@@ -1,5 +1,5 @@
 // The DDS layer within one process: every message type end to end, durability, history, instance
-// states, WaitSet, errors. Each test has its own domain id so the suites can run in parallel.
+// states, WaitSet, errors. Every test on its process's test slot's domain (test_slot.hpp).
 #include <netinet/in.h>
 #include <sys/socket.h>
 
@@ -16,6 +16,7 @@
 #include <gtest/gtest.h>
 
 #include "dds_test_support.hpp"
+#include "test_slot.hpp"
 #include "hmr/dds/entities.hpp"
 #include "hmr/dds/topics.hpp"
 
@@ -37,6 +38,8 @@ const bool isolated = [] {
                 "<Discovery><ParticipantIndex>none</ParticipantIndex></Discovery>",
                 1) == 0;
 }();
+
+std::uint32_t domain() { return test::test_slot().domain(); }
 
 // ---- Example messages: every field set to a value unlike its default, keys distinct.
 
@@ -204,7 +207,7 @@ std::vector<msg::Clock> examples() {
 template <class M>
 void expect_round_trip() {
   ASSERT_TRUE(isolated);
-  Participant sender(11), receiver(11);
+  Participant sender(domain()), receiver(domain());
   auto reader = dds::make_reader<M>(receiver);
   auto writer = dds::make_writer<M>(sender);
   ASSERT_TRUE(test::poll_until([&] { return writer.matched_readers() == 1 && reader.matched_writers() == 1; }));
@@ -291,7 +294,7 @@ TEST(DdsQos, BuilderKeepsEverySetting) {
 // Cyclone accepts a keep-all reader with limits and refuses inconsistent limits.
 TEST(DdsQos, CycloneChecksTheCombination) {
   ASSERT_TRUE(isolated);
-  Participant p(11);
+  Participant p(domain());
   dds::Topic<msg::Bid> topic(p, "test/qos");
   const auto limited = Qos{}.keep_all().resource_limits({.max_samples = 100, .max_instances = 10,
                                                          .max_samples_per_instance = 10});
@@ -303,7 +306,7 @@ TEST(DdsQos, CycloneChecksTheCombination) {
 // ---- Durability
 
 TEST(DdsDurability, TransientLocalLateJoinerGetsTheHistory) {
-  Participant server(12), agent(12);
+  Participant server(domain()), agent(domain());
   auto writer = dds::make_writer<msg::ServiceRequest>(server);
   const auto sent = examples<msg::ServiceRequest>();
   for (const auto& m : sent) writer.write(m);
@@ -315,7 +318,7 @@ TEST(DdsDurability, TransientLocalLateJoinerGetsTheHistory) {
 }
 
 TEST(DdsDurability, VolatileLateJoinerGetsOnlyWhatFollows) {
-  Participant auctioneer(13), robot(13);
+  Participant auctioneer(domain()), robot(domain());
   auto writer = dds::make_writer<msg::AuctionCall>(auctioneer);
   writer.write({.request_id = 1, .auctioneer = "R1_0"});
 
@@ -331,7 +334,7 @@ TEST(DdsDurability, VolatileLateJoinerGetsOnlyWhatFollows) {
 // ---- History
 
 TEST(DdsHistory, KeepLastOneKeepsTheLatestPerKey) {
-  Participant robots(14), server(14);
+  Participant robots(domain()), server(domain());
   auto reader = dds::make_reader<msg::RobotState>(server);
   auto writer = dds::make_writer<msg::RobotState>(robots);
   ASSERT_TRUE(test::poll_until([&] { return writer.matched_readers() == 1; }));
@@ -355,7 +358,7 @@ TEST(DdsHistory, KeepLastOneKeepsTheLatestPerKey) {
 
 // A restarted server replays each robot's last 256 task events from the robots' writers.
 TEST(DdsHistory, TaskEventsKeep256PerRobotForLateJoiners) {
-  Participant robots(14), server(14);
+  Participant robots(domain()), server(domain());
   auto writer = dds::make_writer<msg::TaskEvent>(robots);
   for (std::uint64_t seq = 1; seq <= 300; ++seq) writer.write({.robot = "R1_0", .sequence = seq});
   for (std::uint64_t seq = 1; seq <= 5; ++seq) writer.write({.robot = "R1_1", .sequence = seq});
@@ -378,7 +381,7 @@ TEST(DdsHistory, TaskEventsKeep256PerRobotForLateJoiners) {
 // ---- Instance states
 
 TEST(DdsInstances, DisposeIsSeenAsDisposedWithTheKey) {
-  Participant server(15), agent(15);
+  Participant server(domain()), agent(domain());
   auto reader = dds::make_reader<msg::ServiceRequest>(agent);
   auto writer = dds::make_writer<msg::ServiceRequest>(server);
   const auto sent = examples<msg::ServiceRequest>();
@@ -398,7 +401,7 @@ TEST(DdsInstances, DisposeIsSeenAsDisposedWithTheKey) {
 // Disposing alone keeps the instance in the writer's history: a late joiner gets it as an invalid
 // "disposed" sample (take() skips it), and the history holds one such entry per retired request.
 TEST(DdsInstances, LateJoinerGetsADisposedRequestOnlyAsDisposed) {
-  Participant server(15), agent(15);
+  Participant server(domain()), agent(domain());
   auto writer = dds::make_writer<msg::ServiceRequest>(server);
   const auto sent = examples<msg::ServiceRequest>();
   for (const auto& m : sent) writer.write(m);
@@ -421,7 +424,7 @@ TEST(DdsInstances, LateJoinerGetsADisposedRequestOnlyAsDisposed) {
 // The request server's way to retire a request: dispose, then unregister so the writer's
 // history forgets it. A late joiner then gets only the live requests.
 TEST(DdsInstances, LateJoinerDoesNotGetADisposedAndUnregisteredRequest) {
-  Participant server(15), agent(15);
+  Participant server(domain()), agent(domain());
   auto writer = dds::make_writer<msg::ServiceRequest>(server);
   const auto sent = examples<msg::ServiceRequest>();
   for (const auto& m : sent) writer.write(m);
@@ -436,8 +439,8 @@ TEST(DdsInstances, LateJoinerDoesNotGetADisposedAndUnregisteredRequest) {
 }
 
 TEST(DdsInstances, LostWriterParticipantLeavesNoWriters) {
-  std::optional<Participant> robot(std::in_place, 16);
-  Participant server(16);
+  std::optional<Participant> robot(std::in_place, domain());
+  Participant server(domain());
   auto reader = dds::make_reader<msg::RobotState>(server);
   auto writer = dds::make_writer<msg::RobotState>(*robot);
   const auto before = std::chrono::system_clock::now();
@@ -474,7 +477,7 @@ TEST(DdsInstances, LostWriterParticipantLeavesNoWriters) {
 // ---- WaitSet
 
 TEST(DdsWaitSet, WakesOnDataUntilTakenOrRead) {
-  Participant a(17), b(17);
+  Participant a(domain()), b(domain());
   auto reader = dds::make_reader<msg::Award>(b);
   auto writer = dds::make_writer<msg::Award>(a);
   dds::GuardCondition guard(b);
@@ -505,7 +508,7 @@ TEST(DdsWaitSet, WakesOnDataUntilTakenOrRead) {
 // would receive every group joined anywhere on the host (every other agent's bid groups). The
 // participant turns it off on the process's IPv4 UDP sockets (docs/protocol.md, "multicast.xml").
 TEST(DdsParticipant, SocketsReceiveOnlyTheMulticastGroupsTheyJoined) {
-  Participant p(32);
+  Participant p(domain());
   int udp = 0, receiving_all = 0;
   for (const auto& entry : std::filesystem::directory_iterator("/proc/self/fd")) {
     const int fd = std::atoi(entry.path().filename().c_str());
@@ -527,7 +530,7 @@ TEST(DdsParticipant, SocketsReceiveOnlyTheMulticastGroupsTheyJoined) {
 // receive thread; from a writer in the same process, on the writing thread itself, inside
 // write() (why robot_agent's core lock is recursive).
 TEST(DdsListener, TakesSamplesOnCyclonesThreadAsTheyArrive) {
-  Participant a(31), b(31);
+  Participant a(domain()), b(domain());
   auto writer = dds::make_writer<msg::Award>(a);
   auto reader = dds::make_reader<msg::Award>(b);
   std::mutex mutex;
@@ -552,7 +555,7 @@ TEST(DdsListener, TakesSamplesOnCyclonesThreadAsTheyArrive) {
 }
 
 TEST(DdsWaitSet, WakesOnAGuardTriggeredFromAnotherThread) {
-  Participant p(17);
+  Participant p(domain());
   auto reader = dds::make_reader<msg::Award>(p);
   dds::GuardCondition guard(p);
   dds::WaitSet waitset(p);
@@ -571,7 +574,7 @@ TEST(DdsWaitSet, WakesOnAGuardTriggeredFromAnotherThread) {
 }
 
 TEST(DdsWaitSet, TimesOutWhenNothingIsReady) {
-  Participant p(17);
+  Participant p(domain());
   dds::GuardCondition guard(p);
   dds::WaitSet waitset(p);
   waitset.attach(guard);
@@ -585,7 +588,7 @@ TEST(DdsWaitSet, TimesOutWhenNothingIsReady) {
 // ---- Addressed readers
 
 TEST(DdsAddressed, AReaderKeepsOnlyWhatIsAddressedToItsRobot) {
-  Participant auctioneer(25), bidder(25);
+  Participant auctioneer(domain()), bidder(domain());
   const std::string group = dds::auctioneer_partition(1, 0);
   auto mine = dds::make_addressed_reader<msg::Bid>(auctioneer, "R1_0", group);
   auto every = dds::make_reader<msg::Bid>(auctioneer, group);
@@ -618,9 +621,9 @@ TEST(DdsAddressed, GroupPartitionsSplitAClassByRobotIndex) {
 // A bid travels only to its auctioneer's group: the other groups of the class, which read the
 // same topic with their own addressed readers, neither receive nor match it.
 TEST(DdsAddressed, ABidReachesItsAuctioneersGroupAndNoOtherOfItsClass) {
-  Participant bidder(27);
+  Participant bidder(domain());
   std::vector<Participant> agents;  // R1_0 .. R1_7, two per group
-  for (int i = 0; i < 8; ++i) agents.emplace_back(27);
+  for (int i = 0; i < 8; ++i) agents.emplace_back(domain());
   std::vector<dds::Reader<msg::Bid>> readers;
   for (int i = 0; i < 8; ++i)
     readers.push_back(dds::make_addressed_reader<msg::Bid>(agents[static_cast<std::size_t>(i)], "R1_" + std::to_string(i),
@@ -643,7 +646,7 @@ TEST(DdsAddressed, ABidReachesItsAuctioneersGroupAndNoOtherOfItsClass) {
 }
 
 TEST(DdsFiltered, ComplementaryFiltersSplitATopicAndOnlyTheAttachedHalfWakes) {
-  Participant agent(26), winner(26);
+  Participant agent(domain()), winner(domain());
   // Awards of R0_1's auctions with a winner wake it; every other award it takes when it wakes anyway.
   const auto accepts_mine = [](const msg::Award& a) {
     return a.state == msg::AwardState::ASSIGNED && a.auctioneer == "R0_1" && a.robot != "R0_1";
@@ -669,7 +672,7 @@ TEST(DdsFiltered, ComplementaryFiltersSplitATopicAndOnlyTheAttachedHalfWakes) {
 // An offer is for its winner alone: the other robots of the winner's class, in the same
 // partition, drop it on reception.
 TEST(DdsAddressed, AnOfferReachesItsWinnerOnly) {
-  Participant auctioneer(29), winner(29), neighbour(29);
+  Participant auctioneer(domain()), winner(domain()), neighbour(domain());
   auto to_winner = dds::make_addressed_reader<msg::Offer>(winner, "R2_1", dds::auctioneer_partition(2));
   auto to_neighbour = dds::make_addressed_reader<msg::Offer>(neighbour, "R2_2", dds::auctioneer_partition(2));
   auto writer = dds::make_writer<msg::Offer>(auctioneer, dds::auctioneer_partition(2));
@@ -688,7 +691,7 @@ TEST(DdsAddressed, AnOfferReachesItsWinnerOnly) {
 // ---- Partitions
 
 TEST(DdsPartitions, ARobotsReaderGetsOnlyItsRobotAndAFleetReaderGetsAll) {
-  Participant world(19), agent(19), server(19);
+  Participant world(domain()), agent(domain()), server(domain());
   auto own = dds::make_writer<msg::WorldRobot>(world, dds::robot_partition("R0_1"));
   auto other = dds::make_writer<msg::WorldRobot>(world, dds::robot_partition("R0_2"));
   auto agent_reader = dds::make_reader<msg::WorldRobot>(agent, dds::robot_partition("R0_1"));
@@ -707,7 +710,7 @@ TEST(DdsPartitions, ARobotsReaderGetsOnlyItsRobotAndAFleetReaderGetsAll) {
 }
 
 TEST(DdsErrors, CarryCyclonesText) {
-  Participant p(18);
+  Participant p(domain());
   try {
     dds::Topic<msg::Bid> bad(p, "no spaces allowed");
     FAIL() << "Cyclone accepted an invalid topic name";
@@ -718,7 +721,7 @@ TEST(DdsErrors, CarryCyclonesText) {
 }
 
 TEST(DdsOwners, MoveTransfersTheEntity) {
-  Participant p(18);
+  Participant p(domain());
   auto reader = dds::make_reader<msg::RequestCancel>(p);
   std::vector<dds::Writer<msg::RequestCancel>> writers;
   {
@@ -731,9 +734,9 @@ TEST(DdsOwners, MoveTransfersTheEntity) {
   ASSERT_EQ(got.size(), 1u);
   EXPECT_EQ(got[0].id, 5);
 
-  Participant other(18);
+  Participant other(domain());
   auto orphan = dds::make_writer<msg::RequestCancel>(other);
-  other = Participant(18);  // move-assignment deletes the old participant, and its writer
+  other = Participant(domain());  // move-assignment deletes the old participant, and its writer
   EXPECT_THROW(orphan.write({.id = 6}), dds::Error);
   EXPECT_NO_THROW(dds::make_writer<msg::RequestCancel>(other).write({.id = 7}));
 }

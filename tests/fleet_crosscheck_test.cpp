@@ -33,7 +33,7 @@ TEST(FleetCrossCheck, TheDistributedFleetAndTheSimulatorAgreeOnOneScenario) {
   // turn, brake at corners and give way make on this map. They differ in what executes the
   // plans: bodies in sim_world, against the plans' own times.
   constexpr double kSpeedFactor = 0.8;
-  test::RunningFleet fleet("crosscheck", 57, 18957, 4, 10.0, {.agent_args = {"--speed-factor", std::to_string(kSpeedFactor)}});
+  test::RunningFleet fleet("crosscheck", 4, 10.0, {.agent_args = {"--speed-factor", std::to_string(kSpeedFactor)}});
   const Map map = Map::load(std::string(HMR_DATA_DIR) + "/maps/hospital.map");
   ScenarioParams params;
   params.requests = 40;

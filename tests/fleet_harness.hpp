@@ -1,7 +1,7 @@
 // A whole fleet for tests: sim_world, request_server and one robot_agent process per robot, over
-// real Cyclone DDS (the test's own domain; unicast discovery on loopback, or multicast where it
-// works) and real HTTP (the test's own port). Shared by the fleet test suites so that they start
-// the fleet one way.
+// real Cyclone DDS (the domain of the test process's slot, test_slot.hpp; unicast discovery on
+// loopback, or multicast where it works) and real HTTP (the slot's first port). Shared by the
+// fleet test suites so that they start the fleet one way; one fleet at a time per process.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -18,6 +18,7 @@
 #include "hmr/fleet.hpp"
 #include "multicast_probe.hpp"
 #include "process_harness.hpp"
+#include "test_slot.hpp"
 
 // After Eigen-free headers only: httplib pulls in <resolv.h> (see experiments/hmr_load.cpp).
 // A test including this header must include any Eigen-using header before it.
@@ -56,8 +57,8 @@ class RunningFleet {
  public:
   using json = nlohmann::json;
 
-  RunningFleet(const std::string& name, int domain, int port, int per_class, double rtf, FleetOptions options = {})
-      : port_(port), domain_(std::to_string(domain)), rtf_(rtf) {
+  RunningFleet(const std::string& name, int per_class, double rtf, FleetOptions options = {})
+      : port_(test_slot().port()), domain_(std::to_string(test_slot().domain())), rtf_(rtf) {
     dir_ = test_dir(name);
     fleet_file_ = small_fleet(dir_, per_class);
     discovery_config_ = "unicast.xml";

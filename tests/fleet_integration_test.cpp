@@ -1,5 +1,5 @@
 // The whole fleet as users run it: sim_world, request_server and one robot_agent process per
-// robot, over real Cyclone DDS (this test's own domain) and real HTTP (its own port).
+// robot, over real Cyclone DDS and real HTTP, on the domain and port of this test's slot.
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -25,7 +25,7 @@ using namespace std::chrono_literals;
 using test::RunningFleet;
 
 TEST(FleetIntegration, ASmallFleetServesScriptedRequestsEndToEnd) {
-  RunningFleet fleet("small_fleet", 51, 18951, 2, 20.0);
+  RunningFleet fleet("small_fleet", 2, 20.0);
   ASSERT_TRUE(fleet.up(90s)) << fleet.logs();
   auto http = fleet.client();
   const double now = fleet.get("/healthz").value("time_s", 0.0);
@@ -105,7 +105,7 @@ std::chrono::milliseconds cpu_time(pid_t pid) {
 // any order) wait for its clock without spinning, even with data for them arriving meanwhile (a
 // request posted before the world is up), and serve that request once the world is there.
 TEST(FleetIntegration, AgentsStartedBeforeTheWorldWaitIdleForItsClockThenServe) {
-  RunningFleet fleet("world_later", 58, 18958, 1, 20.0, {.world_later = true});
+  RunningFleet fleet("world_later", 1, 20.0, {.world_later = true});
   ASSERT_TRUE(fleet.server_ready(30s)) << fleet.logs();
   auto http = fleet.client();
   const double now = fleet.get("/healthz").value("time_s", 0.0);

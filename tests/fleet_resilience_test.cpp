@@ -1,7 +1,7 @@
 // The whole fleet under stress, as users run it: sim_world, request_server and one robot_agent
 // process per robot over real Cyclone DDS and real HTTP (tests/fleet_harness.hpp). Each test has
-// its own DDS domain and HTTP port; ctest runs them one at a time (RUN_SERIAL), since the
-// whole-fleet test starts 82 processes.
+// its own DDS domain and HTTP port (its process's test slot); ctest runs them alone (the fleet
+// tier is RUN_SERIAL), since the whole-fleet test starts 82 processes.
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -140,7 +140,7 @@ std::map<std::int64_t, History> histories(const std::vector<json>& trace) {
 // the same robots in parallel; each robot must re-check its plan on every offer (protocol
 // step 6). Checked from the server's trace and records, and from the robots' own reports.
 TEST(FleetResilience, ConcurrentAuctionsNeverGiveARequestTwiceNorOverloadARobot) {
-  RunningFleet fleet("concurrent_auctions", 52, 18952, kPerClass, kRtf);
+  RunningFleet fleet("concurrent_auctions", kPerClass, kRtf);
   ASSERT_TRUE(fleet.up(90s)) << fleet.logs();
   const double now = fleet.get("/healthz").value("time_s", 0.0);
 
@@ -252,7 +252,7 @@ TEST(FleetResilience, ConcurrentAuctionsNeverGiveARequestTwiceNorOverloadARobot)
 TEST(FleetResilience, TheWholeFleetServesFortyRequestsWithinEveryRule) {
   // x10: a starved agent's reaction costs half the simulated time. Multicast where it works, as
   // README command 1 runs the fleet.
-  RunningFleet fleet("whole_fleet", 55, 18955, 20, 10.0, {.discovery = test::Discovery::multicast_where_it_works});
+  RunningFleet fleet("whole_fleet", 20, 10.0, {.discovery = test::Discovery::multicast_where_it_works});
   std::cout << "80 agents discovering each other with " << fleet.discovery_config() << "\n";
   ASSERT_TRUE(fleet.up(600s)) << fleet.logs();
   test::ChildProcess load({(test::bin_dir() / "hmr_load").string(), "--server",
@@ -299,7 +299,7 @@ TEST(FleetResilience, TheWholeFleetServesFortyRequestsWithinEveryRule) {
 // "Durability"), and what the robots did meanwhile reaches the restarted server from their
 // transient-local awards and task events.
 TEST(FleetResilience, RequestServerRestartKeepsEveryAcceptedRequest) {
-  RunningFleet fleet("server_restart", 53, 18953, kPerClass, kRtf);
+  RunningFleet fleet("server_restart", kPerClass, kRtf);
   ASSERT_TRUE(fleet.up(90s)) << fleet.logs();
   const double now = fleet.get("/healthz").value("time_s", 0.0);
   auto http = fleet.client();
@@ -379,7 +379,7 @@ TEST(FleetResilience, RequestServerRestartKeepsEveryAcceptedRequest) {
 // (e) Bad input is refused with the documented status and error body, and costs the live fleet
 // nothing: the request accepted before it is still served, and nothing refused is stored.
 TEST(FleetResilience, BadInputAgainstALiveFleetIsRefusedAndLosesNothing) {
-  RunningFleet fleet("bad_input", 54, 18954, kPerClass, kRtf);
+  RunningFleet fleet("bad_input", kPerClass, kRtf);
   ASSERT_TRUE(fleet.up(90s)) << fleet.logs();
   const double now = fleet.get("/healthz").value("time_s", 0.0);
   auto http = fleet.client();

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "process_harness.hpp"
+#include "test_slot.hpp"
 #include "server_support.hpp"  // before httplib.h: see there
 #include <httplib.h>
 
@@ -54,18 +55,18 @@ bool wait_healthy(Process& p, int port, std::chrono::seconds timeout = std::chro
   return false;
 }
 
-// Each test of this file on its own port (18100..18199 are the server tests').
-constexpr int kRestartPort = 18150;
-
+// The tests that need a known port (a restart on the same one, a clash on it) take it from the
+// process's test slot; the others ask for any free port (--port 0).
 TEST(ServerExecutable, KeepsARequestAcrossSigtermAndRestart) {
   TempDir dir;
-  const std::vector<std::string> args = {"--port", std::to_string(kRestartPort), "--db", (dir / "q.db").string(),
+  const int port = hmr::test::test_slot().port(0);
+  const std::vector<std::string> args = {"--port", std::to_string(port), "--db", (dir / "q.db").string(),
                                          "--trace", (dir / "t.jsonl").string()};
   std::string link;
   {
     Process server(args, dir / "run1.log");
-    ASSERT_TRUE(wait_healthy(server, kRestartPort)) << server.output();
-    httplib::Client c("127.0.0.1", kRestartPort);
+    ASSERT_TRUE(wait_healthy(server, port)) << server.output();
+    httplib::Client c("127.0.0.1", port);
     const auto r = c.Post("/api/v1/requests", test::good_request().dump(), "application/json");
     ASSERT_TRUE(r);
     ASSERT_EQ(r->status, 201) << r->body;
@@ -79,9 +80,9 @@ TEST(ServerExecutable, KeepsARequestAcrossSigtermAndRestart) {
     EXPECT_NE(server.output().find("stopping on SIGTERM"), std::string::npos) << server.output();
   }
   Process server(args, dir / "run2.log");
-  ASSERT_TRUE(wait_healthy(server, kRestartPort)) << server.output();
+  ASSERT_TRUE(wait_healthy(server, port)) << server.output();
   EXPECT_NE(server.output().find("1 unresolved re-published"), std::string::npos) << server.output();
-  httplib::Client c("127.0.0.1", kRestartPort);
+  httplib::Client c("127.0.0.1", port);
   const auto g = c.Get(link.c_str());
   ASSERT_TRUE(g);
   EXPECT_EQ(g->status, 200);
@@ -146,16 +147,17 @@ TEST(ServerExecutable, BadFilesExitOneWithTheReason) {
 
 TEST(ServerExecutable, ASecondServerOnTheSameDatabaseIsRefused) {
   TempDir dir;
-  constexpr int kPort = 18151;
-  Process first({"--port", std::to_string(kPort), "--db", (dir / "q.db").string()}, dir / "first.log");
-  ASSERT_TRUE(wait_healthy(first, kPort)) << first.output();
+  const int port = hmr::test::test_slot().port(1);
+  Process first({"--port", std::to_string(port), "--db", (dir / "q.db").string()}, dir / "first.log");
+  ASSERT_TRUE(wait_healthy(first, port)) << first.output();
   Process second({"--port", "0", "--db", (dir / "q.db").string()}, dir / "second.log");
   EXPECT_EQ(second.wait(std::chrono::seconds(20)), 1);
   EXPECT_NE(second.output().find("in use by another process"), std::string::npos) << second.output();
   // And a second one on the same port, with a database of its own.
-  Process third({"--port", std::to_string(kPort), "--db", (dir / "other.db").string()}, dir / "third.log");
+  Process third({"--port", std::to_string(port), "--db", (dir / "other.db").string()}, dir / "third.log");
   EXPECT_EQ(third.wait(std::chrono::seconds(20)), 1);
-  EXPECT_NE(third.output().find("cannot listen on 127.0.0.1:18151"), std::string::npos) << third.output();
+  EXPECT_NE(third.output().find("cannot listen on 127.0.0.1:" + std::to_string(port)), std::string::npos)
+      << third.output();
   first.signal(SIGTERM);
   EXPECT_EQ(first.wait(std::chrono::seconds(20)), 0) << first.output();
 }
