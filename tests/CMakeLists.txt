@@ -7,7 +7,7 @@ include(GoogleTest)
 #   fleet        starts dozens of processes, so takes the      ctest -L fleet -j1
 #                whole machine: RUN_SERIAL
 # The integration tests that keep both cores busy or are timed against the clock also hold the
-# resource lock `cores`, so ctest runs one of them at a time (beside unit tests only).
+# resource lock `cores`, so ctest runs one of them at a time.
 set(HMR_TEST_TIERS unit integration fleet)
 string(REPLACE ";" ", " HMR_TEST_TIER_NAMES "${HMR_TEST_TIERS}")  # for messages
 set(HMR_TEST_TIMEOUT_unit 60)
