@@ -168,6 +168,16 @@ std::vector<Eigen::Vector2d> World::start_positions(const Eigen::Vector2d& point
   return off_lanes;
 }
 
+void add_fleet(World& world, const Fleet& fleet, std::uint64_t robots_per_class) {
+  for (const RobotId& id : fleet.robots()) {
+    if (robots_per_class > 0 && static_cast<std::uint64_t>(id.index) >= robots_per_class) continue;
+    const RobotClass& cls = fleet.robot_class(id.cls);
+    const auto place = world.start_positions(world.map().location(world.map().find(cls.start_dock)).position, 1);
+    if (place.empty()) throw std::runtime_error("no room left near " + cls.start_dock + " for " + id.str());
+    world.add_robot(id, cls, {place.front(), 0.0});
+  }
+}
+
 LocationId World::dock_near(const Eigen::Vector2d& p) const {
   LocationId dock = kNoLocation;
   double best = map_.grid().resolution();

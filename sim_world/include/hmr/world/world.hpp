@@ -366,4 +366,9 @@ class World {
   std::vector<std::pair<double, std::size_t>> neighbours_;
 };
 
+// Adds a body for every robot of `fleet` (only the first `robots_per_class` of each class; 0: all)
+// around its class's start dock (start_positions(): up to 40 robots start at one dock in the
+// paper's fleets, more than its slots hold). Throws std::runtime_error when no room is left.
+void add_fleet(World& world, const Fleet& fleet, std::uint64_t robots_per_class = 0);
+
 }  // namespace hmr::world
