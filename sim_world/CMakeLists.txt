@@ -12,6 +12,11 @@ add_library(hmr_world STATIC
   src/lanes.cpp
   src/energy_meter.cpp
   src/docks.cpp
+  src/routes.cpp
+  src/docking.cpp
+  src/guidance.cpp
+  src/deadlocks.cpp
+  src/traffic.cpp
   src/world.cpp
   src/recording.cpp
   src/stall_watch.cpp

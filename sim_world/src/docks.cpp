@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <queue>
+#include <stdexcept>
+#include <string>
 #include <tuple>
 
 namespace hmr::world {
@@ -62,6 +65,67 @@ std::vector<Eigen::Vector2d> parking_slots(const Walls& walls, const Eigen::Vect
   std::vector<Eigen::Vector2d> slots;
   for (const Candidate& c : candidates) slots.push_back(c.p);
   return slots;
+}
+
+Docks::Docks(const Map& map, const Walls& walls, const SlotParams& slots, double lane_clearance_m,
+             double effective_radius_m) {
+  for (LocationId id : map.distances().docks()) {
+    Dock& d = docks_[id];
+    d.point = map.location(id).position;
+    d.slots = world::parking_slots(walls, d.point, slots);
+    d.owner.assign(d.slots.size(), -1);
+  }
+  const double r_eff = effective_radius_m;
+  const auto near_slot = [&](const Eigen::Vector2d& q, double distance) {
+    for (const auto& [id, d] : docks_)
+      for (const Eigen::Vector2d& s : d.slots)
+        if ((s - q).norm() < distance - 1e-9) return true;
+    return false;
+  };
+  for (auto& [id, d] : docks_) {
+    // Beside each slot, along the lattice's axes: the furthest point up to 1.25 m off that is on a
+    // lane (its clearance from walls) and leaves the other slots two effective radii. Robots enter
+    // and leave the slot from there, sideways, between the robots on the neighbouring slots.
+    for (const Eigen::Vector2d& s : d.slots) {
+      std::vector<Eigen::Vector2d> sides;
+      for (const Eigen::Vector2d& axis : {Eigen::Vector2d(1, 0), Eigen::Vector2d(-1, 0), Eigen::Vector2d(0, 1), Eigen::Vector2d(0, -1)}) {
+        std::optional<Eigen::Vector2d> best;
+        for (int k = 0; k <= 8; ++k) {
+          const Eigen::Vector2d q = s + (slots.spacing_m + 0.05 * k) * axis;
+          if (walls.clearance(q, lane_clearance_m) >= lane_clearance_m &&
+              walls.segment_clear(s, q, r_eff) && !near_slot(q, 2.0 * r_eff + 0.05))
+            best = q;
+        }
+        if (best) sides.push_back(*best);
+      }
+      d.sides.push_back(std::move(sides));
+    }
+    // Lateral sides are those across the line of slots (the opposite point is no slot): the lanes
+    // beside the line. The others continue the line at its ends.
+    for (std::size_t k = 0; k < d.slots.size(); ++k) {
+      std::vector<Eigen::Vector2d> lateral;
+      for (const Eigen::Vector2d& q : d.sides[k]) {
+        const Eigen::Vector2d opposite = 2.0 * d.slots[k] - q;
+        bool slot = false;
+        for (const Eigen::Vector2d& o : d.slots) slot = slot || (o - opposite).norm() < 0.5 * slots.spacing_m;
+        if (!slot) lateral.push_back(q);
+      }
+      d.lanes.push_back(std::move(lateral));
+    }
+  }
+}
+
+const std::vector<Eigen::Vector2d>& Docks::slots_of(LocationId dock) const {
+  const auto it = docks_.find(dock);
+  if (it == docks_.end()) throw std::out_of_range("world: location " + std::to_string(dock) + " is not a dock");
+  return it->second.slots;
+}
+
+void Docks::note_taken_slots(std::vector<char> taken) {
+  if (taken != slots_taken_) {
+    slots_taken_ = std::move(taken);
+    ++slots_version_;
+  }
 }
 
 }  // namespace hmr::world

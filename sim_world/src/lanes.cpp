@@ -4,29 +4,27 @@
 #include <cmath>
 #include <numbers>
 
+#include "geometry.hpp"
+
 namespace hmr::world {
 
 namespace {
 
-double segment_distance(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-  const Eigen::Vector2d ab = b - a;
-  const double len_sq = ab.squaredNorm();
-  const double t = len_sq > 1e-18 ? std::clamp((p - a).dot(ab) / len_sq, 0.0, 1.0) : 0.0;
-  return (a + t * ab - p).norm();
-}
-
-}  // namespace
-
-std::vector<Eigen::Vector2d> right_lane(const std::vector<Eigen::Vector2d>& path, const Walls& walls,
-                                        const LaneParams& params, const std::vector<Eigen::Vector2d>& keep_out,
-                                        double keep_out_m) {
-  if (path.size() < 2 || params.offset_m <= 0.0) return path;
-  // Resample, with the direction of the path at every point: at a corner the bisector of the two
-  // segments, so the lane turns where the path does.
+// The path resampled at `spacing`, with the direction to its right at every point: at a corner
+// the bisector of the two segments, so the lane turns where the path does (zero at sharp turns).
+struct Resampled {
   std::vector<Eigen::Vector2d> points;
   std::vector<Eigen::Vector2d> right;
-  std::vector<double> along;
-  double s = 0.0;
+  std::vector<double> along;  // distance along the path
+  double length = 0.0;
+};
+
+Resampled resample(const std::vector<Eigen::Vector2d>& path, double spacing) {
+  Resampled out;
+  std::vector<Eigen::Vector2d>& points = out.points;
+  std::vector<Eigen::Vector2d>& right = out.right;
+  std::vector<double>& along = out.along;
+  double& s = out.length;
   for (std::size_t k = 0; k + 1 < path.size(); ++k) {
     const Eigen::Vector2d d = path[k + 1] - path[k];
     const double len = d.norm();
@@ -41,7 +39,7 @@ std::vector<Eigen::Vector2d> right_lane(const std::vector<Eigen::Vector2d>& path
                                                                                   : Eigen::Vector2d::Zero();
       right.back() = Eigen::Vector2d(corner.y(), -corner.x());
     }
-    const int pieces = std::max(1, static_cast<int>(std::ceil(len / params.spacing_m)));
+    const int pieces = std::max(1, static_cast<int>(std::ceil(len / spacing)));
     for (int i = points.empty() ? 0 : 1; i < pieces; ++i) {
       points.push_back(path[k] + d * (static_cast<double>(i) / pieces));
       right.emplace_back(t.y(), -t.x());
@@ -52,6 +50,20 @@ std::vector<Eigen::Vector2d> right_lane(const std::vector<Eigen::Vector2d>& path
     along.push_back(s + len);
     s += len;
   }
+  return out;
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector2d> right_lane(const std::vector<Eigen::Vector2d>& path, const Walls& walls,
+                                        const LaneParams& params, const std::vector<Eigen::Vector2d>& keep_out,
+                                        double keep_out_m) {
+  if (path.size() < 2 || params.offset_m <= 0.0) return path;
+  const Resampled r = resample(path, params.spacing_m);
+  const std::vector<Eigen::Vector2d>& points = r.points;
+  const std::vector<Eigen::Vector2d>& right = r.right;
+  const std::vector<double>& along = r.along;
+  const double s = r.length;
   const std::size_t n = points.size();
   if (n < 3) return path;
   constexpr double kStep = 0.05;
