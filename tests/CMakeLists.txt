@@ -63,7 +63,7 @@ target_compile_definitions(test_dds_multiprocess PRIVATE HMR_DDS_PEER="$<TARGET_
 add_dependencies(test_dds_multiprocess dds_peer)
 
 # World
-foreach(suite body orca motion traffic fleet recording replay)
+foreach(suite body orca motion traffic rules fleet recording replay)
   hmr_add_test(test_world_${suite} world_${suite}_test.cpp LINK hmr_world)
 endforeach()
 hmr_add_test(test_world_node world_node_test.cpp LINK hmr_world_node)
