@@ -102,10 +102,11 @@ target_compile_definitions(test_dds_multiprocess PRIVATE HMR_DDS_PEER="$<TARGET_
 add_dependencies(test_dds_multiprocess dds_peer)
 
 # World
-foreach(suite body orca motion fleet recording)
+foreach(suite body orca motion rules fleet recording replay)
   hmr_add_test(test_world_${suite} world_${suite}_test.cpp LINK hmr_world LABEL unit)
 endforeach()
 hmr_add_test(test_world_traffic world_traffic_test.cpp LINK hmr_world LABEL unit TIMEOUT 180)  # 80 robots, many seeds: 31 s
+hmr_add_test(test_world_node world_node_test.cpp LINK hmr_world_node LABEL unit)
 
 # Tools
 hmr_add_test(test_command_line command_line_test.cpp LINK hmr::process LABEL unit)
