@@ -3,7 +3,6 @@
 #include <bit>
 #include <charconv>
 #include <cmath>
-#include <fstream>
 #include <set>
 
 #include <nlohmann/json.hpp>
@@ -166,17 +165,7 @@ Fleet Fleet::from_json(const json& doc, const std::string& source) {
   return fleet;
 }
 
-Fleet Fleet::load(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw ValidationError(path.string(), {{"(file)", "cannot be opened"}});
-  json doc;
-  try {
-    doc = json::parse(in);
-  } catch (const json::parse_error& e) {
-    throw ValidationError(path.string(), {{"(document)", std::string("is not valid JSON: ") + e.what()}});
-  }
-  return from_json(doc, path.string());
-}
+Fleet Fleet::load(const std::filesystem::path& path) { return from_json(read_json_file(path), path.string()); }
 
 json Fleet::to_json() const {
   json doc;

@@ -153,15 +153,7 @@ Scenario scenario_from_json(const json& doc, const Fleet& fleet, const DistanceT
 }
 
 Scenario load_scenario(const std::filesystem::path& path, const Fleet& fleet, const DistanceTable& map) {
-  std::ifstream in(path);
-  if (!in) throw ValidationError(path.string(), {{"(file)", "cannot be opened"}});
-  json doc;
-  try {
-    doc = json::parse(in);
-  } catch (const json::parse_error& e) {
-    throw ValidationError(path.string(), {{"(document)", std::string("is not valid JSON: ") + e.what()}});
-  }
-  return scenario_from_json(doc, fleet, map, path.string());
+  return scenario_from_json(read_json_file(path), fleet, map, path.string());
 }
 
 void save_scenario(const std::filesystem::path& path, const Scenario& scenario, const Fleet& fleet,

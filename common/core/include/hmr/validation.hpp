@@ -2,9 +2,12 @@
 // every problem in one go instead of one per round trip.
 #pragma once
 
+#include <filesystem>
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include <nlohmann/json_fwd.hpp>
 
 namespace hmr {
 
@@ -24,5 +27,9 @@ class ValidationError : public std::runtime_error {
   std::string source_;
   std::vector<FieldError> errors_;
 };
+
+// The JSON document in `path` (a fleet or scenario file); a ValidationError naming the file when
+// it cannot be opened or is not JSON.
+nlohmann::json read_json_file(const std::filesystem::path& path);
 
 }  // namespace hmr
