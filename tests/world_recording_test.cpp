@@ -13,16 +13,15 @@ namespace {
 using test::at;
 using test::er_ua;
 using test::hospital;
-
-Eigen::Vector2d place(const char* name) { return hospital().location(hospital().find(name)).position; }
+using test::place;
 
 std::vector<RecordedCommand> errands() {
   const RobotId a{0, 0}, b{1, 0};
   return {
       {0, a, CommandKind::hold, 1, {}, 1.5, 0.0, std::nullopt},
-      {1000, b, CommandKind::follow, 2, hospital().path(hospital().find("Dock2"), hospital().find("Lab")), 1.0, 12.5,
+      {1000, b, CommandKind::follow, 2, test::path("Dock2", "Lab"), 1.0, 12.5,
        std::nullopt},
-      {2000, a, CommandKind::follow, 3, hospital().path(hospital().find("Dock2"), hospital().find("Washroom1")), 1.5, 0.0,
+      {2000, a, CommandKind::follow, 3, test::path("Dock2", "Washroom1"), 1.5, 0.0,
        std::nullopt},
       {30000, b, CommandKind::charge, 4, {place("Dock2")}, 1.0, 0.0, 60000},
       {31000, a, CommandKind::hold, 5, {place("Washroom1")}, 1.5, 0.0, std::nullopt},
@@ -106,7 +105,7 @@ TEST(WorldIdle, AnIdleRobotLeavesAServicePointAndAWaitingOneStays) {
   EXPECT_LT((world.state({0, 1}).pose.position - lab).norm(), 0.2) << "was moved off the place it serves";
   EXPECT_GE(world.stats().parked_off, 1u);
   // Sent on its way again, the parked robot drives from where it is to the path's start first.
-  world.follow({0, 0}, hospital().path(hospital().find("GeneralWard1"), hospital().find("ICU")), 1.5, 2);
+  world.follow({0, 0}, test::path("GeneralWard1", "ICU"), 1.5, 2);
   for (int step = 0; step < 1200 && !world.state({0, 0}).done; ++step) world.step();
   EXPECT_TRUE(world.state({0, 0}).done);
   EXPECT_LT((world.state({0, 0}).pose.position - place("ICU")).norm(), 0.5);

@@ -14,12 +14,8 @@ namespace {
 using test::at;
 using test::er_ua;
 using test::hospital;
-
-Eigen::Vector2d place(const char* name) { return hospital().location(hospital().find(name)).position; }
-
-std::vector<Eigen::Vector2d> path(const char* from, const char* to) {
-  return hospital().path(hospital().find(from), hospital().find(to));
-}
+using test::path;
+using test::place;
 
 // A log written to a temporary file, read back whole.
 class Log {

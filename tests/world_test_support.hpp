@@ -27,6 +27,12 @@ inline std::vector<LocationId> service_locations(const Map& map) {
   return services;
 }
 
+// A named point of the hospital, and the map's path between two of them.
+inline Eigen::Vector2d place(const char* name) { return hospital().location(hospital().find(name)).position; }
+inline std::vector<Eigen::Vector2d> path(const char* from, const char* to) {
+  return hospital().path(hospital().find(from), hospital().find(to));
+}
+
 inline Pose at(const Eigen::Vector2d& p, double yaw = 0.0) {
   Pose pose;
   pose.position = p;
