@@ -19,10 +19,10 @@ namespace {
 struct Options {
   std::string robot, fleet_file = std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json";
   std::string map_file = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
-  std::string capacity = "whole-list", penalty = "total";
+  std::string capacity = "whole-list", penalty = "total", travel = "learned";
   std::uint64_t domain = 0, bid_window = 500, reply_window = 1500, grace = 3000, state_period = 1000;
   bool no_world = false;
-  double rtf = 1.0, energy_reserve = 0.1, speed_factor = 0, hard_margin = -1, blocked_after = 120;
+  double rtf = 1.0, energy_reserve = 0.1, hard_margin = -1, blocked_after = 120;
   hmr::RobotId id;  // parsed from `robot`
 };
 
@@ -41,9 +41,9 @@ Options parse_options(int argc, char** argv) {
   cli.option("energy-reserve", "SHARE",
              "Battery share kept beyond the minimum energy ME at every stop: the body's motion costs more than\n"
              "      the plan's estimate (dodging, corners)", o.energy_reserve);
-  cli.option("speed-factor", "SHARE",
-             "Plan travel at this share of the class speed (a body turns, brakes for corners and gives way);\n"
-             "      0: the class's planning_speed_factor from the fleet file", o.speed_factor);
+  cli.choice("travel", {"learned", "fleet", "nominal"},
+             "Leg times to plan with: learned from the legs of the robot's class (from the fleet file's\n"
+             "      travel model until enough are driven), the fleet file's alone, or the paper's d/v", o.travel);
   cli.option("blocked-after-s", "S",
              "A body that gets under 1 m further in S simulated seconds of driving is blocked: the robot\n"
              "      hands back what it has not picked up and bids on nothing until it moves", o.blocked_after);
@@ -79,8 +79,8 @@ hmr::agent::NodeConfig node_config(const Options& o, hmr::RobotId id, const hmr:
   config.driven_by_body = !o.no_world;
   config.planning.capacity = o.capacity == "on-board" ? hmr::CapacityRule::on_board : hmr::CapacityRule::whole_list;
   config.planning.energy_reserve = o.energy_reserve;
-  if (o.speed_factor < 0 || o.speed_factor > 1) throw std::runtime_error("--speed-factor must be in [0, 1]");
-  config.planning.speed_factor = o.speed_factor > 0 ? o.speed_factor : fleet.robot_class(id.cls).planning_speed_factor;
+  config.planning.travel = o.travel == "nominal" ? hmr::TravelModel{} : fleet.robot_class(id.cls).travel;
+  config.learn_travel = o.travel == "learned";
   if (o.blocked_after <= 0) throw std::runtime_error("--blocked-after-s must be positive");
   config.blocked_after_ms = static_cast<hmr::Millis>(1000.0 * o.blocked_after);
   config.planning.hard_deadline_margin =

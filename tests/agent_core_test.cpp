@@ -537,6 +537,68 @@ TEST_F(AgentCoreTest, ABlockedRobotHandsBackWhatItHasNotPickedUpAndBidsOnNothing
   EXPECT_FALSE(holder.blocked());
 }
 
+TEST_F(AgentCoreTest, ARobotRecordsTheLegsItsBodyDrivesAndLearnsItsClassTravelTimes) {
+  AgentConfig base;
+  base.driven_by_body = true;
+  base.learning = {.window = 50, .min_legs = 5, .bound_quantile = 0.9};
+  Fleetlet f(fleet, map, eight(), 6, base);
+  const auto requests = stream(1, 4, DeadlineConfig::five_to_ten_e);
+  f.post(wire(requests[0]));
+  f.settle();
+  ASSERT_EQ(f.awards.back().state, msg::AwardState::ASSIGNED);
+  const RobotId driver = *RobotId::parse(f.awards.back().robot);
+  AgentCore& core = f.agent(driver);
+  const TravelModel cold = base.planning.travel;
+  ASSERT_EQ(core.execution().planner().options().travel, cold);
+  const Segment leg = core.execution().plan().front();
+  ASSERT_EQ(leg.kind, Segment::Kind::travel);
+
+  // The body arrives 7 s later than planned: the leg is recorded for the class.
+  const Millis arrived = leg.end + 7000;
+  const auto& command = f.motions.at(driver);
+  Outbox out;
+  core.on_body({driver.str(), arrived, 0.0, 0.0, 0.0, 0.0, 5000.0, false, command.command_id, true}, arrived, out);
+  ASSERT_EQ(out.legs.size(), 1u);
+  const msg::LegRecord& record = out.legs[0];
+  EXPECT_EQ(record.robot, driver.str());
+  EXPECT_EQ(record.sequence, 1u);
+  EXPECT_EQ(record.from, map.distances().name(leg.from));
+  EXPECT_EQ(record.to, map.distances().name(leg.to));
+  EXPECT_DOUBLE_EQ(record.meters, map.distances().meters(leg.from, leg.to));
+  EXPECT_EQ(record.planned_ms, leg.end - leg.begin);
+  EXPECT_EQ(record.actual_ms, leg.end - leg.begin + 7000);
+
+  // Legs of other classes and its own echo teach it nothing; its class mates' do.
+  const RobotId other_class{(driver.cls + 1) % 4, 0}, mate{driver.cls, driver.index == 0 ? 1 : 0};
+  const auto leg_of = [&](const RobotId& robot, double meters, double seconds) {
+    return msg::LegRecord{robot.str(), 1, "Kitchen", "StaffRoom", meters, 1.0, 0, seconds_to_millis(seconds), arrived};
+  };
+  Outbox learned;
+  msg::LegRecord to_dock = leg_of(mate, 10.0, 200.0);  // a wait for a charging slot is not travel
+  to_dock.to = "Dock2";
+  core.on_leg(to_dock, arrived, learned);
+  for (int i = 1; i <= 8; ++i) core.on_leg(leg_of(other_class, 10.0 * i, 40.0 * i), arrived, learned);
+  core.on_leg(record, arrived, learned);
+  const std::size_t own = map.distances().is_dock(leg.to) ? 0u : 1u;  // its own, unless to a dock
+  EXPECT_EQ(core.travel().legs(), own);
+  for (int i = 1; i <= 8; ++i) core.on_leg(leg_of(mate, 2.0 * i, 3.0 + 5.0 * i), arrived, learned);
+  EXPECT_EQ(core.travel().legs(), own + 8u);
+  const TravelModel now = core.execution().planner().options().travel;
+  EXPECT_NE(now, cold);
+  EXPECT_EQ(now, core.travel().model());
+  EXPECT_LT(now.expected.pace, 0.6);  // 2.5 x d / v, with a fixed part
+  EXPECT_GT(now.expected.fixed_s, 0.0);
+  EXPECT_FALSE(learned.notes.empty());
+
+  // Told to plan with the fleet file's model alone, it records but does not learn.
+  AgentConfig fixed = base;
+  fixed.self = mate;
+  fixed.learn_travel = false;
+  AgentCore still(fixed, fleet, map, 0);
+  for (int i = 1; i <= 8; ++i) still.on_leg(leg_of(driver, 2.0 * i, 3.0 + 5.0 * i), arrived, learned);
+  EXPECT_EQ(still.execution().planner().options().travel, cold);
+}
+
 std::size_t holders_of(Fleetlet& f, RequestId id, const std::set<RobotId>& except = {}) {
   std::size_t n = 0;
   for (auto& a : f.agents())

@@ -25,7 +25,9 @@ TEST(InsertionBounds, NeverExceedTheReference) {
     cls.type_mask = 1;
     if (seed % 3 == 0) cls.initial_energy_j = 4000;  // charges often
     const EnergyModel energy{EnergyParams{}};
-    const RobotPlanner planner(cls, 0.5, map, energy, {CapacityRule::whole_list, seed % 4 == 0 ? 0.1 : 0.0});
+    PlanningOptions options{.energy_reserve = seed % 4 == 0 ? 0.1 : 0.0};
+    if (seed % 5 == 0) options.travel = {{2.0, 0.7}, {3.0, 0.5}};  // a fixed part per leg keeps the bounds
+    const RobotPlanner planner(cls, 0.5, map, energy, options);
     const RobotPlanState state{static_cast<LocationId>(rc.index(map.size())), 0,
                                cls.initial_energy_j * rc.uniform(0.3, 1.0)};
     std::vector<ScheduledRequest> srl;

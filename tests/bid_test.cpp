@@ -80,9 +80,13 @@ TEST(Bid, FastPathAgreesWithFloydWarshallOnRandomCases) {
     const RobotClass cls = rc.robot_class();
     EnergyParams params;
     const EnergyModel energy(params);
-    const PlanningOptions options{rc.chance(0.5) ? CapacityRule::whole_list : CapacityRule::on_board,
-                                  rc.chance(0.3) ? rc.uniform(0.0, 0.2) : 0.0,
-                                  rc.chance(0.3) ? rc.uniform(0.5, 1.0) : 1.0};
+    PlanningOptions options{.capacity = rc.chance(0.5) ? CapacityRule::whole_list : CapacityRule::on_board,
+                            .energy_reserve = rc.chance(0.3) ? rc.uniform(0.0, 0.2) : 0.0};
+    if (rc.chance(0.3)) {  // a travel model: a fixed part per leg, a pace, and a bound above them
+      const LegTime expected{rc.uniform(0.0, 3.0), rc.uniform(0.5, 1.0)};
+      const double spread = rc.chance(0.5) ? 1.0 : rc.uniform(1.0, 2.0);
+      options.travel = {expected, {expected.fixed_s * spread, expected.pace / spread}};
+    }
     const RobotPlanner planner(cls, 0.5, map, energy, options);
     const Millis now = seconds_to_millis(rc.uniform(0, 100));
     const RobotPlanState state{static_cast<LocationId>(rc.index(map.size())), now,

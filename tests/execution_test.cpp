@@ -42,6 +42,24 @@ class ExecutionTest : public ::testing::Test {
   }
 };
 
+TEST_F(ExecutionTest, ANewPlannerRetimesWhatFollowsTheLegUnderWayAndKeepsItsCommitments) {
+  RobotExecution robot = robot_at(dock1);
+  win(robot, 0, request(1, a, b, 5, 0, 16, TimeConstraint::hard));  // to A in 5 s, B at 15 s
+  ASSERT_EQ(robot.plan().back().end, 15000);
+  // Learned: legs take 2 s more than d / v. Under way to A, that leg stays as it is; the leg to
+  // B is re-timed, and the hard request, now late, is kept.
+  const RobotPlanner slower(cls, 1.0, map, energy, {.travel = {{2.0, 1.0}, {2.0, 1.0}}});
+  robot.use_planner(1000, slower);
+  EXPECT_EQ(&robot.planner(), &slower);
+  ASSERT_GE(robot.plan().size(), 2u);  // the leg under way, (serving at A,) the leg to B
+  EXPECT_EQ(robot.plan().front().end, 5000);
+  EXPECT_EQ(robot.plan().back().end, 5000 + 12000);
+  EXPECT_EQ(robot.srl().size(), 1u);
+  const auto events = robot.advance_to(60000);
+  ASSERT_EQ(events.size(), 2u);
+  EXPECT_EQ(events[1], (ExecutionEvent{Kind::delivered, 17000, 1, b, 9470, 0, 1000}));
+}
+
 TEST_F(ExecutionTest, DrivesOneRequestAndReportsEvents) {
   RobotExecution robot = robot_at(dock1);
   EXPECT_EQ(robot.status(), RobotStatus::free);

@@ -29,11 +29,10 @@ struct Outcome {
 
 TEST(FleetCrossCheck, TheDistributedFleetAndTheSimulatorAgreeOnOneScenario) {
   // Both plan alike: the agents' energy reserve and hard-deadline margin (without them bodies
-  // run flat and hard requests arrive late), travel at 0.8 of the class speed, what bodies that
-  // turn, brake at corners and give way make on this map. They differ in what executes the
-  // plans: bodies in sim_world, against the plans' own times.
-  constexpr double kSpeedFactor = 0.8;
-  test::RunningFleet fleet("crosscheck", 4, 10.0, {.agent_args = {"--speed-factor", std::to_string(kSpeedFactor)}});
+  // run flat and hard requests arrive late), and the fleet file's travel model, what bodies that
+  // turn, brake at corners and give way make on this map (not learned: the simulator cannot).
+  // They differ in what executes the plans: bodies in sim_world, against the plans' own times.
+  test::RunningFleet fleet("crosscheck", 4, 10.0, {.agent_args = {"--travel", "fleet"}});
   const Map map = Map::load(std::string(HMR_DATA_DIR) + "/maps/hospital.map");
   ScenarioParams params;
   params.requests = 40;
@@ -45,7 +44,7 @@ TEST(FleetCrossCheck, TheDistributedFleetAndTheSimulatorAgreeOnOneScenario) {
 
   SimulationOptions options;
   options.planning.energy_reserve = 0.1;  // robot_agent's default
-  options.planning.speed_factor = kSpeedFactor;
+  options.class_travel = true;
   options.planning.hard_deadline_margin = static_cast<Millis>(1000.0 * fleet.fleet().hard_deadline_margin_s);
   const SimulationResult simulated = simulate("hmr-odta", fleet.fleet(), map.distances(), scenario.requests, options);
 

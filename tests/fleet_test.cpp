@@ -70,13 +70,29 @@ TEST(Fleet, JsonRoundTripKeepsEverything) {
   EXPECT_EQ(again.to_json(), fleet.to_json());
 }
 
-TEST(Fleet, PlanningSpeedFactorIsOptionalAndKept) {
+TEST(Fleet, TravelModelIsOptionalAndKept) {
   nlohmann::json doc = Fleet::load(kErUa).to_json();
-  doc["classes"][0].erase("planning_speed_factor");
-  doc["classes"][1]["planning_speed_factor"] = 0.7;
+  doc["classes"][0].erase("travel");
+  doc["classes"][1]["travel"] = {{"fixed_s", 2.5}, {"pace", 0.8}, {"bound_fixed_s", 4.0}, {"bound_pace", 0.6}};
   const Fleet fleet = Fleet::from_json(doc);
-  EXPECT_DOUBLE_EQ(fleet.classes[0].planning_speed_factor, 1.0);  // the paper's: nominal speed
-  EXPECT_DOUBLE_EQ(fleet.classes[1].planning_speed_factor, 0.7);
+  EXPECT_EQ(fleet.classes[0].travel, TravelModel{});  // the paper's: d / v
+  EXPECT_EQ(fleet.classes[1].travel, (TravelModel{{2.5, 0.8}, {4.0, 0.6}}));
+  EXPECT_EQ(Fleet::from_json(fleet.to_json()).classes[1].travel, fleet.classes[1].travel);
+}
+
+TEST(Fleet, RefusesABoundFasterThanTheExpectedTimeAndTheOldSpeedFactor) {
+  nlohmann::json doc = Fleet::load(kErUa).to_json();
+  doc["classes"][1]["travel"] = {{"fixed_s", 2.5}, {"pace", 0.8}, {"bound_fixed_s", 4.0}, {"bound_pace", 0.9}};
+  doc["classes"][2]["planning_speed_factor"] = 0.7;
+  try {
+    Fleet::from_json(doc, "bad.json");
+    FAIL() << "accepted a bound faster than the expected time";
+  } catch (const ValidationError& e) {
+    ASSERT_EQ(e.errors().size(), 2u);
+    EXPECT_EQ(e.errors()[0].field, "classes[1].travel.bound_pace");
+    EXPECT_EQ(e.errors()[1].field, "classes[2].planning_speed_factor");
+    EXPECT_NE(e.errors()[1].reason.find("travel"), std::string::npos) << e.errors()[1].reason;
+  }
 }
 
 TEST(Fleet, HardDeadlineMarginIsOptionalAndKept) {
@@ -94,7 +110,7 @@ TEST(Fleet, ReportsEveryBadFieldByName) {
   doc["classes"][2].erase("weight_kg");
   doc["classes"][3]["types"][0] = "T9";
   doc["classes"][0]["robots"] = 2.5;
-  doc["classes"][2]["planning_speed_factor"] = 1.5;
+  doc["classes"][2]["travel"]["pace"] = 1.5;
   try {
     Fleet::from_json(doc, "bad.json");
     FAIL() << "accepted a bad fleet";
@@ -102,7 +118,7 @@ TEST(Fleet, ReportsEveryBadFieldByName) {
     std::vector<std::string> fields;
     for (const auto& f : e.errors()) fields.push_back(f.field);
     EXPECT_EQ(fields, (std::vector<std::string>{"classes[0].robots", "classes[1].speed_mps", "classes[2].weight_kg",
-                                                "classes[2].planning_speed_factor", "classes[3].types[0]"}));
+                                                "classes[2].travel.pace", "classes[3].types[0]"}));
     EXPECT_NE(std::string(e.what()).find("bad.json"), std::string::npos);
   }
 }

@@ -67,9 +67,9 @@ TEST_F(PlannerTest, CapacityWholeListVersusOnBoard) {
   const std::vector<Stop> sequential = stops_in_list_order(srl);  // P1 D1 P2 D2: never 12 kg aboard
   const std::vector<Stop> together = {{0, StopKind::pickup}, {1, StopKind::pickup}, {0, StopKind::dropoff},
                                       {1, StopKind::dropoff}};
-  const RobotPlanner whole(cls, 1.0, map, energy, {CapacityRule::whole_list});
+  const RobotPlanner whole(cls, 1.0, map, energy, {.capacity = CapacityRule::whole_list});
   EXPECT_EQ(both(whole, {dock1, 0, 10000}, srl, sequential).status, Infeasibility::capacity);  // eq. 7: 12 > 10
-  const RobotPlanner on_board(cls, 1.0, map, energy, {CapacityRule::on_board});
+  const RobotPlanner on_board(cls, 1.0, map, energy, {.capacity = CapacityRule::on_board});
   EXPECT_TRUE(both(on_board, {dock1, 0, 10000}, srl, sequential).feasible());
   EXPECT_EQ(both(on_board, {dock1, 0, 10000}, srl, together).status, Infeasibility::capacity);
 }
@@ -117,16 +117,16 @@ TEST_F(PlannerTest, AnEnergyReserveIsKeptBeyondTheMinimumEnergy) {
   const Timeline direct = both(plain, {dock1, 0, 1000}, srl, stops_in_list_order(srl));
   ASSERT_TRUE(direct.feasible());
   EXPECT_EQ(direct.stops[0].charge_dock, kNoLocation);
-  const RobotPlanner careful(small, 1.0, map, energy, {CapacityRule::whole_list, 0.15});
+  const RobotPlanner careful(small, 1.0, map, energy, {.energy_reserve = 0.15});
   const Timeline charged = both(careful, {dock1, 0, 1000}, srl, stops_in_list_order(srl));
   ASSERT_TRUE(charged.feasible());
   EXPECT_EQ(charged.stops[0].charge_dock, dock1);
-  EXPECT_THROW(RobotPlanner(small, 1.0, map, energy, {CapacityRule::whole_list, 1.0}), std::invalid_argument);
+  EXPECT_THROW(RobotPlanner(small, 1.0, map, energy, {.energy_reserve = 1.0}), std::invalid_argument);
 }
 
 TEST_F(PlannerTest, AHardDeadlineMarginMovesOnlyTheHardCheck) {
   // Delivered at 30 s (pickup waits for 20 s, then 10 s to B).
-  const RobotPlanner margin(cls, 1.0, map, energy, {CapacityRule::whole_list, 0.0, 1.0, 5000});
+  const RobotPlanner margin(cls, 1.0, map, energy, {.hard_deadline_margin = 5000});
   const std::vector<ScheduledRequest> tight = {{request(1, a, b, 5, 20, 34.999, TimeConstraint::hard), false}};
   EXPECT_EQ(both(margin, {dock1, 0, 10000}, tight, stops_in_list_order(tight)).status, Infeasibility::deadline);
   const std::vector<ScheduledRequest> room = {{request(1, a, b, 5, 20, 35, TimeConstraint::hard), false}};
@@ -134,18 +134,45 @@ TEST_F(PlannerTest, AHardDeadlineMarginMovesOnlyTheHardCheck) {
   // A soft request's penalty still counts from its deadline.
   const std::vector<ScheduledRequest> soft = {{request(1, a, b, 5, 20, 25), false}};
   EXPECT_EQ(both(margin, {dock1, 0, 10000}, soft, stops_in_list_order(soft)).total_penalty, 5000);
-  EXPECT_THROW(RobotPlanner(cls, 1.0, map, energy, {CapacityRule::whole_list, 0.0, 1.0, -1}), std::invalid_argument);
+  EXPECT_THROW(RobotPlanner(cls, 1.0, map, energy, {.hard_deadline_margin = -1}), std::invalid_argument);
 }
 
-TEST_F(PlannerTest, ASpeedFactorLengthensEveryLeg) {
+TEST_F(PlannerTest, ATravelModelLengthensEveryLeg) {
   const std::vector<ScheduledRequest> srl = {{request(1, a, b, 5, 0, 100), false}};
-  const RobotPlanner slow(cls, 1.0, map, energy, {CapacityRule::whole_list, 0.0, 0.8});
+  const RobotPlanner slow(cls, 1.0, map, energy, {.travel = {{1.5, 0.8}, {1.5, 0.8}}});
   const Timeline t = both(slow, {dock1, 0, 10000}, srl, stops_in_list_order(srl));
   ASSERT_TRUE(t.feasible());
-  EXPECT_EQ(t.stops[0].arrival, 6250);   // 10 m at 0.8 × 2 m/s
-  EXPECT_EQ(t.stops[1].arrival, 18750);  // and 20 m more
+  EXPECT_EQ(t.stops[0].arrival, 7750);   // 1.5 s + 10 m at 0.8 × 2 m/s
+  EXPECT_EQ(t.stops[1].arrival, 21750);  // and 1.5 s + 20 m more
   EXPECT_DOUBLE_EQ(t.used_energy_j, 530);  // the energy is the same
-  EXPECT_THROW(RobotPlanner(cls, 1.0, map, energy, {CapacityRule::whole_list, 0.0, 0.0}), std::invalid_argument);
+  EXPECT_EQ(slow.leg_time(a, a), 0);       // staying put takes no time
+  EXPECT_THROW(RobotPlanner(cls, 1.0, map, energy, {.travel = {{0.0, 0.0}, {0.0, 0.0}}}), std::invalid_argument);
+  EXPECT_THROW(RobotPlanner(cls, 1.0, map, energy, {.travel = {{-1.0, 1.0}, {0.0, 1.0}}}), std::invalid_argument);
+}
+
+TEST_F(PlannerTest, HardDeadlinesHoldAtTheBoundWhileTimesAndPenaltiesAreExpected) {
+  // Expected: 10 m to A in 5 s, 20 m to B in 10 s. Bound: twice as long, 15 s and 30 s.
+  const RobotPlanner planner(cls, 1.0, map, energy, {.travel = {{0.0, 1.0}, {0.0, 0.5}}});
+  const auto deliver_by = [&](double deadline_s, TimeConstraint constraint) {
+    const std::vector<ScheduledRequest> srl = {{request(1, a, b, 5, 0, deadline_s, constraint), false}};
+    return both(planner, {dock1, 0, 10000}, srl, stops_in_list_order(srl));
+  };
+  EXPECT_EQ(deliver_by(29.999, TimeConstraint::hard).status, Infeasibility::deadline);  // bound arrival 30 s
+  const Timeline hard = deliver_by(30, TimeConstraint::hard);
+  ASSERT_TRUE(hard.feasible());
+  EXPECT_EQ(hard.stops[1].arrival, 15000);  // planned at the expected time
+  // A soft request's penalty counts from the expected arrival.
+  EXPECT_EQ(deliver_by(12, TimeConstraint::soft).total_penalty, 3000);
+}
+
+TEST_F(PlannerTest, AWaitAtAPickupAbsorbsTheBound) {
+  // The pickup at A opens at 20 s: arriving at 5 s expected or 10 s at the bound, the robot
+  // waits either way, so from A the bound counts from 20 s: 20 s more to B, due by 40 s.
+  const RobotPlanner planner(cls, 1.0, map, energy, {.travel = {{0.0, 1.0}, {0.0, 0.5}}});
+  const std::vector<ScheduledRequest> srl = {{request(1, a, b, 5, 20, 40, TimeConstraint::hard), false}};
+  EXPECT_TRUE(both(planner, {dock1, 0, 10000}, srl, stops_in_list_order(srl)).feasible());
+  const std::vector<ScheduledRequest> late = {{request(1, a, b, 5, 20, 39.999, TimeConstraint::hard), false}};
+  EXPECT_EQ(both(planner, {dock1, 0, 10000}, late, stops_in_list_order(late)).status, Infeasibility::deadline);
 }
 
 TEST_F(PlannerTest, OnBoardLoadCountsFromTheStart) {

@@ -19,6 +19,7 @@ add_library(hmr_core STATIC
   src/auction.cpp
   src/execution.cpp
   src/trace.cpp
+  src/travel_model.cpp
 )
 add_library(hmr::core ALIAS hmr_core)
 target_include_directories(hmr_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -21,10 +21,11 @@ AgentCore::AgentCore(AgentConfig config, const Fleet& fleet, const Map& map, Mil
       fleet_(fleet),
       map_(map),
       energy_(fleet.energy),
-      planner_(fleet.robot_class(config.self.cls), fleet.efficiency(config.self.cls), map.distances(), energy_,
-               config.planning),
-      execution_(config.self, planner_, map.find(fleet.robot_class(config.self.cls).start_dock), sim_start,
-                 fleet.robot_class(config.self.cls).initial_energy_j, config.execution) {
+      planner_(std::make_unique<RobotPlanner>(fleet.robot_class(config.self.cls), fleet.efficiency(config.self.cls),
+                                              map.distances(), energy_, config.planning)),
+      execution_(config.self, *planner_, map.find(fleet.robot_class(config.self.cls).start_dock), sim_start,
+                 fleet.robot_class(config.self.cls).initial_energy_j, config.execution),
+      travel_(config.planning.travel, config.learning) {
   if (!fleet.contains(config.self)) throw std::invalid_argument("robot " + config.self.str() + " is not in the fleet");
   alive_.insert(config.self);
 }
@@ -492,7 +493,69 @@ void AgentCore::on_body(const msg::WorldRobot& body, Millis sim, Outbox& out) {
   const Segment done = *commanded_;
   commanded_.reset();  // a command is completed once
   if (execution_.plan().empty() || !same_segment(execution_.plan().front(), done)) return;
+  std::optional<LegObservation> driven;
+  if (done.kind == Segment::Kind::travel) driven = record_leg(done, body.time_ms, out);
+  // A leg to a dock ends when a charging slot is free: its wait is the dock's, not travel.
+  if (map_.distances().is_dock(done.to)) driven.reset();
   publish_events(execution_.complete_front(body.time_ms, body.energy_j), out);
+  if (driven) learn(*driven, body.time_ms, out);
+  command_body(out);
+}
+
+LegObservation AgentCore::record_leg(const Segment& leg, Millis arrived, Outbox& out) {
+  const RobotClass& cls = planner_->robot_class();
+  const DistanceTable& places = map_.distances();
+  const double meters = places.meters(leg.from, leg.to);
+  // From when the plan let it leave (the body was told then) to the body's report.
+  const Millis actual = arrived - leg.begin;
+  msg::LegRecord record{config_.self.str(), ++leg_sequence_, places.name(leg.from), places.name(leg.to), meters,
+                        cls.speed_mps, leg.end - leg.begin, actual, arrived};
+  char line[160];
+  std::snprintf(line, sizeof line, "leg %s -> %s %.1f m: planned %.1f s, drove %.1f s (d/v %.1f s)",
+                record.from.c_str(), record.to.c_str(), meters, millis_to_seconds(record.planned_ms),
+                millis_to_seconds(actual), meters / cls.speed_mps);
+  out.notes.push_back(line);
+  out.legs.push_back(record);
+  return {meters / cls.speed_mps, millis_to_seconds(actual)};
+}
+
+void AgentCore::on_leg(const msg::LegRecord& leg, Millis sim, Outbox& out) {
+  const auto robot = RobotId::parse(leg.robot);
+  if (!robot || *robot == config_.self || robot->cls != config_.self.cls || !(leg.speed_mps > 0)) return;
+  const LocationId to = map_.distances().find(leg.to);
+  if (to == kNoLocation || map_.distances().is_dock(to)) return;  // as in on_body: a dock's wait is not travel
+  learn({leg.meters / leg.speed_mps, millis_to_seconds(leg.actual_ms)}, sim, out);
+}
+
+namespace {
+
+// Two travel models plan alike when a 10 m leg's expected time and bound differ by under 2 %.
+bool plans_alike(const TravelModel& a, const TravelModel& b, double speed_mps) {
+  const auto close = [&](const LegTime& x, const LegTime& y) {
+    const double tx = static_cast<double>(x.at(10.0, speed_mps)), ty = static_cast<double>(y.at(10.0, speed_mps));
+    return std::abs(tx - ty) <= 0.02 * ty;
+  };
+  return close(a.expected, b.expected) && close(a.bound, b.bound);
+}
+
+}  // namespace
+
+void AgentCore::learn(const LegObservation& leg, Millis sim, Outbox& out) {
+  if (!config_.learn_travel || !travel_.add(leg)) return;
+  const TravelModel& learned = travel_.model();
+  const RobotClass& cls = planner_->robot_class();
+  if (plans_alike(learned, planner_->options().travel, cls.speed_mps)) return;
+  PlanningOptions options = planner_->options();
+  options.travel = learned;
+  auto next = std::make_unique<RobotPlanner>(cls, planner_->efficiency(), planner_->map(), energy_, options);
+  execution_.use_planner(sim, *next);  // before the old planner goes
+  planner_ = std::move(next);
+  char line[200];
+  std::snprintf(line, sizeof line,
+                "travel model from %zu legs: expected %.2f s + d / (%.3f v), bound %.2f s + d / (%.3f v)",
+                travel_.legs(), learned.expected.fixed_s, learned.expected.pace, learned.bound.fixed_s,
+                learned.bound.pace);
+  out.notes.push_back(line);
   command_body(out);
 }
 
@@ -580,7 +643,7 @@ void AgentCore::command_body(Outbox& out) {
   msg::MotionCommand command;
   command.robot = config_.self.str();
   command.command_id = ++command_id_;
-  command.max_speed_mps = planner_.robot_class().speed_mps;
+  command.max_speed_mps = planner_->robot_class().speed_mps;
   command.charge_ms = 0;
   command.load_kg = execution_.load_kg();
   holding_ = plan.empty();

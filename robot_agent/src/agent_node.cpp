@@ -70,6 +70,9 @@ AgentNode::AgentNode(NodeConfig config, const Fleet& fleet, const Map& map)
       // only the request server reads): 80 robots' states each second would wake every agent 80 times.
       presence_in_(dds::make_reader<msg::RobotPresence>(participant_)),
       body_in_(dds::make_reader<msg::WorldRobot>(participant_, dds::robot_partition(name_))),
+      class_legs_(dds::make_filtered_reader<msg::LegRecord>(
+          participant_, dds::auctioneer_partition(config_.agent.self.cls),
+          [this](const msg::LegRecord& m) { return m.robot != name_; })),
       clocks_(dds::make_reader<msg::Clock>(participant_)),
       calls_out_(dds::make_writer<msg::AuctionCall>(participant_)),
       bids_out_(writers_to<msg::Bid>(participant_, fleet.robots(), Reach::bid_group)),
@@ -79,6 +82,7 @@ AgentNode::AgentNode(NodeConfig config, const Fleet& fleet, const Map& map)
       events_out_(dds::make_writer<msg::TaskEvent>(participant_)),
       state_out_(dds::make_writer<msg::RobotState>(participant_)),
       motion_out_(dds::make_writer<msg::MotionCommand>(participant_)),
+      legs_out_(dds::make_writer<msg::LegRecord>(participant_, dds::auctioneer_partition(config_.agent.self.cls))),
       presence_out_(dds::make_writer<msg::RobotPresence>(participant_)),
       shutdown_(participant_),
       timers_changed_(participant_),
@@ -218,6 +222,7 @@ void AgentNode::take_what_came() {
   for (const auto& m : events_in_.take()) core.on_task_event(m, sim, wall, out);
   for (const auto& m : body_in_.take())
     if (m.robot == name_) core.on_body(m, sim, out);
+  for (const auto& m : class_legs_.take()) core.on_leg(m, sim, out);
   core.tick(sim, wall, out);
   publish(out, sim);
 }
@@ -241,6 +246,7 @@ void AgentNode::publish(const Outbox& out, Millis sim) {
   for (const auto& m : out.awards) awards_out_.write(m);
   for (const auto& m : out.replies) send(replies_out_, m);
   for (const auto& m : out.events) events_out_.write(m);
+  for (const auto& m : out.legs) legs_out_.write(m);
   if (const auto& m = out.motion) {
     std::fprintf(stderr, "%s: t=%.1f command %u %s (%zu waypoints)\n", name_.c_str(), millis_to_seconds(sim),
                  m->command_id, goal_name(m->goal), m->path.size());

@@ -29,18 +29,36 @@ const char* to_string(TaskEventKind kind) {
 
 RobotExecution::RobotExecution(RobotId id, const RobotPlanner& planner, LocationId location, Millis now,
                                double energy_j, ExecutionOptions options)
-    : id_(id),
-      planner_(planner),
-      without_reserve_(planner.robot_class(), planner.efficiency(), planner.map(), planner.energy(),
-                       [&] {
-                         PlanningOptions o = planner.options();
-                         o.energy_reserve = 0.0;
-                         return o;
-                       }()),
-      options_(options),
-      location_(location),
-      time_(now),
-      energy_j_(energy_j) {}
+    : id_(id), planner_(&planner), options_(options), location_(location), time_(now), energy_j_(energy_j) {
+  plan_without_reserve();
+}
+
+void RobotExecution::plan_without_reserve() {
+  PlanningOptions o = planner_->options();
+  o.energy_reserve = 0.0;
+  without_reserve_.emplace(planner_->robot_class(), planner_->efficiency(), planner_->map(), planner_->energy(), o);
+}
+
+void RobotExecution::use_planner(Millis now, const RobotPlanner& planner) {
+  planner_ = &planner;
+  plan_without_reserve();
+  if (plan_.empty() || srl_.empty()) return;
+  // Only the times change (energy depends on distances alone): a plan that fits keeps fitting,
+  // with or without the reserve as before.
+  const PlanningView view = planning_view(now);
+  if (const auto timeline = retimed(view)) {
+    install(committed_segments(now), view, *timeline);
+  }
+}
+
+std::optional<Timeline> RobotExecution::retimed(const PlanningView& view) const {
+  Timeline keeping = planner_->evaluate(view.state, view.srl, view.sequence, false);
+  Timeline spending = without_reserve_->evaluate(view.state, view.srl, view.sequence, false);
+  if (spending.feasible() && (!keeping.feasible() || spending.total_penalty < keeping.total_penalty))
+    return spending;
+  if (keeping.feasible()) return keeping;
+  return std::nullopt;
+}
 
 std::size_t RobotExecution::committed_segments(Millis now) const {
   // A robot finishes the leg or the charge under way before it changes plan; waiting is free.
@@ -76,7 +94,7 @@ RobotExecution::PlanningView RobotExecution::planning_view(Millis now) const {
 
 Bid RobotExecution::bid(Millis now, const ServiceRequest& request, BidMethod method, InsertionRule insertion) const {
   const PlanningView view = planning_view(now);
-  return compute_bid(planner_, view.state, view.srl, view.sequence, request, id_, method, insertion);
+  return compute_bid(*planner_, view.state, view.srl, view.sequence, request, id_, method, insertion);
 }
 
 void RobotExecution::rebuild_or_throw(Millis now, PlanningView view) {
@@ -84,7 +102,7 @@ void RobotExecution::rebuild_or_throw(Millis now, PlanningView view) {
 }
 
 void RobotExecution::rebuild(std::size_t keep, PlanningView view, bool hard_deadlines) {
-  const Timeline timeline = planner_.evaluate(view.state, view.srl, view.sequence, hard_deadlines);
+  const Timeline timeline = planner_->evaluate(view.state, view.srl, view.sequence, hard_deadlines);
   if (!timeline.feasible())
     throw std::runtime_error("robot " + id_.str() + ": the new plan is infeasible (" + to_string(timeline.status) + ")");
   install(keep, view, timeline);
@@ -97,9 +115,9 @@ void RobotExecution::install(std::size_t keep, const PlanningView& view, const T
   // no extra travel, or later), so the leg itself no longer serves it.
   for (Segment& s : plan) s.serves.reset();
 
-  const RobotClass& cls = planner_.robot_class();
-  const EnergyModel& energy = planner_.energy();
-  const DistanceTable& map = planner_.map();
+  const RobotClass& cls = planner_->robot_class();
+  const EnergyModel& energy = planner_->energy();
+  const DistanceTable& map = planner_->map();
   LocationId at = view.state.location;
   double energy_j = view.state.energy_j;
   for (const PlannedStop& ps : timeline.stops) {
@@ -163,13 +181,13 @@ bool RobotExecution::cancel(Millis now, RequestId request) {
 }
 
 bool RobotExecution::maybe_go_charging() {
-  const RobotClass& cls = planner_.robot_class();
+  const RobotClass& cls = planner_->robot_class();
   if (!plan_.empty() || !srl_.empty() || energy_j_ >= options_.idle_charge_below * cls.initial_energy_j) return false;
-  const DistanceTable& map = planner_.map();
+  const DistanceTable& map = planner_->map();
   const LocationId dock = map.nearest_dock(location_);
-  const EnergyModel& energy = planner_.energy();
+  const EnergyModel& energy = planner_->energy();
   const double at_dock = energy_j_ - energy.travel_energy(cls, map.meters(location_, dock), 0.0);
-  const Millis arrive = time_ + energy.travel_time(cls, map.meters(location_, dock));
+  const Millis arrive = time_ + planner_->leg_time(location_, dock);
   if (dock != location_) plan_.push_back({Segment::Kind::travel, location_, dock, time_, arrive, energy_j_, at_dock, 0.0, {}, -1});
   plan_.push_back({Segment::Kind::charge, dock, dock, arrive, arrive + energy.charging_time(), at_dock,
                    cls.initial_energy_j, 0.0, {}, -1});
@@ -232,11 +250,7 @@ std::vector<ExecutionEvent> RobotExecution::complete_front(Millis t, double ener
   // Re-time what is left from where and when the robot really is. Should the true battery no
   // longer carry the plan to a dock (the body used more than planned), charge first.
   PlanningView view{{location_, time_, energy_j_}, srl_, remaining_sequence()};
-  const Timeline keeping = planner_.evaluate(view.state, view.srl, view.sequence, false);
-  const Timeline spending = without_reserve_.evaluate(view.state, view.srl, view.sequence, false);
-  const Timeline* best = keeping.feasible() ? &keeping : nullptr;
-  if (spending.feasible() && (!best || spending.total_penalty < best->total_penalty)) best = &spending;
-  if (best) {
+  if (const auto best = retimed(view)) {
     install(0, view, *best);
   } else {
     charge_first(std::move(view), events);
@@ -265,18 +279,18 @@ std::vector<ExecutionEvent> RobotExecution::finish_waits(Millis now) {
 bool RobotExecution::observe_idle_battery(Millis now, double energy_j) {
   if (!plan_.empty() || !srl_.empty()) return false;
   time_ = std::max(time_, now);
-  energy_j_ = std::clamp(energy_j, 0.0, planner_.robot_class().initial_energy_j);
+  energy_j_ = std::clamp(energy_j, 0.0, planner_->robot_class().initial_energy_j);
   return maybe_go_charging();
 }
 
 void RobotExecution::charge_first(PlanningView view, std::vector<ExecutionEvent>& events) {
-  const RobotClass& cls = planner_.robot_class();
-  const DistanceTable& map = planner_.map();
-  const EnergyModel& energy = planner_.energy();
+  const RobotClass& cls = planner_->robot_class();
+  const DistanceTable& map = planner_->map();
+  const EnergyModel& energy = planner_->energy();
   const LocationId dock = map.nearest_dock(location_);
   const double load = load_kg();
   const double at_dock = energy_j_ - energy.travel_energy(cls, map.meters(location_, dock), load);
-  const Millis arrive = time_ + energy.travel_time(cls, map.meters(location_, dock));
+  const Millis arrive = time_ + planner_->leg_time(location_, dock);
   const Millis charged = arrive + energy.charging_time();
   plan_.clear();
   if (dock != location_) plan_.push_back({Segment::Kind::travel, location_, dock, time_, arrive, energy_j_, at_dock, load, {}, -1});

@@ -67,6 +67,29 @@ class Reader {
   }
 };
 
+// A class's cold-start travel model: the expected leg time (fixed part, pace) and its bound,
+// which must not promise less than the expected time.
+TravelModel read_travel(Reader& r, const json& t, const std::string& path) {
+  TravelModel m;
+  const auto read = [&](const char* key, double& into, bool is_pace) {
+    const json* v = r.member(t, path, key);
+    if (!v) return;
+    const double x = v->is_number() ? v->get<double>() : -1.0;
+    if (is_pace ? !(x > 0.0 && x <= 1.0) : !(x >= 0.0 && x <= 600.0))
+      r.errors.push_back({path + key, is_pace ? "must be a number in (0, 1]" : "must be a number of seconds in [0, 600]"});
+    else
+      into = x;
+  };
+  read("fixed_s", m.expected.fixed_s, false);
+  read("pace", m.expected.pace, true);
+  read("bound_fixed_s", m.bound.fixed_s, false);
+  read("bound_pace", m.bound.pace, true);
+  if (m.valid() && (m.bound.fixed_s < m.expected.fixed_s || m.bound.pace > m.expected.pace))
+    r.errors.push_back({path + "bound_pace", "the bound must be no faster than the expected time "
+                                             "(bound_fixed_s >= fixed_s, bound_pace <= pace)"});
+  return m;
+}
+
 }  // namespace
 
 Fleet Fleet::from_json(const json& doc, const std::string& source) {
@@ -105,12 +128,11 @@ Fleet Fleet::from_json(const json& doc, const std::string& source) {
         rc.capacity_kg = r.positive(c, path, "capacity_kg").value_or(0);
         rc.initial_energy_j = r.positive(c, path, "initial_energy_j").value_or(0);
         rc.weight_kg = r.positive(c, path, "weight_kg").value_or(0);
-        if (const json* f = r.member(c, path, "planning_speed_factor", false)) {
-          if (!f->is_number() || !(f->get<double>() > 0 && f->get<double>() <= 1))
-            r.errors.push_back({path + "planning_speed_factor", "must be a number in (0, 1]"});
-          else
-            rc.planning_speed_factor = f->get<double>();
-        }
+        if (r.member(c, path, "planning_speed_factor", false))
+          r.errors.push_back({path + "planning_speed_factor",
+                              "is replaced by \"travel\": {\"fixed_s\", \"pace\", \"bound_fixed_s\", \"bound_pace\"} "
+                              "(docs/model.md, \"Travel times\")"});
+        if (const json* t = r.member(c, path, "travel", false)) rc.travel = read_travel(r, *t, path + "travel.");
         if (const json* n = r.member(c, path, "robots")) {
           if (!n->is_number_integer() || n->get<long long>() < 1 || n->get<long long>() > 10000)
             r.errors.push_back({path + "robots", "must be an integer from 1 to 10000"});
@@ -177,7 +199,10 @@ json Fleet::to_json() const {
       if (c.serves(static_cast<TypeId>(t))) served.push_back(types[t].name);
     doc["classes"].push_back({{"name", c.name}, {"start_dock", c.start_dock}, {"speed_mps", c.speed_mps},
                               {"capacity_kg", c.capacity_kg}, {"initial_energy_j", c.initial_energy_j},
-                              {"weight_kg", c.weight_kg}, {"planning_speed_factor", c.planning_speed_factor},
+                              {"weight_kg", c.weight_kg},
+                              {"travel",
+                               {{"fixed_s", c.travel.expected.fixed_s}, {"pace", c.travel.expected.pace},
+                                {"bound_fixed_s", c.travel.bound.fixed_s}, {"bound_pace", c.travel.bound.pace}}},
                               {"robots", c.robot_count}, {"types", served}});
   }
   doc["energy"] = {{"friction_coefficient", energy.friction_coefficient},

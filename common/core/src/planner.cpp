@@ -1,6 +1,7 @@
 #include "hmr/planner.hpp"
 
 #include <algorithm>
+#include <optional>
 #include <stdexcept>
 
 #include "hmr/stn.hpp"
@@ -14,18 +15,20 @@ RobotPlanner::RobotPlanner(const RobotClass& robot_class, double efficiency, con
       reserve_j_(options.energy_reserve * robot_class.initial_energy_j) {
   if (!(options.energy_reserve >= 0.0 && options.energy_reserve < 1.0))
     throw std::invalid_argument("energy reserve must be a share of the battery in [0, 1)");
-  if (!(options.speed_factor > 0.0 && options.speed_factor <= 1.0))
-    throw std::invalid_argument("speed factor must be in (0, 1]");
+  if (!options.travel.valid()) throw std::invalid_argument("travel model: fixed part must be >= 0 and pace in (0, 1]");
   if (options.hard_deadline_margin < 0) throw std::invalid_argument("hard deadline margin must not be negative");
   const std::size_t n = map.size();
   energy_per_kg_.resize(n * n);
   travel_ms_.resize(n * n);
+  bound_ms_.resize(n * n);
   reserve_per_kg_.resize(n);
   for (std::size_t a = 0; a < n; ++a) {
     for (std::size_t b = 0; b < n; ++b) {
       const double meters = map.meters(static_cast<LocationId>(a), static_cast<LocationId>(b));
       energy_per_kg_[a * n + b] = energy.energy_per_kg(cls_, meters);
-      travel_ms_[a * n + b] = energy.travel_time(cls_, meters / options.speed_factor);
+      travel_ms_[a * n + b] = options.travel.expected.at(meters, cls_.speed_mps);
+      // A bound below the expected time (a cold start written so) would promise less than planned.
+      bound_ms_[a * n + b] = std::max(travel_ms_[a * n + b], options.travel.bound.at(meters, cls_.speed_mps));
     }
     const auto at = static_cast<LocationId>(a);
     reserve_per_kg_[a] = energy_per_kg_[a * n + map.nearest_dock(at)];
@@ -52,6 +55,7 @@ LegPlan RobotPlanner::plan_leg(LocationId from, LocationId to, double energy_j, 
   if (energy_j - direct >= reserve) {
     leg.feasible = true;
     leg.to_target = leg_time(from, to);
+    leg.bound = leg_bound(from, to);
     leg.used_energy_j = direct;
     leg.energy_on_arrival_j = energy_j - direct;
     return leg;
@@ -71,6 +75,7 @@ LegPlan RobotPlanner::plan_leg(LocationId from, LocationId to, double energy_j, 
     leg.to_dock = leg_time(from, dock);
     leg.charging = charging_ms_;
     leg.to_target = leg_time(dock, to);
+    leg.bound = leg_bound(from, dock) + leg.charging + leg_bound(dock, to);
     leg.used_energy_j = to_dock + from_dock;
     leg.energy_on_arrival_j = cls_.initial_energy_j - from_dock;
     break;
@@ -82,6 +87,7 @@ RobotPlanner::Cursor RobotPlanner::start(const RobotPlanState& state, const std:
   Cursor c;
   c.location = state.location;
   c.time = state.time;
+  c.bound_time = state.time;
   c.energy_j = state.energy_j;
   double listed = 0;
   for (const auto& entry : srl) {
@@ -110,12 +116,14 @@ void RobotPlanner::advance(Cursor& c, const ScheduledRequest& entry, StopKind ki
   const Millis departure = c.time;
   const Millis arrival = departure + leg.duration();
   const Millis begin = pickup ? std::max(arrival, req.earliest) : arrival;
+  const Millis bound_arrival = c.bound_time + leg.bound;
   if (!pickup) {
-    if (req.hard() && arrival > req.deadline - options_.hard_deadline_margin) c.deadline_missed = true;
+    if (req.hard() && bound_arrival > req.deadline - options_.hard_deadline_margin) c.deadline_missed = true;
     c.penalty += penalty(arrival, req.deadline);
   }
   c.location = target;
   c.time = begin;
+  c.bound_time = pickup ? std::max(bound_arrival, req.earliest) : bound_arrival;
   c.energy_j = leg.energy_on_arrival_j;
   c.load_kg = load_after;
   c.used_energy_j += leg.used_energy_j;
@@ -193,17 +201,30 @@ Timeline RobotPlanner::evaluate_stn(const RobotPlanState& state, const std::vect
   }
 
   // 2. The STN: point 0 is the start state's time, point i the start of service at stop i.
+  //    Hard deadlines must hold with every leg at its bound; the plan's times are the earliest
+  //    with every leg at its expected time (the same network when the two agree, as the paper's).
   const std::size_t n = sequence.size();
-  SimpleTemporalNetwork stn(n + 1);
-  for (std::size_t i = 1; i <= n; ++i) {
-    const ServiceRequest& req = srl[sequence[i - 1].request].request;
-    stn.constrain(i - 1, i, legs[i - 1].duration(), kNever);  // travel (and charging) takes this long
-    if (sequence[i - 1].kind == StopKind::pickup)
-      stn.constrain(0, i, req.earliest - state.time, kNever);  // not before the earliest pickup time
-    else if (req.hard())
-      stn.constrain(0, i, -kNever, req.deadline - options_.hard_deadline_margin - state.time);  // hard deadline
+  const auto network = [&](bool bound) {
+    SimpleTemporalNetwork stn(n + 1);
+    for (std::size_t i = 1; i <= n; ++i) {
+      const ServiceRequest& req = srl[sequence[i - 1].request].request;
+      // travel (and charging) takes this long
+      stn.constrain(i - 1, i, bound ? legs[i - 1].bound : legs[i - 1].duration(), kNever);
+      if (sequence[i - 1].kind == StopKind::pickup)
+        stn.constrain(0, i, req.earliest - state.time, kNever);  // not before the earliest pickup time
+      else if (req.hard() && bound)
+        stn.constrain(0, i, -kNever, req.deadline - options_.hard_deadline_margin - state.time);  // hard deadline
+    }
+    return stn;
+  };
+  SimpleTemporalNetwork bounded = network(true);
+  if (!bounded.solve()) return infeasible(Infeasibility::deadline);
+  std::optional<SimpleTemporalNetwork> expected;
+  if (!(options_.travel.expected == options_.travel.bound)) {
+    expected = network(false);
+    expected->solve();  // lower bounds alone: always consistent
   }
-  if (!stn.solve()) return infeasible(Infeasibility::deadline);
+  const SimpleTemporalNetwork& stn = expected ? *expected : bounded;
 
   // 3. The earliest solution minimises every completion time at once, hence the penalty.
   Timeline out;

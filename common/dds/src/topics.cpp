@@ -27,6 +27,8 @@ Spec spec(std::type_identity<msg::Offer>) { return {"hmr/offers", transient()}; 
 Spec spec(std::type_identity<msg::Award>) { return {"hmr/awards", durable()}; }
 Spec spec(std::type_identity<msg::AwardReply>) { return {"hmr/award_replies", transient()}; }
 Spec spec(std::type_identity<msg::TaskEvent>) { return {"hmr/task_events", durable().keep_last(256)}; }
+// A robot's last 64 legs stay for agents that join later: a restarted robot starts calibrated.
+Spec spec(std::type_identity<msg::LegRecord>) { return {"hmr/legs", durable().keep_last(64)}; }
 Spec spec(std::type_identity<msg::RobotState>) { return {"hmr/robot_states", transient().liveliness_automatic(10s)}; }
 Spec spec(std::type_identity<msg::RobotPresence>) {
   return {"hmr/robot_presence", durable().liveliness_automatic(10s)};

@@ -12,8 +12,11 @@ FleetSimulator::FleetSimulator(const Fleet& fleet, const DistanceTable& map, Sim
     : fleet_(fleet), map_(map), options_(options), energy_(fleet.energy) {
   fleet.check_against(map);
   planners_.reserve(fleet.classes.size());
-  for (std::size_t c = 0; c < fleet.classes.size(); ++c)
-    planners_.emplace_back(fleet.classes[c], fleet.efficiency(static_cast<int>(c)), map, energy_, options.planning);
+  for (std::size_t c = 0; c < fleet.classes.size(); ++c) {
+    PlanningOptions planning = options.planning;
+    if (options.class_travel) planning.travel = fleet.classes[c].travel;
+    planners_.emplace_back(fleet.classes[c], fleet.efficiency(static_cast<int>(c)), map, energy_, planning);
+  }
 }
 
 SimulationResult FleetSimulator::run(const std::vector<ServiceRequest>& requests) const {

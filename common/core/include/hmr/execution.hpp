@@ -59,7 +59,11 @@ class RobotExecution {
                  ExecutionOptions options = {});
 
   RobotId id() const { return id_; }
-  const RobotPlanner& planner() const { return planner_; }
+  const RobotPlanner& planner() const { return *planner_; }
+  // Plans with `planner` from now on (its travel model learned anew; same class, map and
+  // energy): what is left after the segment under way is re-timed, keeping every commitment.
+  // `planner` must outlive this execution, or the next call.
+  void use_planner(Millis now, const RobotPlanner& planner);
 
   // The inputs of a bid made at `now`: the plan may change only after the segment under way.
   struct PlanningView {
@@ -109,6 +113,10 @@ class RobotExecution {
   Millis plan_end() const { return plan_.empty() ? time_ : plan_.back().end; }
 
  private:
+  void plan_without_reserve();  // without_reserve_ from planner_
+  // The plan for `view` with the energy reserve kept or spent, whichever is less late; none
+  // when neither fits. Hard deadlines may be missed: a robot keeps its commitments.
+  std::optional<Timeline> retimed(const PlanningView& view) const;
   std::size_t committed_segments(Millis now) const;
   void rebuild_or_throw(Millis now, PlanningView view);
   // Replaces the plan after the first `keep` segments with one for `view`.
@@ -121,11 +129,11 @@ class RobotExecution {
   void finish_segment(const Segment& s, std::vector<ExecutionEvent>& events);
 
   RobotId id_;
-  const RobotPlanner& planner_;
+  const RobotPlanner* planner_;
   // planner_ without its energy reserve: the reserve is a margin on what a robot promises (its
   // bids); on the way, when the body's true battery makes the plan that keeps the reserve later
   // (a charge with requests on board), the plan spends it, down to ME.
-  RobotPlanner without_reserve_;
+  std::optional<RobotPlanner> without_reserve_;
   ExecutionOptions options_;
   LocationId location_;
   Millis time_;

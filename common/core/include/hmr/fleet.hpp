@@ -12,6 +12,7 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include "hmr/distance_table.hpp"
+#include "hmr/travel_model.hpp"
 
 namespace hmr {
 
@@ -31,9 +32,9 @@ struct RobotClass {
   double capacity_kg = 0;  // B_RC
   double initial_energy_j = 0;  // E_RC: also the full-battery energy after charging
   double weight_kg = 0;    // W_RC
-  // Share of v_RC a robot of the class averages over a leg in this building (corners, the final
-  // approach, traffic): what its agent plans travel at. 1 is the paper's assumption.
-  double planning_speed_factor = 1.0;
+  // How long its legs take in this building (corners, the final approach, traffic): what its
+  // agents plan with until they have learned it on the floor. {0 s, 1} is the paper's assumption.
+  TravelModel travel;
   int robot_count = 0;     // |R_C|
   std::uint32_t type_mask = 0;  // A_RC as a bit set over TypeId
 

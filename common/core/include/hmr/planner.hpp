@@ -20,6 +20,7 @@ struct LegPlan {
   bool feasible = false;
   LocationId charge_dock = kNoLocation;
   Millis to_dock = 0, charging = 0, to_target = 0;  // to_target: from the dock, or the whole leg
+  Millis bound = 0;  // the whole leg with its travel at the travel model's bound
   double used_energy_j = 0;
   double energy_on_arrival_j = 0;
   Millis duration() const { return to_dock + charging + to_target; }
@@ -34,6 +35,7 @@ class RobotPlanner {
   struct Cursor {
     LocationId location = kNoLocation;
     Millis time = 0;  // when the robot can leave `location`
+    Millis bound_time = 0;  // the same, every leg at the travel model's bound: hard deadlines hold it
     double energy_j = 0;
     double load_kg = 0;
     double used_energy_j = 0;
@@ -75,6 +77,7 @@ class RobotPlanner {
     return (cls_.weight_kg + load_kg) * reserve_per_kg_[at] + reserve_j_;
   }
   Millis leg_time(LocationId from, LocationId to) const { return travel_ms_[from * map_.size() + to]; }
+  Millis leg_bound(LocationId from, LocationId to) const { return bound_ms_[from * map_.size() + to]; }
   Millis charging_time() const { return charging_ms_; }
 
  private:
@@ -85,7 +88,8 @@ class RobotPlanner {
   PlanningOptions options_;
   std::vector<double> energy_per_kg_;  // J per kg of total mass, row-major over locations
   std::vector<double> reserve_per_kg_;  // ME (eq. 4) per kg at each location
-  std::vector<Millis> travel_ms_;
+  std::vector<Millis> travel_ms_;  // expected leg times
+  std::vector<Millis> bound_ms_;   // their bounds
   std::vector<LocationId> detour_docks_;  // per leg, every dock, quickest detour first
   Millis charging_ms_;
   double reserve_j_;  // PlanningOptions::energy_reserve in joules

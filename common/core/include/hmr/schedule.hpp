@@ -8,6 +8,7 @@
 #include "hmr/distance_table.hpp"
 #include "hmr/request.hpp"
 #include "hmr/time.hpp"
+#include "hmr/travel_model.hpp"
 
 namespace hmr {
 
@@ -44,9 +45,10 @@ struct PlanningOptions {
   // Energy kept in hand beyond ME at every stop, as a share of a full battery. The paper plans
   // to ME exactly (0); a real robot, whose motion costs more than any estimate, keeps a reserve.
   double energy_reserve = 0.0;
-  // Travel times are planned at this share of the class speed. The paper's robots drive at
-  // their speed (1); a body that turns, brakes at corners and gives way arrives later.
-  double speed_factor = 1.0;
+  // Leg times: the expected one times the plan, the bound is what hard deadlines are checked
+  // against. The paper's robots drive at their speed (both {0 s, 1}); a body that turns, brakes
+  // at corners and gives way arrives later (hmr/travel_model.hpp).
+  TravelModel travel{};
   // A hard drop-off must be planned to arrive this long before its deadline at the latest, so
   // that a robot held up more than planned still delivers in time; penalties still count from the
   // deadline itself. The paper plans to the deadline (0).

@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <map>
+#include <memory>
 #include <optional>
 #include <set>
 #include <string>
@@ -18,6 +19,7 @@
 #include "hmr/map.hpp"
 #include "hmr/msg/messages.hpp"
 #include "hmr/planner.hpp"
+#include "hmr/travel_model.hpp"
 #include "hmr/wall_time.hpp"
 
 namespace hmr::agent {
@@ -43,7 +45,11 @@ struct AgentConfig {
   Millis blocked_after_ms = 120000;
   double blocked_distance_m = 1.0;
   WinnerRule winner;
-  PlanningOptions planning;
+  PlanningOptions planning;  // planning.travel: the travel model to start with
+  // Learn the class's travel model from its legs (this robot's and, over hmr/legs, its class
+  // mates'), starting from planning.travel; else plan with planning.travel throughout.
+  bool learn_travel = true;
+  TravelEstimator::Options learning;
   ExecutionOptions execution;
 };
 
@@ -55,6 +61,7 @@ struct Outbox {
   std::vector<msg::Award> awards;
   std::vector<msg::AwardReply> replies;
   std::vector<msg::TaskEvent> events;
+  std::vector<msg::LegRecord> legs;  // legs this robot's body drove
   std::optional<msg::RobotState> state;
   std::optional<msg::MotionCommand> motion;
   std::vector<std::string> notes;  // what happened, for the process's log
@@ -88,6 +95,8 @@ class AgentCore {
   void on_peer(RobotId robot, bool alive, Millis sim, WallTime wall, Outbox& out);
   // This robot's body: pose, battery, and whether the commanded motion is done.
   void on_body(const msg::WorldRobot& body, Millis sim, Outbox& out);
+  // A leg another robot drove: one of this robot's class teaches it the class's travel times.
+  void on_leg(const msg::LegRecord& leg, Millis sim, Outbox& out);
   // Timers (auction windows, state period) and, without a body, plan-time execution.
   void tick(Millis sim, WallTime wall, Outbox& out);
   // The next wall time at which tick has something to do.
@@ -97,6 +106,7 @@ class AgentCore {
   std::optional<Millis> next_sim_timer() const;
 
   const RobotExecution& execution() const { return execution_; }
+  const TravelEstimator& travel() const { return travel_; }
   RobotId id() const { return config_.self; }
   std::size_t auctions_running() const { return auctions_.size(); }
 
@@ -144,13 +154,18 @@ class AgentCore {
   void publish_events(const std::vector<ExecutionEvent>& events, Outbox& out);
   void command_body(Outbox& out);
   void publish_state(Millis sim, WallTime wall, Outbox& out);
+  LegObservation record_leg(const Segment& leg, Millis arrived, Outbox& out);
+  // Feeds the estimator; plans with its model once it differs from the planner's enough to matter.
+  void learn(const LegObservation& leg, Millis sim, Outbox& out);
 
   AgentConfig config_;
   const Fleet& fleet_;
   const Map& map_;
   EnergyModel energy_;
-  RobotPlanner planner_;
+  std::unique_ptr<RobotPlanner> planner_;  // replaced when the travel model is learned anew
   RobotExecution execution_;
+  TravelEstimator travel_;
+  std::uint64_t leg_sequence_ = 0;
   std::set<RobotId> alive_;
   std::map<RequestId, KnownRequest> requests_;
   std::map<RequestId, Auction> auctions_;  // the ones this robot runs

@@ -80,6 +80,7 @@ class AgentNode {
   dds::Reader<msg::RequestCancel> cancels_;
   dds::Reader<msg::RobotPresence> presence_in_;
   dds::Reader<msg::WorldRobot> body_in_;
+  dds::Reader<msg::LegRecord> class_legs_;  // the legs its class mates drove (hmr/legs, class partition)
   dds::Reader<msg::Clock> clocks_;
   dds::Writer<msg::AuctionCall> calls_out_;
   // Bids, offers and replies by partition (hmr/dds/topics.hpp), every one made up front: a
@@ -91,6 +92,7 @@ class AgentNode {
   dds::Writer<msg::TaskEvent> events_out_;
   dds::Writer<msg::RobotState> state_out_;
   dds::Writer<msg::MotionCommand> motion_out_;
+  dds::Writer<msg::LegRecord> legs_out_;
   dds::Writer<msg::RobotPresence> presence_out_;
   dds::GuardCondition shutdown_;
   // Triggered by a listener that starts an earlier timer than the one run()'s thread sleeps toward.

@@ -18,6 +18,9 @@ namespace hmr {
 
 struct SimulationOptions {
   PlanningOptions planning;
+  // Each class plans with its fleet file's travel model (what `robot_agent --travel fleet`
+  // does) instead of planning.travel.
+  bool class_travel = false;
   WinnerRule winner;
   ExecutionOptions execution;
   BidMethod bid_method = BidMethod::fast;

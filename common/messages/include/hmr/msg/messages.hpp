@@ -30,6 +30,7 @@
   X(Award)                    \
   X(AwardReply)               \
   X(TaskEvent)                \
+  X(LegRecord)                \
   X(RobotState)               \
   X(MotionCommand)            \
   X(RobotPresence)            \
@@ -152,6 +153,21 @@ struct TaskEvent {
   bool operator==(const TaskEvent&) const = default;
 };
 HMR_MESSAGE_FIELDS(TaskEvent, robot, sequence, kind, request_id, time_ms, location, energy_j, load_kg, penalty_ms);
+
+struct LegRecord {
+  std::string robot{};  // key
+  std::uint64_t sequence = 0;
+  std::string from{};
+  std::string to{};
+  double meters = 0;
+  double speed_mps = 0;
+  std::int64_t planned_ms = 0;
+  std::int64_t actual_ms = 0;
+  std::int64_t time_ms = 0;
+
+  bool operator==(const LegRecord&) const = default;
+};
+HMR_MESSAGE_FIELDS(LegRecord, robot, sequence, from, to, meters, speed_mps, planned_ms, actual_ms, time_ms);
 
 struct RobotState {
   std::string robot{};  // key
