@@ -57,7 +57,8 @@ std::vector<std::string> loader_command(const Options& o, const fs::path& bin,
                                         const hmr::launch::FleetProcesses& fleet) {
   std::vector<std::string> load = {(bin / "hmr_load").string(), "--server",
                                    "http://127.0.0.1:" + std::to_string(o.launch.port), "--fleet", fleet.fleet_file(),
-                                   "--map", o.launch.map_file, "--wait-robots", std::to_string(fleet.agent_count())};
+                                   "--map", o.launch.map_file, "--wait-robots", std::to_string(fleet.agent_count()),
+                                   "--promise"};
   if (!o.scenario.empty()) {
     load.insert(load.end(), {"--scenario", o.scenario});
   } else {

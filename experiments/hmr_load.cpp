@@ -7,11 +7,14 @@
 #include <cstdio>
 #include <iostream>
 #include <map>
+#include <sstream>
 #include <thread>
 
 #include <nlohmann/json.hpp>
 
+#include "hmr/eval/allocators.hpp"
 #include "hmr/eval/scenario.hpp"
+#include "hmr/eval/trace_check.hpp"
 #include "hmr/map.hpp"
 #include "hmr/process/command_line.hpp"
 #include "hmr/validation.hpp"
@@ -34,6 +37,7 @@ struct Options {
   double timeout_s = 600;
   double up_timeout_s = 300;
   std::uint64_t wait_robots = 0;
+  bool promise = false;
 };
 
 struct Fleet {
@@ -108,6 +112,9 @@ Options parse_options(int argc, char** argv) {
   cli.option("timeout", "S", "Give up waiting for outcomes after this many wall seconds", o.timeout_s);
   cli.option("wait-robots", "N", "Before playing, wait until the server sees this many robots", o.wait_robots);
   cli.option("up-timeout", "S", "Give up waiting for those robots after this many wall seconds", o.up_timeout_s);
+  cli.flag("promise",
+           "After the live run, print beside it what the in-process allocator (hmr-odta, ideal\n"
+           "      execution: the paper's) does with the same requests", o.promise);
   cli.parse_or_exit(argc, argv);
   return o;
 }
@@ -159,9 +166,9 @@ void wait_for_fleet(httplib::Client& http, const Options& o) {
 }
 
 // POSTs each request when the fleet's clock reaches its arrival time; returns the ids the
-// server gave the accepted ones.
+// server gave the accepted ones, and the windows they were sent with.
 std::vector<std::int64_t> play(httplib::Client& http, const json& requests, const Fleet& start,
-                               Clock::time_point wall_start) {
+                               Clock::time_point wall_start, std::map<hmr::RequestId, hmr::RequestWindow>& windows) {
   // The scenario's times are relative to its start; the fleet's clock is already running.
   std::vector<std::int64_t> ids;
   auto last_poll = Clock::now();
@@ -187,6 +194,8 @@ std::vector<std::int64_t> play(httplib::Client& http, const json& requests, cons
       continue;
     }
     ids.push_back(json::parse(res->body)["id"].get<std::int64_t>());
+    windows[ids.back()] = {hmr::seconds_to_millis(body["earliest_time"].get<double>()),
+                           hmr::seconds_to_millis(body["deadline"].get<double>())};
     if (Clock::now() - last_poll > std::chrono::seconds(1)) {
       const Outcome so_far = poll(http, ids);
       last_poll = Clock::now();
@@ -208,13 +217,54 @@ Outcome wait_for_outcomes(httplib::Client& http, const std::vector<std::int64_t>
   }
 }
 
-void print_outcome(std::size_t requests, std::size_t posted, const Outcome& o) {
-  const int completed = o.of("completed");
-  std::printf("\n  %-9s %10s %9s %10s %14s %13s %10s\n", "requests", "completed", "rejected", "unresolved",
+// One row of the outcome table.
+struct Row {
+  std::string what;
+  std::size_t requests = 0;
+  int completed = 0, rejected = 0, unresolved = 0, hard_late = 0;
+  double total_penalty_s = 0;
+};
+
+Row live_row(std::size_t requests, std::size_t posted, const Outcome& o) {
+  return {"live fleet", requests, o.of("completed"), o.of("rejected"), static_cast<int>(posted) - o.resolved,
+          o.hard_late, o.total_penalty_s};
+}
+
+// What HMR-ODTA promises for these requests: the in-process allocator with ideal execution.
+Row promised_row(const hmr::Scenario& scenario, const hmr::Fleet& fleet, const hmr::Map& map) {
+  const hmr::SimulationResult r = hmr::simulate("hmr-odta", fleet, map.distances(), scenario.requests, {});
+  Row row{"in process", scenario.requests.size(), static_cast<int>(r.completed), static_cast<int>(r.rejected), 0, 0,
+          hmr::millis_to_seconds(r.total_penalty)};
+  std::map<hmr::RequestId, bool> hard;
+  for (const hmr::ServiceRequest& request : scenario.requests) hard[request.id] = request.hard();
+  for (const hmr::RequestOutcome& outcome : r.outcomes) {
+    row.unresolved += outcome.state == hmr::RequestOutcome::State::in_progress;
+    row.hard_late += outcome.state == hmr::RequestOutcome::State::completed && outcome.penalty > 0 && hard[outcome.id];
+  }
+  return row;
+}
+
+// The server's trace of these requests (and every robot's charging), checked for what must
+// never happen (hmr/eval/trace_check.hpp); the violations, none when all is well.
+std::vector<std::string> check_live_trace(httplib::Client& http, const std::map<hmr::RequestId, hmr::RequestWindow>& windows,
+                                          const hmr::Fleet& fleet, const hmr::Map& map, std::size_t& records) {
+  const auto res = http.Get("/api/v1/trace?limit=100000");
+  if (!res || res->status != 200) return {"the server's trace could not be read"};
+  std::istringstream lines(res->body);
+  std::vector<hmr::TraceRecord> ours;
+  for (hmr::TraceRecord& r : hmr::read_trace(lines))
+    if (!r.request || windows.contains(*r.request)) ours.push_back(std::move(r));
+  records = ours.size();
+  return hmr::check_trace(ours, windows, fleet, map);
+}
+
+void print_rows(const std::vector<Row>& rows) {
+  std::printf("\n  %-11s %9s %10s %9s %10s %14s %13s %10s\n", "", "requests", "completed", "rejected", "unresolved",
               "total penalty", "mean penalty", "hard late");
-  std::printf("  %-9zu %10d %9d %10d %12.1f s %11.2f s %10d\n", requests, completed, o.of("rejected"),
-              static_cast<int>(posted) - o.resolved, o.total_penalty_s, completed ? o.total_penalty_s / completed : 0.0,
-              o.hard_late);
+  for (const Row& r : rows)
+    std::printf("  %-11s %9zu %10d %9d %10d %12.1f s %11.2f s %10d\n", r.what.c_str(), r.requests, r.completed,
+                r.rejected, r.unresolved, r.total_penalty_s, r.completed ? r.total_penalty_s / r.completed : 0.0,
+                r.hard_late);
 }
 
 }  // namespace
@@ -237,10 +287,23 @@ int main(int argc, char** argv) {
                 scenario.requests.size(), o.server.c_str(), start.time_s, start.real_time_factor);
 
     const auto wall_start = Clock::now();
-    const std::vector<std::int64_t> ids = play(http, requests, start, wall_start);
+    std::map<hmr::RequestId, hmr::RequestWindow> windows;
+    const std::vector<std::int64_t> ids = play(http, requests, start, wall_start, windows);
     const Outcome outcome = wait_for_outcomes(http, ids, requests.size(), wall_start, o.timeout_s);
+    const Fleet end = fleet_clock(http);
     std::printf("\n");
-    print_outcome(requests.size(), ids.size(), outcome);
+    std::vector<Row> rows{live_row(requests.size(), ids.size(), outcome)};
+    if (o.promise) rows.push_back(promised_row(scenario, fleet, map));
+    print_rows(rows);
+    // What the machine's load did to the floor: the fleet's clock against the factor asked.
+    std::printf("  fleet clock: %.1f s in %.1f s of wall time, x%.1f of the x%.0f asked\n", end.time_s - start.time_s,
+                seconds_since(wall_start), (end.time_s - start.time_s) / seconds_since(wall_start),
+                start.real_time_factor);
+    std::size_t records = 0;
+    const std::vector<std::string> violations = check_live_trace(http, windows, fleet, map, records);
+    std::printf("  trace: %zu records checked, %zu violations\n", records, violations.size());
+    for (const std::string& v : violations) std::printf("    %s\n", v.c_str());
+    if (!violations.empty()) return 1;
     if (outcome.resolved != static_cast<int>(ids.size())) {
       std::fprintf(stderr, "hmr_load: %zu requests still unresolved after %.0f s\n", ids.size() - outcome.resolved,
                    o.timeout_s);

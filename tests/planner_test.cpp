@@ -150,6 +150,13 @@ TEST_F(PlannerTest, ATravelModelLengthensEveryLeg) {
   EXPECT_THROW(RobotPlanner(cls, 1.0, map, energy, {.travel = {{-1.0, 1.0}, {0.0, 1.0}}}), std::invalid_argument);
 }
 
+TEST_F(PlannerTest, LeavingADockTakesItsExitTimeMore) {
+  const RobotPlanner planner(cls, 1.0, map, energy, {.travel = {{0.0, 1.0, 3.0}, {0.0, 1.0, 3.0}}});
+  EXPECT_EQ(planner.leg_time(dock1, a), 5000 + 3000);  // 10 m at 2 m/s, out of the dock
+  EXPECT_EQ(planner.leg_time(a, dock1), 5000);
+  EXPECT_EQ(planner.leg_time(a, b), 10000);
+}
+
 TEST_F(PlannerTest, HardDeadlinesHoldAtTheBoundWhileTimesAndPenaltiesAreExpected) {
   // Expected: 10 m to A in 5 s, 20 m to B in 10 s. Bound: twice as long, 15 s and 30 s.
   const RobotPlanner planner(cls, 1.0, map, energy, {.travel = {{0.0, 1.0}, {0.0, 0.5}}});

@@ -68,6 +68,19 @@ TEST(TravelEstimator, AFewJamsDoNotSlowTheExpectedLegButWidenTheBound) {
   EXPECT_GT(m.bound.at(10.0, 1.0), 2 * m.expected.at(10.0, 1.0));  // 7 % of the legs took far longer
 }
 
+TEST(TravelEstimator, LearnsWhatLeavingADockCostsOnceEnoughLegsDid) {
+  const TravelModel cold{{0.0, 1.0, 4.0}, {0.0, 1.0, 4.0}};
+  TravelEstimator estimator(cold, {.window = 100, .min_legs = 12, .bound_quantile = 0.9});
+  for (int i = 1; i <= 12; ++i) estimator.add({1.0 * i, 2.0 + 1.25 * i});  // 2 s + d / (0.8 v)
+  EXPECT_NEAR(estimator.model().expected.dock_exit_s, 4.0, 1e-9);  // none left a dock yet: the cold start's
+  for (int i = 1; i <= 4; ++i) estimator.add({2.0 * i, 2.0 + 9.0 + 2.5 * i, true});  // 9 s more from a dock
+  const LegTime expected = estimator.model().expected;
+  EXPECT_NEAR(expected.fixed_s, 2.0, 1e-6);
+  EXPECT_NEAR(expected.pace, 0.8, 1e-6);
+  EXPECT_NEAR(expected.dock_exit_s, 9.0, 1e-6);
+  EXPECT_EQ(expected.at(10.0, 1.0, true) - expected.at(10.0, 1.0), 9000);
+}
+
 TEST(TravelEstimator, NeverLearnsALegFasterThanTheClassSpeed) {
   // Legs that beat d / v on the distance (a body that cut a corner of the planner's grid path):
   // the slope is held at the class speed and the rest goes into the fixed part.

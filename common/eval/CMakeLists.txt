@@ -9,6 +9,7 @@ add_library(hmr_eval STATIC
   src/allocators.cpp
   src/offline_allocator.cpp
   src/simulation_trace.cpp
+  src/trace_check.cpp
 )
 add_library(hmr::eval ALIAS hmr_eval)
 target_include_directories(hmr_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

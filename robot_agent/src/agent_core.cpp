@@ -516,24 +516,29 @@ LegObservation AgentCore::record_leg(const Segment& leg, Millis arrived, Outbox&
                 millis_to_seconds(actual), meters / cls.speed_mps);
   out.notes.push_back(line);
   out.legs.push_back(record);
-  return {meters / cls.speed_mps, millis_to_seconds(actual)};
+  return {meters / cls.speed_mps, millis_to_seconds(actual), places.is_dock(leg.from)};
 }
 
 void AgentCore::on_leg(const msg::LegRecord& leg, Millis sim, Outbox& out) {
   const auto robot = RobotId::parse(leg.robot);
   if (!robot || *robot == config_.self || robot->cls != config_.self.cls || !(leg.speed_mps > 0)) return;
-  const LocationId to = map_.distances().find(leg.to);
-  if (to == kNoLocation || map_.distances().is_dock(to)) return;  // as in on_body: a dock's wait is not travel
-  learn({leg.meters / leg.speed_mps, millis_to_seconds(leg.actual_ms)}, sim, out);
+  const LocationId from = map_.distances().find(leg.from), to = map_.distances().find(leg.to);
+  if (from == kNoLocation || to == kNoLocation || map_.distances().is_dock(to)) return;  // as in on_body
+  learn({leg.meters / leg.speed_mps, millis_to_seconds(leg.actual_ms), map_.distances().is_dock(from)}, sim, out);
 }
 
 namespace {
 
-// Two travel models plan alike when a 10 m leg's expected time and bound differ by under 2 %.
+// Two travel models plan alike when a 10 m leg's expected time and bound, from a dock or not,
+// differ by under 2 %.
 bool plans_alike(const TravelModel& a, const TravelModel& b, double speed_mps) {
   const auto close = [&](const LegTime& x, const LegTime& y) {
-    const double tx = static_cast<double>(x.at(10.0, speed_mps)), ty = static_cast<double>(y.at(10.0, speed_mps));
-    return std::abs(tx - ty) <= 0.02 * ty;
+    for (const bool from_dock : {false, true}) {
+      const auto tx = static_cast<double>(x.at(10.0, speed_mps, from_dock));
+      const auto ty = static_cast<double>(y.at(10.0, speed_mps, from_dock));
+      if (std::abs(tx - ty) > 0.02 * ty) return false;
+    }
+    return true;
   };
   return close(a.expected, b.expected) && close(a.bound, b.bound);
 }
@@ -552,9 +557,10 @@ void AgentCore::learn(const LegObservation& leg, Millis sim, Outbox& out) {
   planner_ = std::move(next);
   char line[200];
   std::snprintf(line, sizeof line,
-                "travel model from %zu legs: expected %.2f s + d / (%.3f v), bound %.2f s + d / (%.3f v)",
-                travel_.legs(), learned.expected.fixed_s, learned.expected.pace, learned.bound.fixed_s,
-                learned.bound.pace);
+                "travel model from %zu legs: expected %.2f s + d / (%.3f v) (+%.1f s from a dock), bound %.2f s "
+                "+ d / (%.3f v) (+%.1f s)",
+                travel_.legs(), learned.expected.fixed_s, learned.expected.pace, learned.expected.dock_exit_s,
+                learned.bound.fixed_s, learned.bound.pace, learned.bound.dock_exit_s);
   out.notes.push_back(line);
   command_body(out);
 }

@@ -15,3 +15,7 @@ add_dependencies(hmr_latency_benchmark sim_world request_server robot_agent)
 add_executable(hmr_offline_benchmark offline_benchmark.cpp)
 target_link_libraries(hmr_offline_benchmark PRIVATE hmr::eval hmr::process)
 hmr_warnings(hmr_offline_benchmark)
+
+# The live fleet against the in-process allocator on README command 1's scenario, per fleet and
+# seed (a script over hmr_fleet, which its run needs built).
+configure_file(promise_benchmark.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/hmr_promise_benchmark COPYONLY)

@@ -71,8 +71,8 @@ class Reader {
 // which must not promise less than the expected time.
 TravelModel read_travel(Reader& r, const json& t, const std::string& path) {
   TravelModel m;
-  const auto read = [&](const char* key, double& into, bool is_pace) {
-    const json* v = r.member(t, path, key);
+  const auto read = [&](const char* key, double& into, bool is_pace, bool required = true) {
+    const json* v = r.member(t, path, key, required);
     if (!v) return;
     const double x = v->is_number() ? v->get<double>() : -1.0;
     if (is_pace ? !(x > 0.0 && x <= 1.0) : !(x >= 0.0 && x <= 600.0))
@@ -84,9 +84,13 @@ TravelModel read_travel(Reader& r, const json& t, const std::string& path) {
   read("pace", m.expected.pace, true);
   read("bound_fixed_s", m.bound.fixed_s, false);
   read("bound_pace", m.bound.pace, true);
-  if (m.valid() && (m.bound.fixed_s < m.expected.fixed_s || m.bound.pace > m.expected.pace))
+  read("dock_exit_s", m.expected.dock_exit_s, false, false);
+  read("bound_dock_exit_s", m.bound.dock_exit_s, false, false);
+  if (m.valid() && (m.bound.fixed_s < m.expected.fixed_s || m.bound.pace > m.expected.pace ||
+                    m.bound.dock_exit_s < m.expected.dock_exit_s))
     r.errors.push_back({path + "bound_pace", "the bound must be no faster than the expected time "
-                                             "(bound_fixed_s >= fixed_s, bound_pace <= pace)"});
+                                             "(bound_fixed_s >= fixed_s, bound_pace <= pace, "
+                                             "bound_dock_exit_s >= dock_exit_s)"});
   return m;
 }
 
@@ -202,7 +206,9 @@ json Fleet::to_json() const {
                               {"weight_kg", c.weight_kg},
                               {"travel",
                                {{"fixed_s", c.travel.expected.fixed_s}, {"pace", c.travel.expected.pace},
-                                {"bound_fixed_s", c.travel.bound.fixed_s}, {"bound_pace", c.travel.bound.pace}}},
+                                {"bound_fixed_s", c.travel.bound.fixed_s}, {"bound_pace", c.travel.bound.pace},
+                                {"dock_exit_s", c.travel.expected.dock_exit_s},
+                                {"bound_dock_exit_s", c.travel.bound.dock_exit_s}}},
                               {"robots", c.robot_count}, {"types", served}});
   }
   doc["energy"] = {{"friction_coefficient", energy.friction_coefficient},

@@ -26,9 +26,11 @@ RobotPlanner::RobotPlanner(const RobotClass& robot_class, double efficiency, con
     for (std::size_t b = 0; b < n; ++b) {
       const double meters = map.meters(static_cast<LocationId>(a), static_cast<LocationId>(b));
       energy_per_kg_[a * n + b] = energy.energy_per_kg(cls_, meters);
-      travel_ms_[a * n + b] = options.travel.expected.at(meters, cls_.speed_mps);
+      const bool from_dock = map.is_dock(static_cast<LocationId>(a));
+      travel_ms_[a * n + b] = options.travel.expected.at(meters, cls_.speed_mps, from_dock);
       // A bound below the expected time (a cold start written so) would promise less than planned.
-      bound_ms_[a * n + b] = std::max(travel_ms_[a * n + b], options.travel.bound.at(meters, cls_.speed_mps));
+      bound_ms_[a * n + b] =
+          std::max(travel_ms_[a * n + b], options.travel.bound.at(meters, cls_.speed_mps, from_dock));
     }
     const auto at = static_cast<LocationId>(a);
     reserve_per_kg_[a] = energy_per_kg_[a * n + map.nearest_dock(at)];

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <optional>
+#include <istream>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -29,5 +30,8 @@ struct TraceRecord {
 // Absent optionals are written as null so every line has every key.
 nlohmann::json to_json(const TraceRecord& record);
 void write_trace(std::ostream& out, const std::vector<TraceRecord>& records);
+// The lines of a trace, as written; a line that is not a record (one a crash cut short) is
+// skipped. Unknown keys (the server's `seq`) are ignored.
+std::vector<TraceRecord> read_trace(std::istream& in);
 
 }  // namespace hmr

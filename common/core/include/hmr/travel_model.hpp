@@ -10,14 +10,18 @@
 namespace hmr {
 
 // The time to drive a leg of `meters` at class speed v: a fixed part per leg (setting off,
-// turning onto the way, the final approach) plus the distance at a share of v.
+// turning onto the way, the final approach) plus the distance at a share of v, and more for a
+// leg that leaves a dock (robots charge and wait on slots and parking places away from the
+// dock's point, in its connector's traffic).
 struct LegTime {
   double fixed_s = 0.0;
   double pace = 1.0;  // share of the class speed over the distance, in (0, 1]
-  Millis at(double meters, double speed_mps) const {  // no time for a leg of no length
-    return meters <= 0.0 ? 0 : seconds_to_millis(fixed_s + meters / (speed_mps * pace));
+  double dock_exit_s = 0.0;
+  Millis at(double meters, double speed_mps, bool from_dock = false) const {  // no time for no length
+    return meters <= 0.0 ? 0
+                         : seconds_to_millis(fixed_s + (from_dock ? dock_exit_s : 0.0) + meters / (speed_mps * pace));
   }
-  bool valid() const { return fixed_s >= 0.0 && pace > 0.0 && pace <= 1.0; }
+  bool valid() const { return fixed_s >= 0.0 && dock_exit_s >= 0.0 && pace > 0.0 && pace <= 1.0; }
   bool operator==(const LegTime&) const = default;
 };
 
@@ -30,17 +34,23 @@ struct TravelModel {
   bool operator==(const TravelModel&) const = default;
 };
 
-// One leg a robot drove: its length over the class speed (d / v), and how long it took.
+// One leg a robot drove: its length over the class speed (d / v), how long it took, and
+// whether it left a dock.
 struct LegObservation {
   double nominal_s = 0.0;
   double actual_s = 0.0;
+  bool from_dock = false;
 };
 
 // Learns one class's travel model from its recent legs (docs/model.md, "Travel times learned on
-// the floor"). The expected time is the least-squares line actual = fixed + nominal / pace over
-// the typical legs of the window (those not slower than its `typical_quantile`), with pace at
-// most 1 (no leg beats the class speed on the distance) and a fixed part of at least 0; the
-// bound scales it by the `bound_quantile` of actual / expected over every leg of the window.
+// the floor"). The expected time is the least-squares fit actual = fixed + [from a dock] dock_exit
+// + nominal / pace over the typical legs of the window (those not slower than its
+// `typical_quantile`), with pace at most 1 (no leg beats the class speed on the distance) and the
+// fixed parts at least 0 (the dock exit keeps the cold start's until a third of `min_legs` legs
+// left a dock, and as many did not); the typical legs are those not slower than the
+// `typical_quantile` of actual / a first fit in their group (from a dock or not). The bound
+// scales the expected time by the `bound_quantile` of actual / expected over the legs not from a
+// dock, and its dock exit makes a leg of the mean length from a dock take its group's quantile.
 // Below `min_legs` legs, the cold start (the fleet file's) stands.
 class TravelEstimator {
  public:
