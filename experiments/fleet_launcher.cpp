@@ -69,8 +69,10 @@ FleetProcesses::FleetProcesses(const FleetOptions& options, const fs::path& bin_
            "--port", std::to_string(options.port), "--db", (run_dir_ / "requests.db").string(), "--trace",
            (run_dir_ / "trace.jsonl").string()});
     for (const hmr::RobotId& id : fleet.robots()) {
-      spawn(id.str(), {(bin_dir / "robot_agent").string(), "--robot", id.str(), "--fleet", fleet_file_, "--map",
-                       options.map_file, "--domain", domain});
+      std::vector<std::string> command = {(bin_dir / "robot_agent").string(), "--robot", id.str(), "--fleet",
+                                          fleet_file_, "--map", options.map_file, "--domain", domain};
+      command.insert(command.end(), options.agent_args.begin(), options.agent_args.end());
+      spawn(id.str(), command);
       ++agents_;
     }
   } catch (...) {

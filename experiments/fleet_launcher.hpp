@@ -22,6 +22,7 @@ struct FleetOptions {
   std::uint64_t port = 8080;
   std::string discovery = "multicast";  // a config of deploy/cyclonedds/
   std::filesystem::path run_dir = "hmr-run";  // logs, database, trace, the reduced fleet file
+  std::vector<std::string> agent_args;        // given to every robot_agent too
 };
 
 struct Child {

@@ -21,7 +21,7 @@ namespace {
 
 struct Options {
   hmr::launch::FleetOptions launch;
-  std::string scenario, run_dir = "hmr-run", deadlines = "E-10E";
+  std::string scenario, run_dir = "hmr-run", deadlines = "E-10E", travel = "learned", idle_wait = "stay";
   std::uint64_t requests = 120, seed = 1;
   bool keep_running = false;
 };
@@ -45,10 +45,13 @@ Options parse_options(int argc, char** argv) {
   cli.option("domain", "N", "DDS domain id", launch.domain);
   cli.option("port", "N", "HTTP port of the request server", launch.port);
   cli.choice("discovery", {"multicast", "unicast"}, "Cyclone DDS discovery config (deploy/cyclonedds)", launch.discovery);
+  cli.choice("travel", {"learned", "fleet", "nominal"}, "The agents' leg times (robot_agent --travel)", o.travel);
+  cli.choice("idle-wait", {"stay", "spread"}, "Where free robots wait (robot_agent --idle-wait)", o.idle_wait);
   cli.option("run-dir", "DIR", "Folder for logs, the database and the trace", o.run_dir);
   cli.flag("keep-running", "After the scenario, keep the fleet up until Ctrl-C", o.keep_running);
   cli.parse_or_exit(argc, argv);
   launch.run_dir = o.run_dir;
+  launch.agent_args = {"--travel", o.travel, "--idle-wait", o.idle_wait};
   return o;
 }
 

@@ -11,6 +11,7 @@
 #include "hmr/eval/scenario.hpp"
 #include "hmr/eval/simulation_trace.hpp"
 #include "hmr/map.hpp"
+#include "hmr/waiting_places.hpp"
 #include "hmr/process/command_line.hpp"
 #include "hmr/validation.hpp"
 
@@ -26,6 +27,7 @@ struct Options {
   double hard_fraction = 0.5;
   std::string allocator = "hmr-odta";
   std::string capacity = "whole-list", penalty = "total", bids = "fast";
+  std::string travel = "nominal", idle_wait = "stay";
 };
 
 void print_summary(const hmr::Fleet& fleet, const hmr::SimulationResult& r, std::size_t requests) {
@@ -85,6 +87,11 @@ int main(int argc, char** argv) {
              o.penalty);
   cli.choice("bids", {"fast", "stn"}, "Bid computation: fast path or Floyd-Warshall reference", o.bids);
   cli.option("trace", "FILE", "Write the lifecycle trace as JSON Lines (docs/trace.md)", o.trace);
+  cli.choice("travel", {"nominal", "fleet"},
+             "Leg times planned: the paper's d/v, or each class's travel model from the fleet file\n"
+             "      (what the agents start from); execution is ideal either way", o.travel);
+  cli.choice("idle-wait", {"stay", "spread"},
+             "Where free robots wait: where they are (the paper's), or spread over the service places", o.idle_wait);
   cli.parse_or_exit(argc, argv);
   if (o.hard_fraction < 0 || o.hard_fraction > 1) {
     std::cerr << "hmr_sim: --hard-fraction must be between 0 and 1\n";
@@ -114,6 +121,8 @@ int main(int argc, char** argv) {
     options.planning.capacity = o.capacity == "on-board" ? hmr::CapacityRule::on_board : hmr::CapacityRule::whole_list;
     options.winner.penalty = o.penalty == "marginal" ? hmr::PenaltyBasis::marginal : hmr::PenaltyBasis::total;
     options.bid_method = o.bids == "stn" ? hmr::BidMethod::stn_reference : hmr::BidMethod::fast;
+    options.class_travel = o.travel == "fleet";
+    if (o.idle_wait == "spread") options.waiting_places = hmr::waiting_places(fleet, map);
 
     std::size_t hard = 0;
     for (const auto& r : scenario.requests) hard += r.hard();

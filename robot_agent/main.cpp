@@ -4,6 +4,7 @@
 // unregistered, so the others see it leave at once rather than after the liveliness lease).
 #include <malloc.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <iostream>
@@ -13,13 +14,14 @@
 #include "hmr/agent/agent_node.hpp"
 #include "hmr/process/command_line.hpp"
 #include "hmr/process/stop_signals.hpp"
+#include "hmr/waiting_places.hpp"
 
 namespace {
 
 struct Options {
   std::string robot, fleet_file = std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json";
   std::string map_file = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
-  std::string capacity = "whole-list", penalty = "total", travel = "learned";
+  std::string capacity = "whole-list", penalty = "total", travel = "learned", idle_wait = "stay";
   std::uint64_t domain = 0, bid_window = 500, reply_window = 1500, grace = 3000, state_period = 1000;
   bool no_world = false;
   double rtf = 1.0, energy_reserve = 0.1, hard_margin = -1, blocked_after = 120;
@@ -44,6 +46,9 @@ Options parse_options(int argc, char** argv) {
   cli.choice("travel", {"learned", "fleet", "nominal"},
              "Leg times to plan with: learned from the legs of the robot's class (from the fleet file's\n"
              "      travel model until enough are driven), the fleet file's alone, or the paper's d/v", o.travel);
+  cli.choice("idle-wait", {"stay", "spread"},
+             "Where the robot waits when free: where it is (the paper's), or at its place of the fleet\n"
+             "      spread over the service places (docs/model.md, \"Where free robots wait\")", o.idle_wait);
   cli.option("blocked-after-s", "S",
              "A body that gets under 1 m further in S simulated seconds of driving is blocked: the robot\n"
              "      hands back what it has not picked up and bids on nothing until it moves", o.blocked_after);
@@ -64,7 +69,7 @@ Options parse_options(int argc, char** argv) {
 }
 
 // Throws std::runtime_error naming the option that is out of range.
-hmr::agent::NodeConfig node_config(const Options& o, hmr::RobotId id, const hmr::Fleet& fleet) {
+hmr::agent::NodeConfig node_config(const Options& o, hmr::RobotId id, const hmr::Fleet& fleet, const hmr::Map& map) {
   hmr::agent::NodeConfig node;
   node.domain = static_cast<std::uint32_t>(o.domain);
   node.own_clock = o.no_world;
@@ -81,6 +86,11 @@ hmr::agent::NodeConfig node_config(const Options& o, hmr::RobotId id, const hmr:
   config.planning.energy_reserve = o.energy_reserve;
   config.planning.travel = o.travel == "nominal" ? hmr::TravelModel{} : fleet.robot_class(id.cls).travel;
   config.learn_travel = o.travel == "learned";
+  if (o.idle_wait == "spread") {
+    const std::vector<hmr::RobotId> robots = fleet.robots();
+    const auto self = std::find(robots.begin(), robots.end(), id);
+    config.execution.waiting_place = hmr::waiting_places(fleet, map)[self - robots.begin()];
+  }
   if (o.blocked_after <= 0) throw std::runtime_error("--blocked-after-s must be positive");
   config.blocked_after_ms = static_cast<hmr::Millis>(1000.0 * o.blocked_after);
   config.planning.hard_deadline_margin =
@@ -103,7 +113,7 @@ int main(int argc, char** argv) {
     fleet.check_against(map.distances(), options.fleet_file);
     if (!fleet.contains(options.id))
       throw std::runtime_error("robot " + options.robot + " is not in the fleet " + options.fleet_file);
-    hmr::agent::AgentNode node(node_config(options, options.id, fleet), fleet, map);
+    hmr::agent::AgentNode node(node_config(options, options.id, fleet, map), fleet, map);
     hmr::on_stop_signal([&node](const char*) { node.stop(); });
     node.run();
   } catch (const std::exception& e) {

@@ -60,6 +60,27 @@ TEST_F(ExecutionTest, ANewPlannerRetimesWhatFollowsTheLegUnderWayAndKeepsItsComm
   EXPECT_EQ(events[1], (ExecutionEvent{Kind::delivered, 17000, 1, b, 9470, 0, 1000}));
 }
 
+TEST_F(ExecutionTest, AFreeRobotDrivesToItsWaitingPlaceAndPlansFromThere) {
+  ExecutionOptions options;
+  options.waiting_place = b;
+  RobotExecution robot({0, 0}, planner, dock1, 0, 10000, options);
+  EXPECT_TRUE(robot.advance_to(0).empty());
+  ASSERT_EQ(robot.plan().size(), 1u);  // Dock1 -> B, 30 m at 2 m/s
+  EXPECT_EQ(robot.plan().front().to, b);
+  EXPECT_EQ(robot.plan().front().end, 15000);
+  EXPECT_EQ(robot.status(), RobotStatus::free);  // free all the same: it takes requests on the way
+  const Bid bid = robot.bid(1000, request(1, b, c, 5, 0, 100));
+  ASSERT_TRUE(bid.feasible());
+  EXPECT_EQ(bid.completion, 15000 + planner.leg_time(b, c));  // from B, where the leg under way ends
+  robot.advance_to(20000);
+  EXPECT_EQ(robot.location(), b);
+  EXPECT_TRUE(robot.plan().empty());  // there: it stays
+  // Too little energy to arrive above the charging threshold: it charges instead.
+  RobotExecution low({0, 1}, planner, dock1, 0, 0.31 * cls.initial_energy_j, options);
+  low.advance_to(0);
+  EXPECT_TRUE(low.plan().empty());
+}
+
 TEST_F(ExecutionTest, DrivesOneRequestAndReportsEvents) {
   RobotExecution robot = robot_at(dock1);
   EXPECT_EQ(robot.status(), RobotStatus::free);

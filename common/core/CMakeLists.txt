@@ -20,6 +20,7 @@ add_library(hmr_core STATIC
   src/execution.cpp
   src/trace.cpp
   src/travel_model.cpp
+  src/waiting_places.cpp
 )
 add_library(hmr::core ALIAS hmr_core)
 target_include_directories(hmr_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -196,6 +196,21 @@ bool RobotExecution::maybe_go_charging() {
   return true;
 }
 
+bool RobotExecution::maybe_go_waiting() {
+  const LocationId place = options_.waiting_place;
+  if (place == kNoLocation || place == location_ || !plan_.empty() || !srl_.empty()) return false;
+  const RobotClass& cls = planner_->robot_class();
+  const double there =
+      energy_j_ - planner_->energy().travel_energy(cls, planner_->map().meters(location_, place), 0.0);
+  if (there < options_.idle_charge_below * cls.initial_energy_j) return false;  // it would only go charging
+  plan_.push_back(
+      {Segment::Kind::travel, location_, place, time_, time_ + planner_->leg_time(location_, place), energy_j_, there, 0.0, {}, -1});
+  ++plan_version_;
+  return true;
+}
+
+bool RobotExecution::settle_when_free() { return maybe_go_charging() || maybe_go_waiting(); }
+
 void RobotExecution::finish_segment(const Segment& s, std::vector<ExecutionEvent>& events) {
   location_ = s.to;
   time_ = s.end;
@@ -231,7 +246,7 @@ std::vector<ExecutionEvent> RobotExecution::advance_to(Millis t) {
       finish_segment(s, events);
       continue;
     }
-    if (plan_.empty() && maybe_go_charging()) continue;
+    if (plan_.empty() && settle_when_free()) continue;
     break;
   }
   time_ = std::max(time_, t);
@@ -255,7 +270,7 @@ std::vector<ExecutionEvent> RobotExecution::complete_front(Millis t, double ener
   } else {
     charge_first(std::move(view), events);
   }
-  if (plan_.empty()) maybe_go_charging();
+  if (plan_.empty()) settle_when_free();
   announce_front(events);
   ++plan_version_;
   return events;
@@ -270,7 +285,7 @@ std::vector<ExecutionEvent> RobotExecution::finish_waits(Millis now) {
     finish_segment(done, events);
     ++plan_version_;
   }
-  if (plan_.empty() && maybe_go_charging()) ++plan_version_;
+  if (plan_.empty() && settle_when_free()) ++plan_version_;
   announce_front(events);
   time_ = std::max(time_, now);
   return events;
@@ -280,7 +295,7 @@ bool RobotExecution::observe_idle_battery(Millis now, double energy_j) {
   if (!plan_.empty() || !srl_.empty()) return false;
   time_ = std::max(time_, now);
   energy_j_ = std::clamp(energy_j, 0.0, planner_->robot_class().initial_energy_j);
-  return maybe_go_charging();
+  return settle_when_free();
 }
 
 void RobotExecution::charge_first(PlanningView view, std::vector<ExecutionEvent>& events) {
@@ -326,7 +341,9 @@ RobotStatus RobotExecution::status() const {
   const Segment* s = current_segment();
   if (s && s->kind == Segment::Kind::charge) return RobotStatus::charging;
   if (!srl_.empty()) return RobotStatus::busy;
-  return plan_.empty() ? RobotStatus::free : RobotStatus::charging;
+  // Free with a plan: on its way to charge, or to its waiting place (free all the same).
+  const bool to_charge = std::any_of(plan_.begin(), plan_.end(), [](const Segment& p) { return p.kind == Segment::Kind::charge; });
+  return to_charge ? RobotStatus::charging : RobotStatus::free;
 }
 
 const Segment* RobotExecution::current_segment() const {

@@ -26,10 +26,15 @@ SimulationResult FleetSimulator::run(const std::vector<ServiceRequest>& requests
 SimulationResult FleetSimulator::run(const std::vector<ServiceRequest>& requests,
                                      const AllocationPolicy& policy) const {
   std::vector<RobotExecution> robots;
-  for (const RobotId id : fleet_.robots()) {
-    const RobotClass& cls = fleet_.robot_class(id.cls);
-    robots.emplace_back(id, planners_[static_cast<std::size_t>(id.cls)], map_.find(cls.start_dock), 0,
-                        cls.initial_energy_j, options_.execution);
+  const std::vector<RobotId> ids = fleet_.robots();
+  if (!options_.waiting_places.empty() && options_.waiting_places.size() != ids.size())
+    throw std::invalid_argument("simulation: one waiting place per robot, or none");
+  for (std::size_t k = 0; k < ids.size(); ++k) {
+    const RobotClass& cls = fleet_.robot_class(ids[k].cls);
+    ExecutionOptions execution = options_.execution;
+    if (!options_.waiting_places.empty()) execution.waiting_place = options_.waiting_places[k];
+    robots.emplace_back(ids[k], planners_[static_cast<std::size_t>(ids[k].cls)], map_.find(cls.start_dock), 0,
+                        cls.initial_energy_j, execution);
   }
 
   SimulationResult result;

@@ -51,7 +51,12 @@ struct ExecutionOptions {
   // A free robot whose energy falls below this fraction of a full battery goes to the nearest
   // dock to charge (a busy one charges through the detours its plan contains).
   double idle_charge_below = 0.3;
+  // Where a free robot waits for its next request: it drives there once free, if it arrives
+  // above the charging threshold (hmr/waiting_places.hpp gives each robot one). kNoLocation:
+  // where it is, as the paper's robots do.
+  LocationId waiting_place = kNoLocation;
 };
+
 
 class RobotExecution {
  public:
@@ -124,6 +129,8 @@ class RobotExecution {
   void install(std::size_t keep, const PlanningView& view, const Timeline& timeline);
   std::vector<Stop> remaining_sequence() const;
   bool maybe_go_charging();
+  bool maybe_go_waiting();  // to options_.waiting_place
+  bool settle_when_free();  // charge, else go to wait: true when the plan changed
   void charge_first(PlanningView view, std::vector<ExecutionEvent>& events);
   void announce_front(std::vector<ExecutionEvent>& events);
   void finish_segment(const Segment& s, std::vector<ExecutionEvent>& events);

@@ -21,6 +21,9 @@ struct SimulationOptions {
   // Each class plans with its fleet file's travel model (what `robot_agent --travel fleet`
   // does) instead of planning.travel.
   bool class_travel = false;
+  // Where each robot (in Fleet::robots() order) waits when free, as `robot_agent --idle-wait
+  // spread` does (hmr/waiting_places.hpp); empty: where it is, as the paper's.
+  std::vector<LocationId> waiting_places;
   WinnerRule winner;
   ExecutionOptions execution;
   BidMethod bid_method = BidMethod::fast;
