@@ -13,11 +13,12 @@ class TraceCheckTest : public ::testing::Test {
   Map map = Map::load(std::string(HMR_DATA_DIR) + "/maps/hospital.map");
   RobotId fast{0, 1}, other{1, 2};
   std::map<RequestId, RequestWindow> windows{{1, {10000, 200000}}};
-  // The straight line from Kitchen to StaffRoom at CL0's speed, in ms.
+  // The straight line from Kitchen to StaffRoom at CL0's speed, less 2 m at either end (a crowded
+  // arrival), in ms.
   Millis fastest() const {
     const double meters =
         (map.location(map.find("Kitchen")).position - map.location(map.find("StaffRoom")).position).norm();
-    return seconds_to_millis(meters / fleet.robot_class(0).speed_mps);
+    return seconds_to_millis((meters - 4.0) / fleet.robot_class(0).speed_mps);
   }
   static TraceRecord event(Millis t, const char* what, std::optional<RobotId> robot, const char* location = nullptr,
                            double load_kg = 0) {
@@ -61,7 +62,7 @@ TEST_F(TraceCheckTest, RefusesARequestServedByTwoRobotsOrTwice) {
 TEST_F(TraceCheckTest, RefusesALoadOverCapacityAndALegFasterThanTheClassSpeed) {
   auto trace = served_by(fast);
   trace[2].load_kg = fleet.robot_class(0).capacity_kg + 1;
-  trace[3].t = trace[2].t + fastest() / 2;
+  trace[3].t = trace[2].t + fastest() - 100;
   const auto problems = check(trace);
   ASSERT_EQ(problems.size(), 2u);
   EXPECT_NE(problems[0].find("capacity"), std::string::npos) << problems[0];

@@ -1,5 +1,6 @@
 #include "hmr/eval/trace_check.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <optional>
 #include <set>
@@ -10,6 +11,9 @@ namespace {
 
 // Times in the trace are milliseconds written as seconds: a millisecond either way is rounding.
 constexpr Millis kRounding = 1;
+// A body has arrived at a place within this of its point where others crowd it (docs/world.md,
+// "crowded arrival"): a leg between two places may be this much shorter at each end.
+constexpr double kArrivalRadiusM = 2.0;
 
 std::string at(Millis t) {
   char text[32];
@@ -85,7 +89,7 @@ class Checker {
     RobotTrack& track = tracks_[*r.robot];
     if (track.at && *track.at != here) {
       const double meters = (map_.location(here).position - map_.location(*track.at).position).norm();
-      const Millis fastest = seconds_to_millis(meters / cls.speed_mps);
+      const Millis fastest = seconds_to_millis(std::max(0.0, meters - 2 * kArrivalRadiusM) / cls.speed_mps);
       if (r.t - track.since < fastest - kRounding) {
         char text[160];
         std::snprintf(text, sizeof text, " went %s -> %s (%.1f m straight) in %.3f s, faster than %.2f m/s allows",

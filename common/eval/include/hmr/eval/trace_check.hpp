@@ -1,7 +1,8 @@
 // Checks a lifecycle trace (docs/trace.md) of a run, live or simulated, for what must never
 // happen whatever the floor does: a request served by two robots, or twice; a robot carrying more
 // than its capacity; a pickup before its earliest time; a robot between two places sooner than
-// its class speed allows along the straight line; a request that never became final.
+// its class speed allows along the straight line (less the 2 m either end within which the world
+// counts a crowded robot arrived); a request that never became final.
 #pragma once
 
 #include <map>
