@@ -184,6 +184,7 @@ TEST(DdsTopics, NamesAndQosAreTheDocumentedOnes) {
   expect(dds::TopicSpec<msg::Award>{}, "hmr/awards", R::reliable, D::transient_local, 1);
   expect(dds::TopicSpec<msg::AwardReply>{}, "hmr/award_replies", R::reliable, D::volatile_, 1);
   expect(dds::TopicSpec<msg::TaskEvent>{}, "hmr/task_events", R::reliable, D::transient_local, 256);
+  expect(dds::TopicSpec<msg::LegRecord>{}, "hmr/legs", R::reliable, D::transient_local, 64);
   expect(dds::TopicSpec<msg::RobotState>{}, "hmr/robot_states", R::reliable, D::volatile_, 1, 10000ms);
   expect(dds::TopicSpec<msg::RobotPresence>{}, "hmr/robot_presence", R::reliable, D::transient_local, 1, 10000ms);
   expect(dds::TopicSpec<msg::MotionCommand>{}, "hmr/motion_commands", R::reliable, D::transient_local, 1);
