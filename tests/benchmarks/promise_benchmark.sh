@@ -40,7 +40,8 @@ while [[ $# -gt 0 ]]; do
 done
 [[ "$deadlines" =~ ^(E|2E|5E-10E|E-10E)$ ]] || { echo "hmr_promise_benchmark: --deadlines must be E, 2E, 5E-10E or E-10E" >&2; exit 2; }
 [[ "$repeat" =~ ^[1-9][0-9]*$ ]] || { echo "hmr_promise_benchmark: --repeat must be a positive integer" >&2; exit 2; }
-data=$("$bin/hmr_fleet" --help | sed -n 's/.*--fleet FILE.*default: \(.*\)\/config\/fleet-er-ua.json).*/\1/p')
+# The fleet files next to hmr_fleet's default one.
+data=$("$bin/hmr_fleet" --help | grep -o 'default: [^)]*/config/fleet-er-ua.json' | head -1 | sed 's/^default: //; s#/config/fleet-er-ua.json$##')
 mkdir -p "$out"
 table="$out/promise-$deadlines-x$rtf.md"
 header="| fleet | seed | run | live completed / rejected | live total penalty | live hard late | in process completed / rejected | in process total penalty | gap | world x | trace |"
