@@ -7,6 +7,7 @@
 set -euo pipefail
 
 bin=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+trap 'echo "hmr_promise_benchmark: interrupted" >&2; exit 130' INT TERM  # hmr_fleet stops its own processes
 fleets="er-ua ur-ua" seeds="1 2 3 4 5" deadlines="E-10E" rtf=20 repeat=1 out="hmr-promise-run"
 usage() {
   cat <<EOF
