@@ -66,9 +66,8 @@ void print_summary(const hmr::Fleet& fleet, const hmr::SimulationResult& r, std:
   std::printf("  last delivery at %.1f s\n", hmr::millis_to_seconds(r.makespan));
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+// The options, or exit 0 on --help and 2 on misuse.
+Options parse_options(int argc, char** argv) {
   Options o;
   hmr::CommandLine cli("hmr_sim",
                        "Allocates a request stream to a robot fleet with HMR-ODTA or a baseline allocator, in process\n"
@@ -93,10 +92,14 @@ int main(int argc, char** argv) {
   cli.choice("idle-wait", {"stay", "spread"},
              "Where free robots wait: where they are (the paper's), or spread over the service places", o.idle_wait);
   cli.parse_or_exit(argc, argv);
-  if (o.hard_fraction < 0 || o.hard_fraction > 1) {
-    std::cerr << "hmr_sim: --hard-fraction must be between 0 and 1\n";
-    return 2;
-  }
+  if (o.hard_fraction < 0 || o.hard_fraction > 1) cli.usage_error("--hard-fraction must be between 0 and 1");
+  return o;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options o = parse_options(argc, argv);
 
   try {
     const hmr::Map map = hmr::Map::load(o.map);

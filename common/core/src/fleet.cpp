@@ -94,6 +94,43 @@ TravelModel read_travel(Reader& r, const json& t, const std::string& path) {
   return m;
 }
 
+// One class of the fleet file; `fleet` has its request types already.
+RobotClass read_class(Reader& r, const json& c, const std::string& path, const Fleet& fleet) {
+  RobotClass rc;
+  rc.name = r.text(c, path, "name").value_or("");
+  rc.start_dock = r.text(c, path, "start_dock").value_or("");
+  rc.speed_mps = r.positive(c, path, "speed_mps").value_or(0);
+  rc.capacity_kg = r.positive(c, path, "capacity_kg").value_or(0);
+  rc.initial_energy_j = r.positive(c, path, "initial_energy_j").value_or(0);
+  rc.weight_kg = r.positive(c, path, "weight_kg").value_or(0);
+  if (r.member(c, path, "planning_speed_factor", false))
+    r.errors.push_back({path + "planning_speed_factor",
+                        "is replaced by \"travel\": {\"fixed_s\", \"pace\", \"bound_fixed_s\", \"bound_pace\"} "
+                        "(docs/model.md, \"Travel times\")"});
+  if (const json* t = r.member(c, path, "travel", false)) rc.travel = read_travel(r, *t, path + "travel.");
+  if (const json* n = r.member(c, path, "robots")) {
+    if (!n->is_number_integer() || n->get<long long>() < 1 || n->get<long long>() > 10000)
+      r.errors.push_back({path + "robots", "must be an integer from 1 to 10000"});
+    else
+      rc.robot_count = n->get<int>();
+  }
+  if (const json* served = r.member(c, path, "types")) {
+    if (!served->is_array() || served->empty()) {
+      r.errors.push_back({path + "types", "must be a non-empty array of request type names"});
+    } else {
+      for (std::size_t k = 0; k < served->size(); ++k) {
+        const json& t = (*served)[k];
+        const auto type = t.is_string() ? fleet.find_type(t.get<std::string>()) : std::nullopt;
+        if (!type)
+          r.errors.push_back({path + "types[" + std::to_string(k) + "]", "is not one of request_types"});
+        else
+          rc.type_mask |= 1U << *type;
+      }
+    }
+  }
+  return rc;
+}
+
 }  // namespace
 
 Fleet Fleet::from_json(const json& doc, const std::string& source) {
@@ -123,41 +160,7 @@ Fleet Fleet::from_json(const json& doc, const std::string& source) {
       r.errors.push_back({"classes", "must be a non-empty array"});
     } else {
       for (std::size_t i = 0; i < classes->size(); ++i) {
-        const json& c = (*classes)[i];
-        const std::string path = "classes[" + std::to_string(i) + "].";
-        RobotClass rc;
-        rc.name = r.text(c, path, "name").value_or("");
-        rc.start_dock = r.text(c, path, "start_dock").value_or("");
-        rc.speed_mps = r.positive(c, path, "speed_mps").value_or(0);
-        rc.capacity_kg = r.positive(c, path, "capacity_kg").value_or(0);
-        rc.initial_energy_j = r.positive(c, path, "initial_energy_j").value_or(0);
-        rc.weight_kg = r.positive(c, path, "weight_kg").value_or(0);
-        if (r.member(c, path, "planning_speed_factor", false))
-          r.errors.push_back({path + "planning_speed_factor",
-                              "is replaced by \"travel\": {\"fixed_s\", \"pace\", \"bound_fixed_s\", \"bound_pace\"} "
-                              "(docs/model.md, \"Travel times\")"});
-        if (const json* t = r.member(c, path, "travel", false)) rc.travel = read_travel(r, *t, path + "travel.");
-        if (const json* n = r.member(c, path, "robots")) {
-          if (!n->is_number_integer() || n->get<long long>() < 1 || n->get<long long>() > 10000)
-            r.errors.push_back({path + "robots", "must be an integer from 1 to 10000"});
-          else
-            rc.robot_count = n->get<int>();
-        }
-        if (const json* served = r.member(c, path, "types")) {
-          if (!served->is_array() || served->empty()) {
-            r.errors.push_back({path + "types", "must be a non-empty array of request type names"});
-          } else {
-            for (std::size_t k = 0; k < served->size(); ++k) {
-              const json& t = (*served)[k];
-              const auto type = t.is_string() ? fleet.find_type(t.get<std::string>()) : std::nullopt;
-              if (!type)
-                r.errors.push_back({path + "types[" + std::to_string(k) + "]", "is not one of request_types"});
-              else
-                rc.type_mask |= 1U << *type;
-            }
-          }
-        }
-        fleet.classes.push_back(std::move(rc));
+        fleet.classes.push_back(read_class(r, (*classes)[i], "classes[" + std::to_string(i) + "].", fleet));
       }
     }
   }

@@ -169,6 +169,24 @@ Timeline RobotPlanner::evaluate(const RobotPlanState& state, const std::vector<S
   return out;
 }
 
+SimpleTemporalNetwork RobotPlanner::temporal_network(const RobotPlanState& state,
+                                                     const std::vector<ScheduledRequest>& srl,
+                                                     const std::vector<Stop>& sequence, const std::vector<LegPlan>& legs,
+                                                     bool bounded) const {
+  const std::size_t n = sequence.size();
+  SimpleTemporalNetwork stn(n + 1);
+  for (std::size_t i = 1; i <= n; ++i) {
+    const ServiceRequest& req = srl[sequence[i - 1].request].request;
+    // travel (and charging) takes this long
+    stn.constrain(i - 1, i, bounded ? legs[i - 1].bound : legs[i - 1].duration(), kNever);
+    if (sequence[i - 1].kind == StopKind::pickup)
+      stn.constrain(0, i, req.earliest - state.time, kNever);  // not before the earliest pickup time
+    else if (req.hard() && bounded)
+      stn.constrain(0, i, -kNever, req.deadline - options_.hard_deadline_margin - state.time);  // hard deadline
+  }
+  return stn;
+}
+
 Timeline RobotPlanner::evaluate_stn(const RobotPlanState& state, const std::vector<ScheduledRequest>& srl,
                                     const std::vector<Stop>& sequence) const {
   // 1. Legs. Energy and load depend on the order of stops only (idling costs nothing), so the
@@ -206,24 +224,11 @@ Timeline RobotPlanner::evaluate_stn(const RobotPlanState& state, const std::vect
   //    Hard deadlines must hold with every leg at its bound; the plan's times are the earliest
   //    with every leg at its expected time (the same network when the two agree, as the paper's).
   const std::size_t n = sequence.size();
-  const auto network = [&](bool bound) {
-    SimpleTemporalNetwork stn(n + 1);
-    for (std::size_t i = 1; i <= n; ++i) {
-      const ServiceRequest& req = srl[sequence[i - 1].request].request;
-      // travel (and charging) takes this long
-      stn.constrain(i - 1, i, bound ? legs[i - 1].bound : legs[i - 1].duration(), kNever);
-      if (sequence[i - 1].kind == StopKind::pickup)
-        stn.constrain(0, i, req.earliest - state.time, kNever);  // not before the earliest pickup time
-      else if (req.hard() && bound)
-        stn.constrain(0, i, -kNever, req.deadline - options_.hard_deadline_margin - state.time);  // hard deadline
-    }
-    return stn;
-  };
-  SimpleTemporalNetwork bounded = network(true);
+  SimpleTemporalNetwork bounded = temporal_network(state, srl, sequence, legs, true);
   if (!bounded.solve()) return infeasible(Infeasibility::deadline);
   std::optional<SimpleTemporalNetwork> expected;
   if (!(options_.travel.expected == options_.travel.bound)) {
-    expected = network(false);
+    expected = temporal_network(state, srl, sequence, legs, false);
     expected->solve();  // lower bounds alone: always consistent
   }
   const SimpleTemporalNetwork& stn = expected ? *expected : bounded;

@@ -13,15 +13,15 @@ namespace {
 double free_floor_m2(const OccupancyGrid& grid, GridCell start, double radius_m) {
   const double r_cells = radius_m / grid.resolution();
   std::set<std::pair<int, int>> seen{{start.col, start.row}};
-  std::deque<GridCell> todo{start};
-  while (!todo.empty()) {
-    const GridCell c = todo.front();
-    todo.pop_front();
+  std::deque<GridCell> frontier{start};
+  while (!frontier.empty()) {
+    const GridCell c = frontier.front();
+    frontier.pop_front();
     for (const GridCell n : {GridCell{c.col + 1, c.row}, GridCell{c.col - 1, c.row}, GridCell{c.col, c.row + 1},
                              GridCell{c.col, c.row - 1}}) {
       const double dc = n.col - start.col, dr = n.row - start.row;
       if (!grid.free(n) || dc * dc + dr * dr > r_cells * r_cells || !seen.insert({n.col, n.row}).second) continue;
-      todo.push_back(n);
+      frontier.push_back(n);
     }
   }
   return static_cast<double>(seen.size()) * grid.resolution() * grid.resolution();

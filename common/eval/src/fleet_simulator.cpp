@@ -11,6 +11,8 @@ namespace hmr {
 FleetSimulator::FleetSimulator(const Fleet& fleet, const DistanceTable& map, SimulationOptions options)
     : fleet_(fleet), map_(map), options_(options), energy_(fleet.energy) {
   fleet.check_against(map);
+  if (!options.waiting_places.empty() && options.waiting_places.size() != fleet.robot_count())
+    throw std::invalid_argument("simulation: one waiting place per robot, or none");
   planners_.reserve(fleet.classes.size());
   for (std::size_t c = 0; c < fleet.classes.size(); ++c) {
     PlanningOptions planning = options.planning;
@@ -19,16 +21,9 @@ FleetSimulator::FleetSimulator(const Fleet& fleet, const DistanceTable& map, Sim
   }
 }
 
-SimulationResult FleetSimulator::run(const std::vector<ServiceRequest>& requests) const {
-  return run(requests, AuctionPolicy(options_.winner, options_.bid_method));
-}
-
-SimulationResult FleetSimulator::run(const std::vector<ServiceRequest>& requests,
-                                     const AllocationPolicy& policy) const {
+std::vector<RobotExecution> FleetSimulator::starting_robots() const {
   std::vector<RobotExecution> robots;
   const std::vector<RobotId> ids = fleet_.robots();
-  if (!options_.waiting_places.empty() && options_.waiting_places.size() != ids.size())
-    throw std::invalid_argument("simulation: one waiting place per robot, or none");
   for (std::size_t k = 0; k < ids.size(); ++k) {
     const RobotClass& cls = fleet_.robot_class(ids[k].cls);
     ExecutionOptions execution = options_.execution;
@@ -36,7 +31,16 @@ SimulationResult FleetSimulator::run(const std::vector<ServiceRequest>& requests
     robots.emplace_back(ids[k], planners_[static_cast<std::size_t>(ids[k].cls)], map_.find(cls.start_dock), 0,
                         cls.initial_energy_j, execution);
   }
+  return robots;
+}
 
+SimulationResult FleetSimulator::run(const std::vector<ServiceRequest>& requests) const {
+  return run(requests, AuctionPolicy(options_.winner, options_.bid_method));
+}
+
+SimulationResult FleetSimulator::run(const std::vector<ServiceRequest>& requests,
+                                     const AllocationPolicy& policy) const {
+  std::vector<RobotExecution> robots = starting_robots();
   SimulationResult result;
   std::map<RequestId, std::size_t> outcome_of;
   auto advance_all = [&](Millis t) {

@@ -11,6 +11,7 @@
 #include "hmr/energy.hpp"
 #include "hmr/fleet.hpp"
 #include "hmr/schedule.hpp"
+#include "hmr/stn.hpp"
 
 namespace hmr {
 
@@ -81,6 +82,12 @@ class RobotPlanner {
   Millis charging_time() const { return charging_ms_; }
 
  private:
+  // The STN of `sequence` over `legs` (evaluate_stn): its legs at their bound, with the hard
+  // deadlines, when `bounded`; else at their expected times, without.
+  SimpleTemporalNetwork temporal_network(const RobotPlanState& state, const std::vector<ScheduledRequest>& srl,
+                                         const std::vector<Stop>& sequence, const std::vector<LegPlan>& legs,
+                                         bool bounded) const;
+
   const RobotClass& cls_;
   double efficiency_;
   const DistanceTable& map_;

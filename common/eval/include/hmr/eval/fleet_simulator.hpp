@@ -68,6 +68,9 @@ class FleetSimulator {
   SimulationResult run(const std::vector<ServiceRequest>& requests) const;
 
  private:
+  // Every robot at its class's dock at t = 0 with a full battery.
+  std::vector<RobotExecution> starting_robots() const;
+
   const Fleet& fleet_;
   const DistanceTable& map_;
   SimulationOptions options_;
