@@ -1,11 +1,13 @@
 // The unicycle body and its tracking of holonomic velocities (the NH-ORCA adaptation).
 #include <cmath>
 #include <numbers>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "hmr/world/body.hpp"
 #include "hmr/world/nonholonomic.hpp"
+#include "hmr/world/path_follower.hpp"
 
 namespace hmr::world {
 namespace {
@@ -125,6 +127,30 @@ TEST(WorldTracking, ZeroVelocityTurnsOnTheSpotTowardsTheWantedHeading) {
   const UnicycleCommand behind = track(0.0, Eigen::Vector2d(-0.05, 0.0), Eigen::Vector2d(-1.0, 0.0), limits, params);
   EXPECT_EQ(behind.v, 0.0);  // u behind: turn first
   EXPECT_NEAR(std::abs(behind.omega), limits.max_yaw_rate_rps, 1e-12);
+}
+
+// Turns are driven at the speed their curvature over the look-ahead allows, whether the corner
+// is one vertex or the several small turns a right lane resamples it into.
+TEST(WorldFollower, CornersAreTakenAtTheSpeedTheirCurvatureAllows) {
+  const FollowerParams params;
+  const double window = params.lookahead_max_m;
+  const double right_angle = std::sqrt(params.lateral_accel_mps2 / (std::numbers::pi / 2.0 / window));
+  EXPECT_NEAR(corner_speed(std::numbers::pi / 2.0, window, 1.5, params.lateral_accel_mps2), right_angle, 1e-12);
+  EXPECT_NEAR(right_angle, 0.80, 0.01);
+  EXPECT_DOUBLE_EQ(corner_speed(0.2, window, 1.5, params.lateral_accel_mps2), 1.5);  // a lane change
+  EXPECT_DOUBLE_EQ(corner_speed(std::numbers::pi / 2.0, window, 0.5, params.lateral_accel_mps2), 0.5);
+
+  // Slowing to the corner's speed at the comfortable deceleration, 0.5 m before it.
+  const auto speed_before_corner = [&](std::vector<Eigen::Vector2d> path) {
+    PathFollower follower(std::move(path), 1.5, params);
+    return follower.guide({4.5, 0.0}, 1.5).velocity.norm();
+  };
+  const double expected = std::sqrt(right_angle * right_angle + 2.0 * params.comfort_decel_mps2 * 0.5);
+  EXPECT_NEAR(speed_before_corner({{0.0, 0.0}, {5.0, 0.0}, {5.0, 5.0}}), expected, 1e-9);
+  // Cut into two turns of 45° 0.35 m apart, braking for the first, 0.25 m ahead.
+  EXPECT_NEAR(speed_before_corner({{0.0, 0.0}, {4.75, 0.0}, {5.0, 0.25}, {5.0, 5.0}}),
+              std::sqrt(right_angle * right_angle + 2.0 * params.comfort_decel_mps2 * 0.25), 1e-9);
+  EXPECT_NEAR(speed_before_corner({{0.0, 0.0}, {5.0, 0.0}, {10.0, 0.0}}), 1.5, 1e-9);  // straight on
 }
 
 }  // namespace

@@ -8,13 +8,11 @@
 
 namespace hmr::world {
 
-double corner_speed(double angle, double cruise_mps) {
-  angle = std::abs(angle);
-  if (angle < 0.3) return cruise_mps;  // lane changes, and end points off a cell centre
-  // 0.71 m/s at 45°, 0.40 at 90°, 0.21 at 135°: what the heading offset allows while tracking
-  // within the error bound (nonholonomic.hpp), rounded to a smooth curve.
-  const double f = (std::numbers::pi - angle) / std::numbers::pi;
-  return std::min(cruise_mps, 0.15 + f * f);
+double corner_speed(double turn, double length, double cruise_mps, double lateral_accel_mps2) {
+  turn = std::abs(turn);
+  if (turn < 0.3) return cruise_mps;
+  const double curvature = turn / std::max(length, 1e-3);
+  return std::min(cruise_mps, std::sqrt(lateral_accel_mps2 / curvature));
 }
 
 PathFollower::PathFollower(std::vector<Eigen::Vector2d> path, double cruise_mps, const FollowerParams& params)
@@ -24,11 +22,22 @@ PathFollower::PathFollower(std::vector<Eigen::Vector2d> path, double cruise_mps,
   path_.erase(std::unique(path_.begin(), path_.end()), path_.end());
   cumulative_.assign(path_.size(), 0.0);
   for (std::size_t i = 1; i < path_.size(); ++i) cumulative_[i] = cumulative_[i - 1] + (path_[i] - path_[i - 1]).norm();
-  corner_.assign(path_.size(), cruise_);
+  std::vector<double> turn(path_.size(), 0.0);
   for (std::size_t i = 1; i + 1 < path_.size(); ++i) {
     const Eigen::Vector2d a = (path_[i] - path_[i - 1]).normalized();
     const Eigen::Vector2d b = (path_[i + 1] - path_[i]).normalized();
-    corner_[i] = corner_speed(std::atan2(a.x() * b.y() - a.y() * b.x(), a.dot(b)), cruise_);
+    turn[i] = std::atan2(a.x() * b.y() - a.y() * b.x(), a.dot(b));
+  }
+  // Pure pursuit rounds a corner over about its look-ahead, so the curvature driven at a vertex is
+  // the turning within that window: a corner resampled into several small turns (right lanes)
+  // is as tight as the one it came from.
+  const double window = params_.lookahead_max_m;
+  corner_.assign(path_.size(), cruise_);
+  for (std::size_t i = 1; i + 1 < path_.size(); ++i) {
+    double turning = 0.0;
+    for (std::size_t j = 1; j + 1 < path_.size(); ++j)
+      if (std::abs(cumulative_[j] - cumulative_[i]) <= 0.5 * window) turning += turn[j];
+    corner_[i] = corner_speed(turning, window, cruise_, params_.lateral_accel_mps2);
   }
 }
 

@@ -19,3 +19,8 @@ hmr_warnings(hmr_offline_benchmark)
 # The live fleet against the in-process allocator on README command 1's scenario, per fleet and
 # seed (a script over hmr_fleet, which its run needs built).
 configure_file(promise_benchmark.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/hmr_promise_benchmark COPYONLY)
+
+# How fast the world's bodies drive the planner's legs, alone and in the fleet's traffic.
+add_executable(hmr_world_legs_benchmark world_legs_benchmark.cpp)
+target_link_libraries(hmr_world_legs_benchmark PRIVATE hmr::world hmr::process)
+hmr_warnings(hmr_world_legs_benchmark)

@@ -19,11 +19,17 @@ struct FollowerParams {
   double lookahead_per_speed_s = 0.4;
   double lookahead_max_m = 1.0;
   double comfort_decel_mps2 = 0.8;  // of the speed profile before turns and the goal
-  double goal_gain_per_s = 1.0;     // final approach: at most this × the distance left
+  double goal_gain_per_s = 3.0;     // final approach: at most this × the distance left
+  // Turns are taken at the speed that keeps v²·κ within this (κ: the path's turning over the
+  // look-ahead, which is how tightly pure pursuit drives it), the comfort of a body carrying
+  // supplies or a patient's things.
+  double lateral_accel_mps2 = 1.0;
 };
 
-// Speed at which a turn of `angle` radians between two segments is taken.
-double corner_speed(double angle, double cruise_mps);
+// Speed at which a path turning by `turn` radians within `length` metres is driven: the speed
+// whose lateral acceleration on the arc of that curvature is `lateral_accel_mps2`, at most the
+// cruise speed. Turns below 0.3 rad (lane changes, end points off a cell centre) do not slow.
+double corner_speed(double turn, double length, double cruise_mps, double lateral_accel_mps2);
 
 class PathFollower {
  public:

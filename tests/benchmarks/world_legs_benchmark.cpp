@@ -1,0 +1,209 @@
+// How fast the world's bodies drive the planner's legs (docs/world.md, "How fast the floor is"):
+// robots tour random service points of the hospital, each leg the map's path at class speed, and
+// every leg's time is set against the planner's d/v. `--mode solo` drives one robot of a class at
+// a time (the physics: turns, corners, arrival); `--mode fleet` the whole fleet at once from its
+// docks (the traffic too). Prints per class the median and p90 of time / (d/v) and of the time
+// over d/v, with the world's emergency stops and contacts.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <random>
+#include <vector>
+
+#include "hmr/fleet.hpp"
+#include "hmr/map.hpp"
+#include "hmr/process/command_line.hpp"
+#include "hmr/world/world.hpp"
+
+namespace {
+
+using hmr::world::World;
+
+struct Leg {
+  double nominal_s, actual_s;
+};
+
+struct Tour {
+  hmr::LocationId at;
+  hmr::LocationId to;
+  hmr::Millis started = 0;
+  std::uint64_t command = 0;
+};
+
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5)];
+}
+
+std::size_t contacts(const World& world) {
+  std::size_t n = 0;
+  const double r = world.params().body_radius_m;
+  const auto& s = world.states();
+  for (std::size_t i = 0; i < s.size(); ++i)
+    for (std::size_t j = i + 1; j < s.size(); ++j)
+      if ((s[i].pose.position - s[j].pose.position).norm() < 2.0 * r - 1e-9) ++n;
+  return n;
+}
+
+class Touring {
+ public:
+  Touring(const hmr::Map& map, const hmr::Fleet& fleet, std::uint64_t seed) : map_(map), fleet_(fleet), random_(seed) {
+    for (hmr::LocationId l = 0; l < map.locations().size(); ++l)
+      if (map.location(l).kind == hmr::LocationKind::service) services_.push_back(l);
+  }
+
+  // Sends `id` from where it stands (`at`) to a random other service point.
+  void next(World& world, const hmr::RobotId& id, Tour& tour) {
+    std::uniform_int_distribution<std::size_t> pick(0, services_.size() - 1);
+    do tour.to = services_[pick(random_)];
+    while (tour.to == tour.at);
+    tour.started = world.time();
+    world.follow(id, map_.path(tour.at, tour.to), fleet_.robot_class(id.cls).speed_mps, ++tour.command);
+  }
+
+  // Records `id`'s leg once its command is done; true when it was.
+  bool finished(const World& world, const hmr::RobotId& id, Tour& tour) {
+    const auto& s = world.state(id);
+    if (!s.done || s.command_id != tour.command) return false;
+    const double v = fleet_.robot_class(id.cls).speed_mps;
+    legs_[id.cls].push_back({map_.distances().meters(tour.at, tour.to) / v,
+                             hmr::millis_to_seconds(world.time() - tour.started)});
+    tour.at = tour.to;
+    return true;
+  }
+
+  hmr::LocationId random_service() {
+    return services_[std::uniform_int_distribution<std::size_t>(0, services_.size() - 1)(random_)];
+  }
+  const std::map<int, std::vector<Leg>>& legs() const { return legs_; }
+
+ private:
+  const hmr::Map& map_;
+  const hmr::Fleet& fleet_;
+  std::mt19937_64 random_;
+  std::vector<hmr::LocationId> services_;
+  std::map<int, std::vector<Leg>> legs_;
+};
+
+struct Counts {
+  std::uint64_t emergency_stops = 0, steps = 0, contacts = 0, unfinished = 0;
+  std::vector<double> lateral_accel;  // |v·ω| of every moving body-step
+  std::vector<double> top_speed_ratio;  // speed / class speed, the highest per robot
+
+  void observe(const World& world, const hmr::Fleet& fleet) {
+    for (const auto& s : world.states()) {
+      if (s.speed_mps > 0.05) lateral_accel.push_back(std::abs(s.speed_mps * s.yaw_rate_rps));
+      const std::size_t i = static_cast<std::size_t>(&s - world.states().data());
+      if (top_speed_ratio.size() <= i) top_speed_ratio.resize(i + 1, 0.0);
+      top_speed_ratio[i] = std::max(top_speed_ratio[i], s.speed_mps / fleet.robot_class(s.id.cls).speed_mps);
+    }
+  }
+};
+
+// One robot of each class in turn, `legs` legs each, from a random service point.
+Counts run_solo(const hmr::Map& map, const hmr::Fleet& fleet, Touring& touring, std::uint64_t legs) {
+  Counts c;
+  for (int cls = 0; cls < static_cast<int>(fleet.classes.size()); ++cls) {
+    World world(map, fleet.energy);
+    const hmr::RobotId id{cls, 0};
+    Tour tour{touring.random_service(), 0};
+    world.add_robot(id, fleet.robot_class(cls), {map.location(tour.at).position, 0.0});
+    for (std::uint64_t k = 0; k < legs; ++k) {
+      touring.next(world, id, tour);
+      const hmr::Millis limit = world.time() + hmr::seconds_to_millis(600.0);
+      while (!touring.finished(world, id, tour) && world.time() < limit) {
+        world.step();
+        c.observe(world, fleet);
+      }
+      if (world.time() >= limit) {
+        ++c.unfinished;
+        break;
+      }
+    }
+    c.emergency_stops += world.stats().emergency_stops;
+    c.steps += world.stats().steps;
+    std::fprintf(stderr, "solo %s: %llu legs\n", fleet.robot_class(cls).name.c_str(),
+                 static_cast<unsigned long long>(legs));
+  }
+  return c;
+}
+
+// The whole fleet from its docks, every robot touring, for `duration_s` of simulated time.
+Counts run_fleet(const hmr::Map& map, const hmr::Fleet& fleet, Touring& touring, double duration_s) {
+  Counts c;
+  World world(map, fleet.energy);
+  hmr::world::add_fleet(world, fleet);
+  std::vector<Tour> tours;
+  for (const auto& s : world.states()) {
+    tours.push_back({map.find(fleet.robot_class(s.id.cls).start_dock), 0});
+    touring.next(world, s.id, tours.back());
+  }
+  const hmr::Millis end = hmr::seconds_to_millis(duration_s);
+  for (hmr::Millis report = 0; world.time() < end;) {
+    world.step();
+    c.observe(world, fleet);
+    c.contacts += contacts(world);
+    for (std::size_t i = 0; i < tours.size(); ++i) {
+      const hmr::RobotId id = world.states()[i].id;
+      if (touring.finished(world, id, tours[i])) touring.next(world, id, tours[i]);
+    }
+    if (world.time() >= report) {
+      std::fprintf(stderr, "fleet: %.0f of %.0f s simulated\n", hmr::millis_to_seconds(world.time()), duration_s);
+      report += hmr::seconds_to_millis(60.0);
+    }
+  }
+  c.emergency_stops = world.stats().emergency_stops;
+  c.steps = world.stats().steps * world.size();
+  return c;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string fleet_file = std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json";
+  std::string map_file = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
+  std::string mode = "solo";
+  std::uint64_t legs = 100, seed = 1;
+  double duration_s = 600.0;
+  hmr::CommandLine cli("hmr_world_legs_benchmark",
+                       "How long the world's bodies take for the planner's legs, against d/v, per class.");
+  cli.option("fleet", "FILE", "Fleet file", fleet_file);
+  cli.option("map", "FILE", "Map file", map_file);
+  cli.choice("mode", {"solo", "fleet"}, "One robot at a time, or the whole fleet at once", mode);
+  cli.option("legs", "N", "Legs per class (solo)", legs);
+  cli.option("duration", "S", "Simulated seconds (fleet)", duration_s);
+  cli.option("seed", "N", "Seed of the tours", seed);
+  cli.parse_or_exit(argc, argv);
+  try {
+    const hmr::Map map = hmr::Map::load(map_file);
+    hmr::Fleet fleet = hmr::Fleet::load(fleet_file);
+    // Batteries that outlast the tours: charging is not what this measures.
+    for (hmr::RobotClass& cls : fleet.classes) cls.initial_energy_j *= 1000.0;
+    Touring touring(map, fleet, seed);
+    const Counts c = mode == "solo" ? run_solo(map, fleet, touring, legs) : run_fleet(map, fleet, touring, duration_s);
+    std::printf("%s, seed %llu\n", mode.c_str(), static_cast<unsigned long long>(seed));
+    std::printf("%-5s %5s | %12s %9s | %12s %10s\n", "class", "legs", "t/(d/v) p50", "p90", "t-d/v p50 s", "p90 s");
+    for (const auto& [cls, list] : touring.legs()) {
+      std::vector<double> ratio, over;
+      for (const Leg& l : list) {
+        if (l.nominal_s <= 0.0) continue;
+        ratio.push_back(l.actual_s / l.nominal_s);
+        over.push_back(l.actual_s - l.nominal_s);
+      }
+      std::printf("%-5s %5zu | %12.2f %9.2f | %12.1f %10.1f\n", fleet.robot_class(cls).name.c_str(), ratio.size(),
+                  quantile(ratio, 0.5), quantile(ratio, 0.9), quantile(over, 0.5), quantile(over, 0.9));
+    }
+    std::printf("lateral acceleration |v·ω|: p50 %.2f, p99 %.2f, max %.2f m/s²; top speed / class speed %.3f\n",
+                quantile(c.lateral_accel, 0.5), quantile(c.lateral_accel, 0.99), quantile(c.lateral_accel, 1.0),
+                quantile(c.top_speed_ratio, 1.0));
+    std::printf("emergency stops %llu in %llu body-steps, contacts %llu, legs unfinished %llu\n",
+                static_cast<unsigned long long>(c.emergency_stops), static_cast<unsigned long long>(c.steps),
+                static_cast<unsigned long long>(c.contacts), static_cast<unsigned long long>(c.unfinished));
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hmr_world_legs_benchmark: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
