@@ -14,6 +14,7 @@
 
 #include "fleet_launcher.hpp"
 #include "hmr/process/command_line.hpp"
+#include "hmr/travel_model.hpp"
 
 namespace fs = std::filesystem;
 
@@ -21,7 +22,8 @@ namespace {
 
 struct Options {
   hmr::launch::FleetOptions launch;
-  std::string scenario, run_dir = "hmr-run", deadlines = "E-10E", travel = "learned", idle_wait = "stay";
+  std::string scenario, run_dir = "hmr-run", deadlines = "E-10E", travel = "learned", idle_wait = "stay", monitor = "on";
+  double hard_margin = -1, bound_quantile = hmr::TravelEstimator::Options{}.bound_quantile;
   std::uint64_t requests = 120, seed = 1;
   bool keep_running = false;
 };
@@ -47,11 +49,18 @@ Options parse_options(int argc, char** argv) {
   cli.choice("discovery", {"multicast", "unicast"}, "Cyclone DDS discovery config (deploy/cyclonedds)", launch.discovery);
   cli.choice("travel", {"learned", "fleet", "nominal"}, "The agents' leg times (robot_agent --travel)", o.travel);
   cli.choice("idle-wait", {"stay", "spread"}, "Where free robots wait (robot_agent --idle-wait)", o.idle_wait);
+  cli.choice("monitor", {"on", "off"}, "The agents' execution monitoring (robot_agent --monitor)", o.monitor);
+  cli.option("hard-margin-s", "S", "The agents' hard deadline margin; negative: the fleet file's (robot_agent --hard-margin-s)",
+             o.hard_margin);
+  cli.option("bound-quantile", "Q", "The agents' quantile of leg times hard deadlines hold for (robot_agent --bound-quantile)",
+             o.bound_quantile);
   cli.option("run-dir", "DIR", "Folder for logs, the database and the trace", o.run_dir);
   cli.flag("keep-running", "After the scenario, keep the fleet up until Ctrl-C", o.keep_running);
   cli.parse_or_exit(argc, argv);
   launch.run_dir = o.run_dir;
-  launch.agent_args = {"--travel", o.travel, "--idle-wait", o.idle_wait};
+  launch.agent_args = {"--travel", o.travel, "--idle-wait", o.idle_wait, "--monitor", o.monitor,
+                       "--hard-margin-s", std::to_string(o.hard_margin), "--bound-quantile",
+                       std::to_string(o.bound_quantile)};
   return o;
 }
 

@@ -22,9 +22,11 @@ struct Options {
   std::string robot, fleet_file = std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json";
   std::string map_file = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
   std::string capacity = "whole-list", penalty = "total", travel = "learned", idle_wait = "stay";
+  std::string monitor = "on";
   std::uint64_t domain = 0, bid_window = 500, reply_window = 1500, grace = 3000, state_period = 1000;
   bool no_world = false;
   double rtf = 1.0, energy_reserve = 0.1, hard_margin = -1, blocked_after = 120;
+  double bound_quantile = hmr::TravelEstimator::Options{}.bound_quantile;
   hmr::RobotId id;  // parsed from `robot`
 };
 
@@ -46,9 +48,14 @@ Options parse_options(int argc, char** argv) {
   cli.choice("travel", {"learned", "fleet", "nominal"},
              "Leg times to plan with: learned from the legs of the robot's class (from the fleet file's\n"
              "      travel model until enough are driven), the fleet file's alone, or the paper's d/v", o.travel);
+  cli.option("bound-quantile", "Q",
+             "With learned travel: hard deadlines hold for legs at this quantile of the observed spread", o.bound_quantile);
   cli.choice("idle-wait", {"stay", "spread"},
              "Where the robot waits when free: where it is (the paper's), or at its place of the fleet\n"
              "      spread over the service places (docs/model.md, \"Where free robots wait\")", o.idle_wait);
+  cli.choice("monitor", {"on", "off"},
+             "Execution monitoring: re-time the plan as the body falls behind, and release for re-auction a\n"
+             "      hard request it would deliver late while another robot can still make it", o.monitor);
   cli.option("blocked-after-s", "S",
              "A body that gets under 1 m further in S simulated seconds of driving is blocked: the robot\n"
              "      hands back what it has not picked up and bids on nothing until it moves", o.blocked_after);
@@ -86,6 +93,8 @@ hmr::agent::NodeConfig node_config(const Options& o, hmr::RobotId id, const hmr:
   config.planning.energy_reserve = o.energy_reserve;
   config.planning.travel = o.travel == "nominal" ? hmr::TravelModel{} : fleet.robot_class(id.cls).travel;
   config.learn_travel = o.travel == "learned";
+  if (!(o.bound_quantile >= 0.5 && o.bound_quantile <= 1.0)) throw std::runtime_error("--bound-quantile must be in [0.5, 1]");
+  config.learning.bound_quantile = o.bound_quantile;
   if (o.idle_wait == "spread") {
     const std::vector<hmr::RobotId> robots = fleet.robots();
     const auto self = std::find(robots.begin(), robots.end(), id);
@@ -93,6 +102,7 @@ hmr::agent::NodeConfig node_config(const Options& o, hmr::RobotId id, const hmr:
   }
   if (o.blocked_after <= 0) throw std::runtime_error("--blocked-after-s must be positive");
   config.blocked_after_ms = static_cast<hmr::Millis>(1000.0 * o.blocked_after);
+  config.monitor_execution = o.monitor == "on";
   config.planning.hard_deadline_margin =
       static_cast<hmr::Millis>(1000.0 * (o.hard_margin >= 0 ? o.hard_margin : fleet.hard_deadline_margin_s));
   config.winner.penalty = o.penalty == "marginal" ? hmr::PenaltyBasis::marginal : hmr::PenaltyBasis::total;

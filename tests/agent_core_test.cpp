@@ -537,6 +537,84 @@ TEST_F(AgentCoreTest, ABlockedRobotHandsBackWhatItHasNotPickedUpAndBidsOnNothing
   EXPECT_FALSE(holder.blocked());
 }
 
+// Execution monitoring: a body that falls behind its leg re-times its robot's plan, and a hard
+// request it would now deliver late is released while another robot can still make it: handed
+// to exactly one other robot, never lost.
+TEST_F(AgentCoreTest, ARobotFallingBehindReleasesAHardRequestItWouldDeliverLate) {
+  AgentConfig base;
+  base.driven_by_body = true;
+  base.blocked_after_ms = 3600000;  // monitoring alone, not the hand-back of a blocked robot
+  Fleetlet f(fleet, map, eight(), 6, base);
+  ServiceRequest request = stream(1, 4, DeadlineConfig::five_to_ten_e)[0];
+  request.constraint = TimeConstraint::hard;
+  request.deadline = seconds_to_millis(200.0);
+  f.post(wire(request));
+  f.settle();
+  ASSERT_EQ(f.awards.back().state, msg::AwardState::ASSIGNED);
+  const RobotId slow = *RobotId::parse(f.awards.back().robot);
+  AgentCore& holder = f.agent(slow);
+  const msg::MotionCommand command = f.motions.at(slow);
+  ASSERT_EQ(command.goal, msg::MotionGoal::FOLLOW);
+  const Millis planned_end = holder.execution().plan().front().end;
+  Millis planned_delivery = 0;
+  for (const Segment& seg : holder.execution().plan())
+    if (seg.serves == StopKind::dropoff && seg.serves_request == request.id) planned_delivery = seg.end;
+  ASSERT_GT(planned_delivery, 0);
+  const Eigen::Vector2d start{command.path.front().x, command.path.front().y};
+  // The body stays where it set off (a jam), reporting every 5 s.
+  Outbox out;
+  Millis released_at = -1;
+  for (Millis t = 0; t <= seconds_to_millis(300.0) && released_at < 0; t += 5000) {
+    holder.on_body({slow.str(), t, start.x(), start.y(), 0.0, 0.0, 1000.0, false, command.command_id, false}, t, out);
+    if (t > planned_end + 1000) {
+      ASSERT_GT(holder.execution().plan().front().end, t) << "the leg under way is re-timed, not overdue";
+    }
+    for (const auto& e : out.events)
+      if (e.kind == TaskEventKind::dropped && e.request_id == request.id) released_at = t;
+  }
+  ASSERT_GE(released_at, 0) << "never released";
+  // Released once late at the expected pace, not before: the delay predicted then (the time
+  // since setting off, the leg again from where it set off, a second to arrive, less the leg's
+  // planned time) has used up the slack of the delivery, to within a report; and while a robot
+  // at the pickup could still deliver it.
+  EXPECT_GE(released_at + 1000 + 5000, request.deadline - planned_delivery);
+  EXPECT_LT(released_at - planned_end, request.deadline - planned_delivery);
+  const double quickest_s = map.distances().meters(request.pickup, request.dropoff) / 1.5;
+  EXPECT_LT(released_at + seconds_to_millis(quickest_s), request.deadline);
+  EXPECT_TRUE(holder.execution().srl().empty());
+  f.broadcast(out.events.back());
+  f.settle();
+  EXPECT_EQ(f.awards.back().state, msg::AwardState::ASSIGNED);
+  EXPECT_NE(f.awards.back().robot, slow.str());
+  std::size_t holders = 0;
+  for (auto& a : f.agents()) holders += a->execution().srl().size();
+  EXPECT_EQ(holders, 1u);
+}
+
+// A soft request is kept however late: it is delivered with its penalty.
+TEST_F(AgentCoreTest, ARobotFallingBehindKeepsItsSoftRequests) {
+  AgentConfig base;
+  base.driven_by_body = true;
+  base.blocked_after_ms = 3600000;
+  Fleetlet f(fleet, map, eight(), 6, base);
+  ServiceRequest request = stream(1, 4, DeadlineConfig::five_to_ten_e)[0];
+  request.constraint = TimeConstraint::soft;
+  request.deadline = seconds_to_millis(100.0);
+  f.post(wire(request));
+  f.settle();
+  ASSERT_EQ(f.awards.back().state, msg::AwardState::ASSIGNED);
+  const RobotId slow = *RobotId::parse(f.awards.back().robot);
+  AgentCore& holder = f.agent(slow);
+  const msg::MotionCommand command = f.motions.at(slow);
+  Outbox out;
+  for (Millis t = 0; t <= seconds_to_millis(110.0); t += 5000)
+    holder.on_body({slow.str(), t, command.path.front().x, command.path.front().y, 0.0, 0.0, 1000.0, false,
+                    command.command_id, false},
+                   t, out);
+  EXPECT_TRUE(out.events.empty());
+  ASSERT_EQ(holder.execution().srl().size(), 1u);
+}
+
 TEST_F(AgentCoreTest, ARobotRecordsTheLegsItsBodyDrivesAndLearnsItsClassTravelTimes) {
   AgentConfig base;
   base.driven_by_body = true;

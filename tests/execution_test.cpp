@@ -218,6 +218,43 @@ TEST_F(DrivenExecutionTest, ADelayedHardRequestIsStillDeliveredWithItsPenalty) {
   EXPECT_EQ(events[0].penalty, 3000);
 }
 
+// Monitoring: the body says the leg under way ends later; the rest is re-timed from there and a
+// hard request not yet picked up that would now be late is named.
+TEST_F(DrivenExecutionTest, ALegPredictedLateRetimesTheRestAndNamesTheHardRequestsItMakesLate) {
+  RobotExecution robot = robot_with(request(1, a, b, 1, 0, 16, TimeConstraint::hard));
+  EXPECT_TRUE(robot.late_hard_requests(2000).empty());  // planned: at A at 5 s, at B at 15 s
+  const auto version = robot.plan_version();
+  EXPECT_FALSE(robot.delay_front(2000, 5000));  // no later than planned
+  EXPECT_FALSE(robot.delay_front(6000, 5500));  // not after now
+  ASSERT_TRUE(robot.delay_front(2000, 7000));
+  EXPECT_NE(robot.plan_version(), version);
+  EXPECT_EQ(robot.plan().front().begin, 0);  // the same leg, still under way
+  EXPECT_EQ(robot.plan().front().end, 7000);
+  EXPECT_EQ(robot.plan().back().end, 17000);
+  EXPECT_EQ(robot.late_hard_requests(2000), std::vector<RequestId>{1});
+  // Past its planned end the leg can still be re-timed: the body has not arrived.
+  ASSERT_TRUE(robot.delay_front(8000, 9000));
+  EXPECT_EQ(robot.plan().back().end, 19000);
+}
+
+// A body that has not reported its arrival is still on the leg, past its planned end too: a bid
+// then plans from the leg's end, no sooner than now, never from the place the robot left.
+TEST_F(DrivenExecutionTest, AnOverdueLegIsStillUnderWay) {
+  RobotExecution robot = robot_with(request(1, a, b, 1, 0, 100));  // dock1 -> A planned to end at 5 s
+  const RobotExecution::PlanningView view = robot.planning_view(8000);
+  EXPECT_EQ(view.state.location, a);
+  EXPECT_EQ(view.state.time, 8000);
+  EXPECT_EQ(robot.plan().front().from, dock1);
+}
+
+// A request already on board is not named: it goes where its robot goes.
+TEST_F(DrivenExecutionTest, AHardRequestOnBoardIsNeverNamedForRelease) {
+  RobotExecution robot = robot_with(request(1, a, b, 1, 0, 16, TimeConstraint::hard));
+  robot.complete_front(5000, 9800);  // picked up on time
+  ASSERT_TRUE(robot.delay_front(6000, 25000));
+  EXPECT_TRUE(robot.late_hard_requests(6000).empty());
+}
+
 TEST_F(DrivenExecutionTest, ABatteryLowerThanPlannedSendsTheRobotToChargeFirst) {
   RobotExecution robot = robot_with(request(1, a, c, 1, 0, 1000));
   // At A the body reports 250 J: not enough for the 50 m to C (and back to a dock) as planned.

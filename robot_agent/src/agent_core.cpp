@@ -478,11 +478,51 @@ void AgentCore::watch_progress(const msg::WorldRobot& body, Millis sim, Outbox& 
   for (RequestId id : unstarted) drop(id, sim, out);
 }
 
+void AgentCore::monitor(const msg::WorldRobot& body, Millis sim, Outbox& out) {
+  if (!commanded_ || commanded_->kind == Segment::Kind::wait || body.command_id != command_id_ || body.command_done)
+    return;
+  const auto& plan = execution_.plan();
+  if (plan.empty() || !same_segment(plan.front(), *commanded_)) return;
+  const Segment& front = plan.front();
+  const RobotClass& cls = planner_->robot_class();
+  // The rest of a leg at the expected pace over the straight line to its end (a lower bound on
+  // the way left: a body in a jam gets no nearer while the time runs), plus a second to arrive.
+  // A charge's end is only known to be later once it is overdue.
+  Millis predicted = sim + 1000;
+  if (front.kind == Segment::Kind::travel) {
+    const Eigen::Vector2d goal = map_.location(front.to).position;
+    const double left_m = std::hypot(goal.x() - body.x, goal.y() - body.y);
+    predicted += seconds_to_millis(left_m / (cls.speed_mps * planner_->options().travel.expected.pace));
+  }
+  const Millis delay = predicted - front.end;
+  if (delay < config_.retime_step_ms || !execution_.delay_front(sim, predicted)) return;
+  const Millis margin = planner_->options().hard_deadline_margin;
+  double fastest_mps = 0.0;
+  for (const RobotClass& c : fleet_.classes) fastest_mps = std::max(fastest_mps, c.speed_mps);
+  const std::vector<RequestId> late = execution_.late_hard_requests(sim);
+  std::vector<ServiceRequest> released;
+  for (const ScheduledRequest& e : execution_.srl())
+    if (std::find(late.begin(), late.end(), e.request.id) != late.end()) released.push_back(e.request);
+  for (const ServiceRequest& r : released) {
+    const RequestId id = r.id;
+    // Released only while a robot at the pickup now could still make it; else this one keeps
+    // it and delivers it late, which beats not at all.
+    const Millis quickest = seconds_to_millis(map_.distances().meters(r.pickup, r.dropoff) / fastest_mps);
+    if (sim + quickest > r.deadline - margin) continue;
+    char line[160];
+    std::snprintf(line, sizeof line, "predicted late: leg to %s %.1f s behind plan; releasing hard request %lld",
+                  map_.distances().name(front.to).c_str(), millis_to_seconds(delay), static_cast<long long>(id));
+    out.notes.push_back(line);
+    drop(id, sim, out);
+  }
+}
+
 void AgentCore::on_body(const msg::WorldRobot& body, Millis sim, Outbox& out) {
   body_x_ = body.x;
   body_y_ = body.y;
   body_yaw_ = body.yaw;
   if (config_.driven_by_body) watch_progress(body, sim, out);
+  if (config_.driven_by_body && config_.monitor_execution) monitor(body, sim, out);
   if (config_.driven_by_body && body.command_id == command_id_ && body.command_done && !body.charging &&
       execution_.observe_idle_battery(sim, body.energy_j)) {
     command_body(out);  // gone below the idle threshold: to the dock

@@ -60,11 +60,51 @@ std::optional<Timeline> RobotExecution::retimed(const PlanningView& view) const 
   return std::nullopt;
 }
 
+bool RobotExecution::delay_front(Millis now, Millis end) {
+  // Under way, maybe past its planned end already (a body driven by the world reports arrivals).
+  if (plan_.empty() || plan_.front().kind == Segment::Kind::wait || plan_.front().begin > now) return false;
+  if (end <= plan_.front().end || end <= now) return false;
+  const Millis shift = end - plan_.front().end;
+  plan_.front().end = end;
+  const PlanningView view = planning_view(now);
+  if (const auto timeline = retimed(view)) {
+    install(1, view, *timeline);
+  } else {
+    // Neither plan fits the later start any more (energy): shift what follows as it is; the
+    // true battery on arrival re-plans it (complete_front).
+    for (std::size_t i = 1; i < plan_.size(); ++i) {
+      plan_[i].begin += shift;
+      plan_[i].end += shift;
+    }
+  }
+  ++plan_version_;
+  return true;
+}
+
+std::vector<RequestId> RobotExecution::late_hard_requests(Millis now) const {
+  std::vector<RequestId> late;
+  const PlanningView view = planning_view(now);
+  RobotPlanner::Cursor c = planner_->start(view.state, view.srl);
+  const Millis margin = planner_->options().hard_deadline_margin;
+  for (const Stop& stop : view.sequence) {
+    const ScheduledRequest& entry = view.srl[stop.request];
+    planner_->advance(c, entry, stop.kind);
+    if (c.failure != Infeasibility::none) break;
+    if (stop.kind == StopKind::dropoff && entry.request.hard() && !entry.picked_up &&
+        c.time > entry.request.deadline - margin)
+      late.push_back(entry.request.id);
+  }
+  return late;
+}
+
 std::size_t RobotExecution::committed_segments(Millis now) const {
   // A robot finishes the leg or the charge under way before it changes plan; waiting is free.
   if (plan_.empty()) return 0;
+  // Past its planned end it is still under way: a body reports its arrival (complete_front), and
+  // until then it is somewhere on that leg, not at the place it left (planning from there sent
+  // live robots back to where they had been, from wherever they were).
   const Segment& front = plan_.front();
-  return front.begin <= now && now < front.end && front.kind != Segment::Kind::wait ? 1 : 0;
+  return front.begin <= now && front.kind != Segment::Kind::wait ? 1 : 0;
 }
 
 std::vector<Stop> RobotExecution::remaining_sequence() const {
@@ -83,7 +123,7 @@ RobotExecution::PlanningView RobotExecution::planning_view(Millis now) const {
   PlanningView view;
   if (committed_segments(now) == 1) {
     const Segment& s = plan_.front();
-    view.state = {s.to, s.end, s.energy_end_j};
+    view.state = {s.to, std::max(s.end, now), s.energy_end_j};  // overdue: it ends now at the soonest
   } else {
     view.state = {location_, std::max(now, time_), energy_j_};
   }

@@ -97,6 +97,15 @@ class RobotExecution {
   std::vector<ExecutionEvent> complete_front(Millis t, double energy_j);
   // Ends the wait segments at the front whose end is ≤ `now` (serving their stops).
   std::vector<ExecutionEvent> finish_waits(Millis now);
+  // Execution monitoring: the body says the travel or charge under way will end at `end` (> now),
+  // later than planned (a jam, a slow leg, a queue for a slot). Re-times the rest of the plan
+  // from there, keeping every commitment, so that bids and the times reported are true. False
+  // when the front is not under way or `end` is no later than planned.
+  bool delay_front(Millis now, Millis end);
+  // The hard requests not yet picked up that the plan, as it now stands, delivers later than
+  // their deadline (less the planner's hard margin) at the expected travel times: the ones to
+  // release while another robot may still make them.
+  std::vector<RequestId> late_hard_requests(Millis now) const;
   // Free and at rest, the body's battery is the truth: parked off a way or nudged aside by
   // traffic, a body spends energy no plan counted. Adopts it (and goes charging below the idle
   // threshold); ignored while anything is planned. True when the plan changed.

@@ -44,6 +44,11 @@ struct AgentConfig {
   // requests it has not picked up, and bids on nothing until it moves again.
   Millis blocked_after_ms = 120000;
   double blocked_distance_m = 1.0;
+  // Execution monitoring: while the body drives, its agent re-times the plan once the leg under
+  // way is predicted to end this much later than planned, and releases for re-auction the hard
+  // requests not picked up that it would then deliver late, while one could still make it.
+  bool monitor_execution = true;
+  Millis retime_step_ms = 1000;
   WinnerRule winner;
   PlanningOptions planning;  // planning.travel: the travel model to start with
   // Learn the class's travel model from its legs (this robot's and, over hmr/legs, its class
@@ -114,6 +119,8 @@ class AgentCore {
   // This robot's bid, or none while it is blocked (an infeasible one, of the least reason).
   Bid own_bid(Millis sim, const ServiceRequest& request) const;
   void watch_progress(const msg::WorldRobot& body, Millis sim, Outbox& out);
+  // Re-times the plan from the body's progress and releases hard requests it would deliver late.
+  void monitor(const msg::WorldRobot& body, Millis sim, Outbox& out);
   enum class Resolution { open, assigned, rejected, cancelled, delivered };
   struct KnownRequest {
     ServiceRequest request;
