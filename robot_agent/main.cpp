@@ -46,8 +46,9 @@ Options parse_options(int argc, char** argv) {
              "Battery share kept beyond the minimum energy ME at every stop: the body's motion costs more than\n"
              "      the plan's estimate (dodging, corners)", o.energy_reserve);
   cli.choice("travel", {"learned", "fleet", "nominal"},
-             "Leg times to plan with: learned from the legs of the robot's class (from the fleet file's\n"
-             "      travel model until enough are driven), the fleet file's alone, or the paper's d/v", o.travel);
+             "Leg times and energy to plan with: learned from the legs of the robot's class (from the fleet\n"
+             "      file's travel model and energy_factor until enough are driven), the fleet file's alone, or\n"
+             "      the paper's d/v and eq. 3", o.travel);
   cli.option("bound-quantile", "Q",
              "With learned travel: hard deadlines hold for legs at this quantile of the observed spread", o.bound_quantile);
   cli.choice("idle-wait", {"stay", "spread"},
@@ -93,6 +94,7 @@ hmr::agent::NodeConfig node_config(const Options& o, hmr::RobotId id, const hmr:
   config.planning.energy_reserve = o.energy_reserve;
   config.planning.travel = o.travel == "nominal" ? hmr::TravelModel{} : fleet.robot_class(id.cls).travel;
   config.learn_travel = o.travel == "learned";
+  config.energy_factor = o.travel == "nominal" ? 1.0 : fleet.robot_class(id.cls).energy_factor;
   if (!(o.bound_quantile >= 0.5 && o.bound_quantile <= 1.0)) throw std::runtime_error("--bound-quantile must be in [0.5, 1]");
   config.learning.bound_quantile = o.bound_quantile;
   if (o.idle_wait == "spread") {

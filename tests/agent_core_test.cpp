@@ -645,6 +645,10 @@ TEST_F(AgentCoreTest, ARobotRecordsTheLegsItsBodyDrivesAndLearnsItsClassTravelTi
   EXPECT_DOUBLE_EQ(record.meters, map.distances().meters(leg.from, leg.to));
   EXPECT_EQ(record.planned_ms, leg.end - leg.begin);
   EXPECT_EQ(record.actual_ms, leg.end - leg.begin + 7000);
+  // And its energy: from the battery the leg began with to what the body reports, beside eq. 3's.
+  EXPECT_DOUBLE_EQ(record.used_j, leg.energy_begin_j - 5000.0);
+  EXPECT_DOUBLE_EQ(record.model_j,
+                   EnergyModel(fleet.energy).travel_energy(fleet.robot_class(driver.cls), record.meters, leg.load_kg));
 
   // Legs of other classes and its own echo teach it nothing; its class mates' do.
   const RobotId other_class{(driver.cls + 1) % 4, 0}, mate{driver.cls, driver.index == 0 ? 1 : 0};
@@ -675,6 +679,26 @@ TEST_F(AgentCoreTest, ARobotRecordsTheLegsItsBodyDrivesAndLearnsItsClassTravelTi
   AgentCore still(fixed, fleet, map, 0);
   for (int i = 1; i <= 8; ++i) still.on_leg(leg_of(driver, 2.0 * i, 3.0 + 5.0 * i), arrived, learned);
   EXPECT_EQ(still.execution().planner().options().travel, cold);
+}
+
+// The floor's energy factor: class mates' legs that took 1.3 x eq. 3 from their batteries make
+// the robot plan its legs at 1.3 x, to docks too (driving there is energy like any other).
+TEST_F(AgentCoreTest, ARobotLearnsWhatItsClassLegsTakeFromTheBattery) {
+  AgentConfig config;
+  config.self = {0, 0};
+  config.driven_by_body = true;
+  AgentCore core(config, fleet, map, 0);
+  ASSERT_DOUBLE_EQ(core.execution().planner().energy().floor_factor(), 1.0);
+  const double before = core.execution().planner().leg_energy(map.find("Kitchen"), map.find("StaffRoom"), 0.0);
+  Outbox out;
+  for (int i = 1; i <= 12; ++i) {
+    msg::LegRecord leg{"R0_1", static_cast<std::uint64_t>(i), "Kitchen", i % 2 ? "StaffRoom" : "Dock2", 20.0, 1.5,
+                       0, 20000, 1000 * i, 400.0 + i, 1.3 * (400.0 + i)};
+    core.on_leg(leg, 1000 * i, out);
+  }
+  EXPECT_NEAR(core.execution().planner().energy().floor_factor(), 1.3, 1e-9);
+  EXPECT_NEAR(core.execution().planner().leg_energy(map.find("Kitchen"), map.find("StaffRoom"), 0.0), 1.3 * before,
+              1e-6 * before);
 }
 
 std::size_t holders_of(Fleetlet& f, RequestId id, const std::set<RobotId>& except = {}) {

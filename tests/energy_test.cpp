@@ -47,5 +47,37 @@ TEST(Energy, TravelAndChargingTimes) {
   EXPECT_EQ(model.charging_time(), 300000);
 }
 
+// The floor factor: the fleet file's until enough legs are in, then what the batteries lost over
+// what eq. 3 gave (ratio of the sums), never below 1; tiny and impossible legs say nothing.
+TEST(FloorEnergy, LearnsTheRatioOfTheSumsAfterEnoughLegs) {
+  FloorEnergyEstimator estimator(1.2, {.window = 4, .min_legs = 3});
+  EXPECT_DOUBLE_EQ(estimator.factor(), 1.2);
+  EXPECT_FALSE(estimator.add(20.0, 30.0));    // under 50 J
+  EXPECT_FALSE(estimator.add(100.0, -5.0));   // the battery gained
+  EXPECT_FALSE(estimator.add(100.0, 2000.0));  // not a leg's energy
+  EXPECT_TRUE(estimator.add(100.0, 150.0));
+  EXPECT_TRUE(estimator.add(300.0, 330.0));
+  EXPECT_DOUBLE_EQ(estimator.factor(), 1.2);  // two legs: still the cold start
+  EXPECT_TRUE(estimator.add(600.0, 720.0));
+  EXPECT_NEAR(estimator.factor(), 1200.0 / 1000.0, 1e-12);
+  EXPECT_TRUE(estimator.add(1000.0, 1000.0));
+  EXPECT_TRUE(estimator.add(1000.0, 900.0));  // the window drops the first
+  EXPECT_NEAR(estimator.factor(), (330.0 + 720.0 + 1000.0 + 900.0) / 2900.0, 1e-12);
+  FloorEnergyEstimator cheap(1.0, {.window = 4, .min_legs = 1});
+  cheap.add(100.0, 80.0);
+  EXPECT_DOUBLE_EQ(cheap.factor(), 1.0);
+  EXPECT_THROW(FloorEnergyEstimator(1.0, {.window = 2, .min_legs = 3}), std::invalid_argument);
+}
+
+// A floor factor scales every leg's energy, and so ME.
+TEST(FloorEnergy, TheFactorScalesEveryLeg) {
+  const EnergyParams params;
+  RobotClass cls;
+  cls.speed_mps = 1.5;
+  cls.weight_kg = 90;
+  EXPECT_NEAR(EnergyModel(params, 1.25).travel_energy(cls, 35.0, 10.0),
+              1.25 * EnergyModel(params).travel_energy(cls, 35.0, 10.0), 1e-9);
+}
+
 }  // namespace
 }  // namespace hmr

@@ -69,6 +69,28 @@ TEST_F(TraceCheckTest, RefusesALoadOverCapacityAndALegFasterThanTheClassSpeed) {
   EXPECT_NE(problems[1].find("faster than 1.50 m/s allows"), std::string::npos) << problems[1];
 }
 
+// A drop on the way names the place the robot last reached; it is no visit there.
+TEST_F(TraceCheckTest, ADropOnTheWayIsNoVisit) {
+  RequestId second = 2;
+  windows[second] = {10000, 200000};
+  auto trace = served_by(fast);
+  // Let go a second before the delivery, naming the pickup it left a leg ago.
+  TraceRecord drop = event(trace[3].t - 1000, "dropped", fast, "Kitchen");
+  drop.request = second;
+  TraceRecord awarded = event(5200, "awarded", fast);
+  awarded.request = second;
+  TraceRecord received = event(5000, "received", std::nullopt, "Kitchen");
+  received.request = second;
+  TraceRecord rejected = event(trace[3].t + 1000, "rejected", std::nullopt);
+  rejected.request = second;
+  trace.insert(trace.begin() + 3, drop);
+  trace.insert(trace.begin() + 1, received);
+  trace.insert(trace.begin() + 2, awarded);
+  trace.push_back(rejected);
+  // Delivered at StaffRoom as fast as the check allows from the pickup, not from the drop.
+  EXPECT_TRUE(check(trace).empty()) << check(trace).front();
+}
+
 TEST_F(TraceCheckTest, RefusesARequestThatNeverBecameFinal) {
   auto trace = served_by(fast);
   trace.pop_back();

@@ -20,12 +20,13 @@ AgentCore::AgentCore(AgentConfig config, const Fleet& fleet, const Map& map, Mil
     : config_(config),
       fleet_(fleet),
       map_(map),
-      energy_(fleet.energy),
+      energy_(fleet.energy, config.energy_factor),
       planner_(std::make_unique<RobotPlanner>(fleet.robot_class(config.self.cls), fleet.efficiency(config.self.cls),
                                               map.distances(), energy_, config.planning)),
       execution_(config.self, *planner_, map.find(fleet.robot_class(config.self.cls).start_dock), sim_start,
                  fleet.robot_class(config.self.cls).initial_energy_j, config.execution),
-      travel_(config.planning.travel, config.learning) {
+      travel_(config.planning.travel, config.learning),
+      floor_energy_(config.energy_factor) {
   if (!fleet.contains(config.self)) throw std::invalid_argument("robot " + config.self.str() + " is not in the fleet");
   alive_.insert(config.self);
 }
@@ -534,26 +535,31 @@ void AgentCore::on_body(const msg::WorldRobot& body, Millis sim, Outbox& out) {
   commanded_.reset();  // a command is completed once
   if (execution_.plan().empty() || !same_segment(execution_.plan().front(), done)) return;
   std::optional<LegObservation> driven;
-  if (done.kind == Segment::Kind::travel) driven = record_leg(done, body.time_ms, out);
-  // A leg to a dock ends when a charging slot is free: its wait is the dock's, not travel.
-  if (map_.distances().is_dock(done.to)) driven.reset();
+  if (done.kind == Segment::Kind::travel) driven = record_leg(done, body.time_ms, body.energy_j, out);
   publish_events(execution_.complete_front(body.time_ms, body.energy_j), out);
-  if (driven) learn(*driven, body.time_ms, out);
+  if (driven) {
+    learn_energy(out.legs.back().model_j, out.legs.back().used_j, body.time_ms, out);
+    // A leg to a dock ends when a charging slot is free: its wait is the dock's, not travel.
+    if (!map_.distances().is_dock(done.to)) learn(*driven, body.time_ms, out);
+  }
   command_body(out);
 }
 
-LegObservation AgentCore::record_leg(const Segment& leg, Millis arrived, Outbox& out) {
+LegObservation AgentCore::record_leg(const Segment& leg, Millis arrived, double energy_j, Outbox& out) {
   const RobotClass& cls = planner_->robot_class();
   const DistanceTable& places = map_.distances();
   const double meters = places.meters(leg.from, leg.to);
   // From when the plan let it leave (the body was told then) to the body's report.
   const Millis actual = arrived - leg.begin;
+  // The leg began with the battery the body reported at its previous arrival (the plan is
+  // re-based on it then), or full after a charge.
+  const double model_j = EnergyModel(fleet_.energy).travel_energy(cls, meters, leg.load_kg);
   msg::LegRecord record{config_.self.str(), ++leg_sequence_, places.name(leg.from), places.name(leg.to), meters,
-                        cls.speed_mps, leg.end - leg.begin, actual, arrived};
-  char line[160];
-  std::snprintf(line, sizeof line, "leg %s -> %s %.1f m: planned %.1f s, drove %.1f s (d/v %.1f s)",
+                        cls.speed_mps, leg.end - leg.begin, actual, arrived, model_j, leg.energy_begin_j - energy_j};
+  char line[200];
+  std::snprintf(line, sizeof line, "leg %s -> %s %.1f m: planned %.1f s, drove %.1f s (d/v %.1f s); %.0f J (eq. 3: %.0f J)",
                 record.from.c_str(), record.to.c_str(), meters, millis_to_seconds(record.planned_ms),
-                millis_to_seconds(actual), meters / cls.speed_mps);
+                millis_to_seconds(actual), meters / cls.speed_mps, record.used_j, model_j);
   out.notes.push_back(line);
   out.legs.push_back(record);
   return {meters / cls.speed_mps, millis_to_seconds(actual), places.is_dock(leg.from)};
@@ -563,7 +569,9 @@ void AgentCore::on_leg(const msg::LegRecord& leg, Millis sim, Outbox& out) {
   const auto robot = RobotId::parse(leg.robot);
   if (!robot || *robot == config_.self || robot->cls != config_.self.cls || !(leg.speed_mps > 0)) return;
   const LocationId from = map_.distances().find(leg.from), to = map_.distances().find(leg.to);
-  if (from == kNoLocation || to == kNoLocation || map_.distances().is_dock(to)) return;  // as in on_body
+  if (from == kNoLocation || to == kNoLocation) return;
+  learn_energy(leg.model_j, leg.used_j, sim, out);
+  if (map_.distances().is_dock(to)) return;  // as in on_body
   learn({leg.meters / leg.speed_mps, millis_to_seconds(leg.actual_ms), map_.distances().is_dock(from)}, sim, out);
 }
 
@@ -592,9 +600,7 @@ void AgentCore::learn(const LegObservation& leg, Millis sim, Outbox& out) {
   if (plans_alike(learned, planner_->options().travel, cls.speed_mps)) return;
   PlanningOptions options = planner_->options();
   options.travel = learned;
-  auto next = std::make_unique<RobotPlanner>(cls, planner_->efficiency(), planner_->map(), energy_, options);
-  execution_.use_planner(sim, *next);  // before the old planner goes
-  planner_ = std::move(next);
+  replan_with(options, sim, out);
   char line[200];
   std::snprintf(line, sizeof line,
                 "travel model from %zu legs: expected %.2f s + d / (%.3f v) (+%.1f s from a dock), bound %.2f s "
@@ -602,6 +608,24 @@ void AgentCore::learn(const LegObservation& leg, Millis sim, Outbox& out) {
                 travel_.legs(), learned.expected.fixed_s, learned.expected.pace, learned.expected.dock_exit_s,
                 learned.bound.fixed_s, learned.bound.pace, learned.bound.dock_exit_s);
   out.notes.push_back(line);
+}
+
+void AgentCore::learn_energy(double model_j, double used_j, Millis sim, Outbox& out) {
+  if (!config_.learn_travel || !floor_energy_.add(model_j, used_j)) return;
+  const double learned = floor_energy_.factor();
+  if (std::abs(learned - energy_.floor_factor()) <= 0.03 * energy_.floor_factor()) return;
+  energy_ = EnergyModel(fleet_.energy, learned);  // the next planner's tables, and the execution's own sums
+  replan_with(planner_->options(), sim, out);
+  char line[120];
+  std::snprintf(line, sizeof line, "energy factor from %zu legs: %.3f x eq. 3", floor_energy_.legs(), learned);
+  out.notes.push_back(line);
+}
+
+void AgentCore::replan_with(PlanningOptions options, Millis sim, Outbox& out) {
+  auto next = std::make_unique<RobotPlanner>(planner_->robot_class(), planner_->efficiency(), planner_->map(), energy_,
+                                             options);
+  execution_.use_planner(sim, *next);  // before the old planner goes
+  planner_ = std::move(next);
   command_body(out);
 }
 

@@ -11,6 +11,7 @@
 #include <random>
 #include <vector>
 
+#include "hmr/energy.hpp"
 #include "hmr/fleet.hpp"
 #include "hmr/map.hpp"
 #include "hmr/process/command_line.hpp"
@@ -22,12 +23,14 @@ using hmr::world::World;
 
 struct Leg {
   double nominal_s, actual_s;
+  double planned_j, metered_j;  // the planner's eq. 3 for the leg, and what the world's meter charged
 };
 
 struct Tour {
   hmr::LocationId at;
   hmr::LocationId to;
   hmr::Millis started = 0;
+  double used_at_start_j = 0;
   std::uint64_t command = 0;
 };
 
@@ -49,7 +52,8 @@ std::size_t contacts(const World& world) {
 
 class Touring {
  public:
-  Touring(const hmr::Map& map, const hmr::Fleet& fleet, std::uint64_t seed) : map_(map), fleet_(fleet), random_(seed) {
+  Touring(const hmr::Map& map, const hmr::Fleet& fleet, std::uint64_t seed)
+      : map_(map), fleet_(fleet), energy_(fleet.energy), random_(seed) {
     for (hmr::LocationId l = 0; l < map.locations().size(); ++l)
       if (map.location(l).kind == hmr::LocationKind::service) services_.push_back(l);
   }
@@ -60,6 +64,7 @@ class Touring {
     do tour.to = services_[pick(random_)];
     while (tour.to == tour.at);
     tour.started = world.time();
+    tour.used_at_start_j = world.state(id).energy_used_j;
     world.follow(id, map_.path(tour.at, tour.to), fleet_.robot_class(id.cls).speed_mps, ++tour.command);
   }
 
@@ -68,8 +73,10 @@ class Touring {
     const auto& s = world.state(id);
     if (!s.done || s.command_id != tour.command) return false;
     const double v = fleet_.robot_class(id.cls).speed_mps;
-    legs_[id.cls].push_back({map_.distances().meters(tour.at, tour.to) / v,
-                             hmr::millis_to_seconds(world.time() - tour.started)});
+    const double meters = map_.distances().meters(tour.at, tour.to);
+    legs_[id.cls].push_back({meters / v, hmr::millis_to_seconds(world.time() - tour.started),
+                             energy_.travel_energy(fleet_.robot_class(id.cls), meters, 0.0),
+                             s.energy_used_j - tour.used_at_start_j});
     tour.at = tour.to;
     return true;
   }
@@ -82,6 +89,7 @@ class Touring {
  private:
   const hmr::Map& map_;
   const hmr::Fleet& fleet_;
+  hmr::EnergyModel energy_;
   std::mt19937_64 random_;
   std::vector<hmr::LocationId> services_;
   std::map<int, std::vector<Leg>> legs_;
@@ -184,16 +192,19 @@ int main(int argc, char** argv) {
     Touring touring(map, fleet, seed);
     const Counts c = mode == "solo" ? run_solo(map, fleet, touring, legs) : run_fleet(map, fleet, touring, duration_s);
     std::printf("%s, seed %llu\n", mode.c_str(), static_cast<unsigned long long>(seed));
-    std::printf("%-5s %5s | %12s %9s | %12s %10s\n", "class", "legs", "t/(d/v) p50", "p90", "t-d/v p50 s", "p90 s");
+    std::printf("%-5s %5s | %12s %9s | %12s %10s | %13s %9s\n", "class", "legs", "t/(d/v) p50", "p90", "t-d/v p50 s",
+                "p90 s", "J/planned p50", "p90");
     for (const auto& [cls, list] : touring.legs()) {
-      std::vector<double> ratio, over;
+      std::vector<double> ratio, over, energy;
       for (const Leg& l : list) {
         if (l.nominal_s <= 0.0) continue;
         ratio.push_back(l.actual_s / l.nominal_s);
         over.push_back(l.actual_s - l.nominal_s);
+        energy.push_back(l.metered_j / l.planned_j);
       }
-      std::printf("%-5s %5zu | %12.2f %9.2f | %12.1f %10.1f\n", fleet.robot_class(cls).name.c_str(), ratio.size(),
-                  quantile(ratio, 0.5), quantile(ratio, 0.9), quantile(over, 0.5), quantile(over, 0.9));
+      std::printf("%-5s %5zu | %12.2f %9.2f | %12.1f %10.1f | %13.2f %9.2f\n", fleet.robot_class(cls).name.c_str(),
+                  ratio.size(), quantile(ratio, 0.5), quantile(ratio, 0.9), quantile(over, 0.5), quantile(over, 0.9),
+                  quantile(energy, 0.5), quantile(energy, 0.9));
     }
     std::printf("lateral acceleration |v·ω|: p50 %.2f, p99 %.2f, max %.2f m/s²; top speed / class speed %.3f\n",
                 quantile(c.lateral_accel, 0.5), quantile(c.lateral_accel, 0.99), quantile(c.lateral_accel, 1.0),

@@ -108,6 +108,12 @@ RobotClass read_class(Reader& r, const json& c, const std::string& path, const F
                         "is replaced by \"travel\": {\"fixed_s\", \"pace\", \"bound_fixed_s\", \"bound_pace\"} "
                         "(docs/model.md, \"Travel times\")"});
   if (const json* t = r.member(c, path, "travel", false)) rc.travel = read_travel(r, *t, path + "travel.");
+  if (const json* f = r.member(c, path, "energy_factor", false)) {
+    if (!f->is_number() || !(f->get<double>() >= 1.0 && f->get<double>() <= 3.0))
+      r.errors.push_back({path + "energy_factor", "must be a number from 1 to 3"});
+    else
+      rc.energy_factor = f->get<double>();
+  }
   if (const json* n = r.member(c, path, "robots")) {
     if (!n->is_number_integer() || n->get<long long>() < 1 || n->get<long long>() > 10000)
       r.errors.push_back({path + "robots", "must be an integer from 1 to 10000"});
@@ -212,6 +218,7 @@ json Fleet::to_json() const {
                                 {"bound_fixed_s", c.travel.bound.fixed_s}, {"bound_pace", c.travel.bound.pace},
                                 {"dock_exit_s", c.travel.expected.dock_exit_s},
                                 {"bound_dock_exit_s", c.travel.bound.dock_exit_s}}},
+                              {"energy_factor", c.energy_factor},
                               {"robots", c.robot_count}, {"types", served}});
   }
   doc["energy"] = {{"friction_coefficient", energy.friction_coefficient},

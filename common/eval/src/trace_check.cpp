@@ -83,7 +83,9 @@ class Checker {
       std::snprintf(text, sizeof text, " carried %.1f kg (capacity %.1f kg)", *r.load_kg, cls.capacity_kg);
       problems_.push_back(r.robot->str() + text + " at " + at(r.t));
     }
-    if (!r.location || r.event == "received" || r.event == "robot_failed") return;
+    // A robot lets a request go (dropped) wherever it is, on a leg too: the event names the last
+    // place it reached, which is no visit.
+    if (!r.location || r.event == "received" || r.event == "robot_failed" || r.event == "dropped") return;
     const LocationId here = map_.find(*r.location);
     if (here == kNoLocation) return;
     RobotTrack& track = tracks_[*r.robot];

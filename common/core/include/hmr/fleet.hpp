@@ -35,6 +35,9 @@ struct RobotClass {
   // How long its legs take in this building (corners, the final approach, traffic): what its
   // agents plan with until they have learned it on the floor. {0 s, 1} is the paper's assumption.
   TravelModel travel;
+  // What its legs take from the battery over eq. 3 on this floor (stop-and-go, dodging), until its
+  // agents have learned it (FloorEnergyEstimator); 1 is the paper's assumption.
+  double energy_factor = 1.0;
   int robot_count = 0;     // |R_C|
   std::uint32_t type_mask = 0;  // A_RC as a bit set over TypeId
 

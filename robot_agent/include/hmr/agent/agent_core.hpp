@@ -55,6 +55,9 @@ struct AgentConfig {
   // mates'), starting from planning.travel; else plan with planning.travel throughout.
   bool learn_travel = true;
   TravelEstimator::Options learning;
+  // What legs take from the battery over eq. 3 to start with (the fleet file's energy_factor);
+  // learned from the legs too when learn_travel.
+  double energy_factor = 1.0;
   ExecutionOptions execution;
 };
 
@@ -161,9 +164,13 @@ class AgentCore {
   void publish_events(const std::vector<ExecutionEvent>& events, Outbox& out);
   void command_body(Outbox& out);
   void publish_state(Millis sim, WallTime wall, Outbox& out);
-  LegObservation record_leg(const Segment& leg, Millis arrived, Outbox& out);
+  LegObservation record_leg(const Segment& leg, Millis arrived, double energy_j, Outbox& out);
   // Feeds the estimator; plans with its model once it differs from the planner's enough to matter.
   void learn(const LegObservation& leg, Millis sim, Outbox& out);
+  // The same for the floor's energy factor: a leg of `model_j` by eq. 3 took `used_j`.
+  void learn_energy(double model_j, double used_j, Millis sim, Outbox& out);
+  // Plans from now on with `options` and the energy model as it now is.
+  void replan_with(PlanningOptions options, Millis sim, Outbox& out);
 
   AgentConfig config_;
   const Fleet& fleet_;
@@ -172,6 +179,7 @@ class AgentCore {
   std::unique_ptr<RobotPlanner> planner_;  // replaced when the travel model is learned anew
   RobotExecution execution_;
   TravelEstimator travel_;
+  FloorEnergyEstimator floor_energy_;
   std::uint64_t leg_sequence_ = 0;
   std::set<RobotId> alive_;
   std::map<RequestId, KnownRequest> requests_;

@@ -164,10 +164,13 @@ struct LegRecord {
   std::int64_t planned_ms = 0;
   std::int64_t actual_ms = 0;
   std::int64_t time_ms = 0;
+  double model_j = 0;
+  double used_j = 0;
 
   bool operator==(const LegRecord&) const = default;
 };
-HMR_MESSAGE_FIELDS(LegRecord, robot, sequence, from, to, meters, speed_mps, planned_ms, actual_ms, time_ms);
+HMR_MESSAGE_FIELDS(LegRecord, robot, sequence, from, to, meters, speed_mps, planned_ms, actual_ms, time_ms, model_j,
+                   used_j);
 
 struct RobotState {
   std::string robot{};  // key
