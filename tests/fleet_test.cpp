@@ -95,9 +95,25 @@ TEST(Fleet, RefusesABoundFasterThanTheExpectedTimeAndTheOldSpeedFactor) {
   }
 }
 
+TEST(Fleet, EnergyFactorIsOptionalKeptAndChecked) {
+  nlohmann::json doc = Fleet::load(kErUa).to_json();
+  EXPECT_DOUBLE_EQ(Fleet::from_json(doc).classes[0].energy_factor, Fleet::load(kErUa).classes[0].energy_factor);
+  doc["classes"][0].erase("energy_factor");
+  EXPECT_DOUBLE_EQ(Fleet::from_json(doc).classes[0].energy_factor, 1.0);  // the paper's eq. 3
+  doc["classes"][0]["energy_factor"] = 0.8;
+  try {
+    Fleet::from_json(doc);
+    FAIL() << "an energy factor under 1 was accepted";
+  } catch (const ValidationError& e) {
+    ASSERT_EQ(e.errors().size(), 1u);
+    EXPECT_EQ(e.errors()[0].field, "classes[0].energy_factor");
+  }
+}
+
 TEST(Fleet, HardDeadlineMarginIsOptionalAndKept) {
   nlohmann::json doc = Fleet::load(kErUa).to_json();
-  EXPECT_DOUBLE_EQ(Fleet::from_json(doc).hard_deadline_margin_s, 10.0);  // the shipped live fleet's
+  doc["hard_deadline_margin_s"] = 10;
+  EXPECT_DOUBLE_EQ(Fleet::from_json(doc).hard_deadline_margin_s, 10.0);
   doc.erase("hard_deadline_margin_s");
   EXPECT_DOUBLE_EQ(Fleet::from_json(doc).hard_deadline_margin_s, 0.0);  // the paper's
   doc["hard_deadline_margin_s"] = -2;
