@@ -21,7 +21,7 @@ using namespace hmr;
 int main(int argc, char** argv) {
   std::string fleet_file = std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json";
   std::string map_file = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
-  std::uint64_t domain = 0, step_ms = 50, publish_ms = 250, clock_ms = 200, robots_per_class = 0;
+  std::uint64_t domain = 0, step_ms = 50, publish_ms = 1000, clock_ms = 200, robots_per_class = 0;
   double rtf = 1.0, stall_report_s = 60.0, replay_extra_s = 120.0;
   std::string record_file, replay_file, watch;
   CommandLine cli("sim_world",
