@@ -190,6 +190,7 @@ class AgentCoreTest : public ::testing::Test {
     return ids;
   }
   msg::ServiceRequest wire(const ServiceRequest& r) { return to_message(r, fleet, map.distances()); }
+  struct Monitored monitored(TimeConstraint constraint, double deadline_s);
   std::vector<ServiceRequest> stream(std::size_t n, std::uint64_t seed, DeadlineConfig dd = DeadlineConfig::mixed) {
     ScenarioParams p;
     p.requests = n;
@@ -537,35 +538,55 @@ TEST_F(AgentCoreTest, ABlockedRobotHandsBackWhatItHasNotPickedUpAndBidsOnNothing
   EXPECT_FALSE(holder.blocked());
 }
 
+// Monitoring tests: a fleetlet whose bodies drive (no blocked hand-back in the way), one request
+// of `constraint` due at `deadline_s` awarded, and the robot holding it.
+struct Monitored {
+  Fleetlet fleetlet;
+  ServiceRequest request;
+  RobotId holder;
+  msg::MotionCommand command;  // what the holder told its body
+  // Its body stays where it set off (a jam), reporting at `t`.
+  msg::WorldRobot stalled(Millis t) const {
+    return {holder.str(), t, command.path.front().x, command.path.front().y, 0.0, 0.0, 1000.0, false,
+            command.command_id, false};
+  }
+};
+
+Monitored AgentCoreTest::monitored(TimeConstraint constraint, double deadline_s) {
+  AgentConfig base;
+  base.driven_by_body = true;
+  base.blocked_after_ms = 3600000;
+  Monitored m{Fleetlet(fleet, map, eight(), 6, base), stream(1, 4, DeadlineConfig::five_to_ten_e)[0], {}, {}};
+  m.request.constraint = constraint;
+  m.request.deadline = seconds_to_millis(deadline_s);
+  m.fleetlet.post(wire(m.request));
+  m.fleetlet.settle();
+  EXPECT_EQ(m.fleetlet.awards.back().state, msg::AwardState::ASSIGNED);
+  m.holder = *RobotId::parse(m.fleetlet.awards.back().robot);
+  m.command = m.fleetlet.motions.at(m.holder);
+  return m;
+}
+
 // Execution monitoring: a body that falls behind its leg re-times its robot's plan, and a hard
 // request it would now deliver late is released while another robot can still make it: handed
 // to exactly one other robot, never lost.
 TEST_F(AgentCoreTest, ARobotFallingBehindReleasesAHardRequestItWouldDeliverLate) {
-  AgentConfig base;
-  base.driven_by_body = true;
-  base.blocked_after_ms = 3600000;  // monitoring alone, not the hand-back of a blocked robot
-  Fleetlet f(fleet, map, eight(), 6, base);
-  ServiceRequest request = stream(1, 4, DeadlineConfig::five_to_ten_e)[0];
-  request.constraint = TimeConstraint::hard;
-  request.deadline = seconds_to_millis(200.0);
-  f.post(wire(request));
-  f.settle();
-  ASSERT_EQ(f.awards.back().state, msg::AwardState::ASSIGNED);
-  const RobotId slow = *RobotId::parse(f.awards.back().robot);
+  Monitored m = monitored(TimeConstraint::hard, 200.0);
+  Fleetlet& f = m.fleetlet;
+  const ServiceRequest& request = m.request;
+  const RobotId slow = m.holder;
   AgentCore& holder = f.agent(slow);
-  const msg::MotionCommand command = f.motions.at(slow);
-  ASSERT_EQ(command.goal, msg::MotionGoal::FOLLOW);
+  ASSERT_EQ(m.command.goal, msg::MotionGoal::FOLLOW);
   const Millis planned_end = holder.execution().plan().front().end;
   Millis planned_delivery = 0;
   for (const Segment& seg : holder.execution().plan())
     if (seg.serves == StopKind::dropoff && seg.serves_request == request.id) planned_delivery = seg.end;
   ASSERT_GT(planned_delivery, 0);
-  const Eigen::Vector2d start{command.path.front().x, command.path.front().y};
-  // The body stays where it set off (a jam), reporting every 5 s.
+  // The body stays where it set off, reporting every 5 s.
   Outbox out;
   Millis released_at = -1;
   for (Millis t = 0; t <= seconds_to_millis(300.0) && released_at < 0; t += 5000) {
-    holder.on_body({slow.str(), t, start.x(), start.y(), 0.0, 0.0, 1000.0, false, command.command_id, false}, t, out);
+    holder.on_body(m.stalled(t), t, out);
     if (t > planned_end + 1000) {
       ASSERT_GT(holder.execution().plan().front().end, t) << "the leg under way is re-timed, not overdue";
     }
@@ -593,24 +614,10 @@ TEST_F(AgentCoreTest, ARobotFallingBehindReleasesAHardRequestItWouldDeliverLate)
 
 // A soft request is kept however late: it is delivered with its penalty.
 TEST_F(AgentCoreTest, ARobotFallingBehindKeepsItsSoftRequests) {
-  AgentConfig base;
-  base.driven_by_body = true;
-  base.blocked_after_ms = 3600000;
-  Fleetlet f(fleet, map, eight(), 6, base);
-  ServiceRequest request = stream(1, 4, DeadlineConfig::five_to_ten_e)[0];
-  request.constraint = TimeConstraint::soft;
-  request.deadline = seconds_to_millis(100.0);
-  f.post(wire(request));
-  f.settle();
-  ASSERT_EQ(f.awards.back().state, msg::AwardState::ASSIGNED);
-  const RobotId slow = *RobotId::parse(f.awards.back().robot);
-  AgentCore& holder = f.agent(slow);
-  const msg::MotionCommand command = f.motions.at(slow);
+  Monitored m = monitored(TimeConstraint::soft, 100.0);
+  AgentCore& holder = m.fleetlet.agent(m.holder);
   Outbox out;
-  for (Millis t = 0; t <= seconds_to_millis(110.0); t += 5000)
-    holder.on_body({slow.str(), t, command.path.front().x, command.path.front().y, 0.0, 0.0, 1000.0, false,
-                    command.command_id, false},
-                   t, out);
+  for (Millis t = 0; t <= seconds_to_millis(110.0); t += 5000) holder.on_body(m.stalled(t), t, out);
   EXPECT_TRUE(out.events.empty());
   ASSERT_EQ(holder.execution().srl().size(), 1u);
 }
