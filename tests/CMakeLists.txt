@@ -175,6 +175,12 @@ hmr_add_test(test_fleet_integration fleet_integration_test.cpp LINK hmr::core Pk
 target_compile_definitions(test_fleet_integration PRIVATE HMR_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
                                                           HMR_TEST_RUN_DIR="${CMAKE_CURRENT_BINARY_DIR}/runs")
 add_dependencies(test_fleet_integration sim_world request_server robot_agent)
+# The release path across processes: the agents and the server, with the test as the world.
+hmr_add_test(test_fleet_release fleet_release_test.cpp LINK hmr::dds PkgConfig::TEST_HTTPLIB
+             LABEL integration TIMEOUT 300 PROPERTIES RESOURCE_LOCK cores)
+target_compile_definitions(test_fleet_release PRIVATE HMR_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+                                                      HMR_TEST_RUN_DIR="${CMAKE_CURRENT_BINARY_DIR}/runs")
+add_dependencies(test_fleet_release request_server robot_agent)
 # The distributed fleet against the in-process simulator on one scenario (issue 4's cross-check).
 hmr_add_test(test_fleet_crosscheck fleet_crosscheck_test.cpp LINK hmr::eval PkgConfig::TEST_HTTPLIB LABEL fleet)
 target_compile_definitions(test_fleet_crosscheck PRIVATE HMR_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"

@@ -484,7 +484,7 @@ void AgentCore::monitor(const msg::WorldRobot& body, Millis sim, Outbox& out) {
     return;
   const auto& plan = execution_.plan();
   if (plan.empty() || !same_segment(plan.front(), *commanded_)) return;
-  const Segment& front = plan.front();
+  const Segment front = plan.front();  // a copy: delay_front rebuilds the plan
   const RobotClass& cls = planner_->robot_class();
   // The rest of a leg at the expected pace over the straight line to its end (a lower bound on
   // the way left: a body in a jam gets no nearer while the time runs), plus a second to arrive.
@@ -510,9 +510,12 @@ void AgentCore::monitor(const msg::WorldRobot& body, Millis sim, Outbox& out) {
     // it and delivers it late, which beats not at all.
     const Millis quickest = seconds_to_millis(map_.distances().meters(r.pickup, r.dropoff) / fastest_mps);
     if (sim + quickest > r.deadline - margin) continue;
-    char line[160];
-    std::snprintf(line, sizeof line, "predicted late: leg to %s %.1f s behind plan; releasing hard request %lld",
-                  map_.distances().name(front.to).c_str(), millis_to_seconds(delay), static_cast<long long>(id));
+    char line[200];
+    std::snprintf(line, sizeof line,
+                  "predicted late: the leg to %s now ends at t=%.1f, past what hard request %lld (deadline t=%.1f) "
+                  "allows; releasing it",
+                  map_.distances().name(front.to).c_str(), millis_to_seconds(predicted), static_cast<long long>(id),
+                  millis_to_seconds(r.deadline));
     out.notes.push_back(line);
     drop(id, sim, out);
   }
