@@ -13,12 +13,12 @@ class TraceCheckTest : public ::testing::Test {
   Map map = Map::load(std::string(HMR_DATA_DIR) + "/maps/hospital.map");
   RobotId fast{0, 1}, other{1, 2};
   std::map<RequestId, RequestWindow> windows{{1, {10000, 200000}}};
-  // The straight line from Kitchen to StaffRoom at CL0's speed, less 2 m at either end (a crowded
-  // arrival), in ms.
+  // The straight line from Kitchen to StaffRoom at CL0's speed, less 2.3 m at either end (a crowded
+  // arrival, nudged while waiting), in ms.
   Millis fastest() const {
     const double meters =
         (map.location(map.find("Kitchen")).position - map.location(map.find("StaffRoom")).position).norm();
-    return seconds_to_millis((meters - 4.0) / fleet.robot_class(0).speed_mps);
+    return seconds_to_millis((meters - 4.6) / fleet.robot_class(0).speed_mps);
   }
   static TraceRecord event(Millis t, const char* what, std::optional<RobotId> robot, const char* location = nullptr,
                            double load_kg = 0) {

@@ -11,9 +11,11 @@ namespace {
 
 // Times in the trace are milliseconds written as seconds: a millisecond either way is rounding.
 constexpr Millis kRounding = 1;
-// A body has arrived at a place within this of its point where others crowd it (docs/world.md,
-// "crowded arrival"): a leg between two places may be this much shorter at each end.
-constexpr double kArrivalRadiusM = 2.0;
+// A body has arrived at a place within 2 m of its point where others crowd it (docs/world.md,
+// "crowded arrival"), and waiting there traffic may nudge it 0.3 m further before it drives back
+// ("station"): a leg between two places may be this much shorter at each end. (With 2 m alone a
+// live CL0 leg of 9.0 m between crowded places was flagged at 1.504 m/s.)
+constexpr double kArrivalRadiusM = 2.3;
 
 std::string at(Millis t) {
   char text[32];
