@@ -5,7 +5,9 @@
 // settles it with another robot, or rejects it: never held by two robots, never lost.
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <thread>
@@ -25,9 +27,9 @@ using json = nlohmann::json;
 
 // Bodies that do what they are told at once (a follow ends at its path's end after its length at
 // class speed), but for the first robot sent to drive: that one never gets anywhere.
-class StubbornWorld {
+class JammedWorld {
  public:
-  StubbornWorld(const Fleet& fleet, const Map& map, std::uint32_t domain, double rtf)
+  JammedWorld(const Fleet& fleet, const Map& map, std::uint32_t domain, double rtf)
       : fleet_(fleet), participant_(domain), commands_(dds::make_reader<msg::MotionCommand>(participant_)),
         clock_(dds::make_writer<msg::Clock>(participant_)), rtf_(rtf) {
     for (const RobotId& id : fleet.robots()) {
@@ -38,7 +40,7 @@ class StubbornWorld {
     }
     thread_ = std::thread([this] { run(); });
   }
-  ~StubbornWorld() {
+  ~JammedWorld() {
     stop_ = true;
     thread_.join();
   }
@@ -110,7 +112,7 @@ TEST(FleetRelease, ARobotHeldUpReleasesItsHardRequestAndTheFleetSettlesItOnce) {
   // This process joins the fleet's DDS domain the way its processes do.
   ::setenv("CYCLONEDDS_URI", fleet.env().front().substr(std::string("CYCLONEDDS_URI=").size()).c_str(), 1);
   const Map map = Map::load(std::string(HMR_DATA_DIR) + "/maps/hospital.map");
-  StubbornWorld world(fleet.fleet(), map, test::test_slot().domain(), 10.0);
+  JammedWorld world(fleet.fleet(), map, test::test_slot().domain(), 10.0);
   ASSERT_TRUE(fleet.up(90s)) << fleet.logs();
   auto http = fleet.client();
   const double now = fleet.get("/healthz").value("time_s", 0.0);

@@ -554,11 +554,13 @@ LegObservation AgentCore::record_leg(const Segment& leg, Millis arrived, double 
   const double meters = places.meters(leg.from, leg.to);
   // From when the plan let it leave (the body was told then) to the body's report.
   const Millis actual = arrived - leg.begin;
-  // The leg began with the battery the body reported at its previous arrival (the plan is
-  // re-based on it then), or full after a charge.
+  // Eq. 3 as the paper has it (no floor factor), and what the battery lost: the leg began with the
+  // battery the body reported at its previous arrival (the plan is re-based on it then), or full
+  // after a charge.
   const double model_j = EnergyModel(fleet_.energy).travel_energy(cls, meters, leg.load_kg);
+  const double used_j = leg.energy_begin_j - energy_j;
   msg::LegRecord record{config_.self.str(), ++leg_sequence_, places.name(leg.from), places.name(leg.to), meters,
-                        cls.speed_mps, leg.end - leg.begin, actual, arrived, model_j, leg.energy_begin_j - energy_j};
+                        cls.speed_mps, leg.end - leg.begin, actual, arrived, model_j, used_j};
   char line[200];
   std::snprintf(line, sizeof line, "leg %s -> %s %.1f m: planned %.1f s, drove %.1f s (d/v %.1f s); %.0f J (eq. 3: %.0f J)",
                 record.from.c_str(), record.to.c_str(), meters, millis_to_seconds(record.planned_ms),

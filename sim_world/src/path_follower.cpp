@@ -32,11 +32,15 @@ PathFollower::PathFollower(std::vector<Eigen::Vector2d> path, double cruise_mps,
   // the turning within that window: a corner resampled into several small turns (right lanes)
   // is as tight as the one it came from.
   const double window = params_.lookahead_max_m;
+  std::vector<double> turned(path_.size() + 1, 0.0);  // turned[k]: the turning at vertices before k
+  for (std::size_t j = 0; j < path_.size(); ++j) turned[j + 1] = turned[j] + turn[j];
   corner_.assign(path_.size(), cruise_);
   for (std::size_t i = 1; i + 1 < path_.size(); ++i) {
-    double turning = 0.0;
-    for (std::size_t j = 1; j + 1 < path_.size(); ++j)
-      if (std::abs(cumulative_[j] - cumulative_[i]) <= 0.5 * window) turning += turn[j];
+    // The vertices within half the window either side (cumulative_ is sorted).
+    const auto first = std::lower_bound(cumulative_.begin(), cumulative_.end(), cumulative_[i] - 0.5 * window);
+    const auto last = std::upper_bound(cumulative_.begin(), cumulative_.end(), cumulative_[i] + 0.5 * window);
+    const double turning = turned[static_cast<std::size_t>(last - cumulative_.begin())] -
+                           turned[static_cast<std::size_t>(first - cumulative_.begin())];
     corner_[i] = corner_speed(turning, window, cruise_, params_.lateral_accel_mps2);
   }
 }

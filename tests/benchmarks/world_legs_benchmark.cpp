@@ -2,8 +2,9 @@
 // robots tour random service points of the hospital, each leg the map's path at class speed, and
 // every leg's time is set against the planner's d/v. `--mode solo` drives one robot of a class at
 // a time (the physics: turns, corners, arrival); `--mode fleet` the whole fleet at once from its
-// docks (the traffic too). Prints per class the median and p90 of time / (d/v) and of the time
-// over d/v, with the world's emergency stops and contacts.
+// docks (the traffic too). Prints per class the median and p90 of time / (d/v), of the time over
+// d/v and of the metered energy over eq. 3's; then the lateral acceleration, the top speed against
+// the class's, the world's emergency stops and contacts.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -101,10 +102,11 @@ struct Counts {
   std::vector<double> top_speed_ratio;  // speed / class speed, the highest per robot
 
   void observe(const World& world, const hmr::Fleet& fleet) {
-    for (const auto& s : world.states()) {
+    const auto& states = world.states();
+    top_speed_ratio.resize(std::max(top_speed_ratio.size(), states.size()), 0.0);
+    for (std::size_t i = 0; i < states.size(); ++i) {
+      const auto& s = states[i];
       if (s.speed_mps > 0.05) lateral_accel.push_back(std::abs(s.speed_mps * s.yaw_rate_rps));
-      const std::size_t i = static_cast<std::size_t>(&s - world.states().data());
-      if (top_speed_ratio.size() <= i) top_speed_ratio.resize(i + 1, 0.0);
       top_speed_ratio[i] = std::max(top_speed_ratio[i], s.speed_mps / fleet.robot_class(s.id.cls).speed_mps);
     }
   }
@@ -173,7 +175,7 @@ int main(int argc, char** argv) {
   std::string fleet_file = std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json";
   std::string map_file = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
   std::string mode = "solo";
-  std::uint64_t legs = 100, seed = 1;
+  std::uint64_t legs = 200, seed = 1;
   double duration_s = 600.0;
   hmr::CommandLine cli("hmr_world_legs_benchmark",
                        "How long the world's bodies take for the planner's legs, against d/v, per class.");

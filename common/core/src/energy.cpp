@@ -25,7 +25,7 @@ double EnergyModel::minimum_energy(const RobotClass& cls, const DistanceTable& m
 }
 
 FloorEnergyEstimator::FloorEnergyEstimator(double cold_start, Options options)
-    : options_(options), cold_start_(std::max(1.0, cold_start)), factor_(cold_start_) {
+    : options_(options), factor_(std::max(1.0, cold_start)) {
   if (options_.window == 0 || options_.min_legs == 0 || options_.min_legs > options_.window)
     throw std::invalid_argument("floor energy estimator: need 0 < min_legs <= window");
 }

@@ -67,7 +67,7 @@ class FloorEnergyEstimator {
 
  private:
   Options options_;
-  double cold_start_, factor_;
+  double factor_;
   std::deque<std::pair<double, double>> legs_;  // model, used
 };
 
