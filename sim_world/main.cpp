@@ -23,7 +23,7 @@ int main(int argc, char** argv) {
   std::string map_file = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
   std::uint64_t domain = 0, step_ms = 50, publish_ms = 1000, clock_ms = 200, robots_per_class = 0;
   double rtf = 1.0, stall_report_s = 60.0, replay_extra_s = 120.0;
-  std::string record_file, replay_file, watch;
+  std::string record_file, replay_file, watch, overtaking = "on";
   CommandLine cli("sim_world",
                   "The simulated world: clock, robot bodies (unicycle), collision avoidance between robots\n"
                   "from shared positions and with the map, energy metering and charging. Publishes the\n"
@@ -37,6 +37,8 @@ int main(int argc, char** argv) {
              "Wall time between state messages of a body with nothing new (a finished command is sent at once)",
              publish_ms);
   cli.option("clock-ms", "MS", "Wall time between clock messages (readers extrapolate in between)", clock_ms);
+  cli.choice("overtaking", {"on", "off"}, "Whether robots pass slower ones where the corridor is clear (docs/world.md)",
+             overtaking);
   cli.option("robots-per-class", "N", "Only the first N robots of each class get a body (0: all)", robots_per_class);
   cli.option("stall-report-s", "S",
              "Log a robot that got no closer to its goal for this many simulated seconds (with its neighbours)",
@@ -69,13 +71,15 @@ int main(int argc, char** argv) {
     fleet.check_against(map.distances(), fleet_file);
     world::WorldParams params;
     params.step_ms = static_cast<Millis>(step_ms);
+    if (overtaking == "off") params.pass_offset_m = 0.0;
     world::World sim(std::move(map), fleet.energy, params);
     world::add_fleet(sim, fleet, robots_per_class);
     std::optional<std::ofstream> record;
     if (!record_file.empty()) {
       record.emplace(record_file);
       if (!*record) throw std::runtime_error("cannot write " + record_file);
-      *record << world::to_json_line(world::RecordingHeader{fleet_file, map_file, params.step_ms, robots_per_class})
+      *record << world::to_json_line(world::RecordingHeader{fleet_file, map_file, params.step_ms, robots_per_class,
+                                                                 overtaking == "on"})
               << "\n";
     }
     world::WorldNode node(sim, fleet,

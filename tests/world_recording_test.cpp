@@ -38,13 +38,16 @@ World two_robots() {
 
 TEST(WorldRecording, ALogReadsBackAsWritten) {
   std::stringstream log;
-  log << to_json_line(RecordingHeader{"fleet.json", "hospital.map", 50, 3}) << "\n";
+  log << to_json_line(RecordingHeader{"fleet.json", "hospital.map", 50, 3, false}) << "\n";
   for (const RecordedCommand& c : errands()) log << to_json_line(c) << "\n";
   const Recording rec = read_recording(log);
+  EXPECT_FALSE(rec.header.overtaking);
   EXPECT_EQ(rec.header.fleet_file, "fleet.json");
   EXPECT_EQ(rec.header.map_file, "hospital.map");
   EXPECT_EQ(rec.header.step_ms, 50);
   EXPECT_EQ(rec.header.robots_per_class, 3u);
+  std::stringstream older(R"({"world_recording": 1, "fleet": "f", "map": "m", "step_ms": 50, "robots_per_class": 0})" "\n");
+  EXPECT_FALSE(read_recording(older).header.overtaking) << "recorded before robots overtook";
   ASSERT_EQ(rec.commands.size(), errands().size());
   for (std::size_t i = 0; i < rec.commands.size(); ++i) {
     const RecordedCommand &got = rec.commands[i], want = errands()[i];

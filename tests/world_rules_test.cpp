@@ -13,6 +13,7 @@ namespace hmr::world {
 namespace {
 
 using test::er_ua;
+using test::at;
 
 // A robot at p heading along `yaw` at `speed`, wanting `preferred`, driving.
 Robot robot_at(int index, const Eigen::Vector2d& p, double yaw, double speed, const Eigen::Vector2d& preferred) {
@@ -48,6 +49,52 @@ TEST(WorldTrafficRules, FollowingASlowerRobotTakesItsSpeedTowardsTheGap) {
   EXPECT_EQ(follow_traffic(robots[0], robots, params), robots[0].preferred);
   robots[1] = robot_at(1, {1.5, 1.0}, 0.0, 0.5, {0.5, 0.0});  // beside its lane
   EXPECT_EQ(follow_traffic(robots[0], robots, params), robots[0].preferred);
+}
+
+TEST(WorldTrafficRules, ASlowerRobotAheadIsOvertakenOnTheLeftWhenTheWayIsClear) {
+  const WorldParams params;
+  std::vector<Robot> robots{robot_at(0, {0.0, 0.0}, 0.0, 1.5, {1.5, 0.0}), robot_at(1, {1.5, 0.0}, 0.0, 0.5, {0.5, 0.0})};
+  robots[0].follower = PathFollower({{0.0, 0.0}, {9.0, 0.0}}, 1.5, params.follower);
+  robots[0].guidance.remaining_m = 9.0;
+  robots[1].follower = PathFollower({{1.5, 0.0}, {9.0, 0.0}}, 0.5, params.follower);
+  EXPECT_EQ(overtaking(0, robots, open_floor(), params), 1);
+  const Eigen::Vector2d v = passing_velocity(robots[0], robots[1], params);
+  EXPECT_NEAR(v.norm(), 1.5, 1e-12) << "at its own speed";
+  EXPECT_GT(v.y(), 0.0) << "to the left";
+  EXPECT_GT(v.x(), v.y()) << "and on along its path";
+  EXPECT_EQ(overtaking(1, robots, open_floor(), params), -1) << "nobody ahead of it";
+  robots[0].passing = 1;
+  EXPECT_EQ(follow_traffic(robots[0], robots, params), robots[0].preferred) << "the robot it passes does not hold it";
+  robots[0].passing = -1;
+
+  // Not when the robot ahead is nearly as fast, nor too near the goal for a pass.
+  robots[1].body.set_state(robots[1].body.pose(), 1.3, 0.0);
+  EXPECT_EQ(overtaking(0, robots, open_floor(), params), -1);
+  robots[1].body.set_state(robots[1].body.pose(), 0.5, 0.0);
+  robots[0].guidance.remaining_m = 4.0;
+  EXPECT_EQ(overtaking(0, robots, open_floor(), params), -1);
+  robots[0].guidance.remaining_m = 9.0;
+
+  // Not into a robot coming the other way in the passing lane, within what the pass needs: 2.7 m
+  // to gain (1.5 m ahead, two effective radii, the merge gap) at 1 m/s, so 2.7 s and 4.05 m of
+  // pass, as much again for it at 1.5 m/s, and 2 m: 10.1 m.
+  robots.push_back(robot_at(2, {10.0, 0.9}, std::numbers::pi, 1.5, {-1.5, 0.0}));
+  EXPECT_EQ(overtaking(0, robots, open_floor(), params), -1);
+  robots[2] = robot_at(2, {10.2, 0.9}, std::numbers::pi, 1.5, {-1.5, 0.0});
+  EXPECT_EQ(overtaking(0, robots, open_floor(), params), 1) << "far enough";
+
+  // Beside the slower robot it goes on, even with someone now in the way: cutting back in would
+  // be worse. Once it is ahead by two effective radii and the merge gap, it merges back.
+  // Not yet beside it, it gives up the pass instead.
+  robots[2] = robot_at(2, {6.0, 0.3}, std::numbers::pi, 1.5, {-1.5, 0.0});
+  robots[0].passing = 1;
+  robots[1] = robot_at(1, {0.2, -0.9}, 0.0, 0.5, {0.5, 0.0});
+  robots[1].follower = PathFollower({{0.2, -0.9}, {9.0, -0.9}}, 0.5, params.follower);
+  EXPECT_EQ(overtaking(0, robots, open_floor(), params), 1);
+  robots[1].body.set_state(at({1.0, -0.9}), 0.5, 0.0);
+  EXPECT_EQ(overtaking(0, robots, open_floor(), params), -1);
+  robots[1] = robot_at(1, {-1.3, -0.9}, 0.0, 0.5, {0.5, 0.0});
+  EXPECT_EQ(overtaking(0, robots, open_floor(), params), -1);
 }
 
 TEST(WorldTrafficRules, FacingAnOncomingRobotTurnsRight) {

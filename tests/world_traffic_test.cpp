@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <string>
@@ -95,6 +96,71 @@ TEST(WorldTraffic, HeadOnInANarrowCorridorPass) {
       EXPECT_LE((world.state({1, 0}).pose.position - west).norm(), 0.15);
       if (a == 0 && b == 0) report("corridor, 1.5 vs 1.5 m/s", world, safety);
     }
+}
+
+// A CL0 (1.5 m/s) 2 m behind a CL3 (0.5 m/s), both sent east along the 2 m corridor; with
+// `oncoming`, a CL0 comes the other way from 9 m ahead, in the lane a pass would take. The time
+// the CL0 took to the east end; `faced` is the least distance ahead at which the CL0 had the
+// oncoming robot in front of it while in the passing lane (infinite: never).
+double east_behind_a_slower_robot(const WorldParams& params, bool oncoming, WorldStats& stats, double& faced) {
+  World world(narrow_corridor(), er_ua().energy, params);
+  const Eigen::Vector2d slow_from(5.0, 1.5), fast_from(3.0, 1.5), east(29.0, 1.5);
+  world.add_robot({3, 0}, er_ua().classes[3], at(slow_from));
+  world.add_robot({0, 0}, er_ua().classes[0], at(fast_from));
+  world.follow({3, 0}, {slow_from, east}, 2.0, 1);
+  world.follow({0, 0}, {fast_from, east}, 2.0, 1);
+  if (oncoming) {
+    const Eigen::Vector2d from(14.0, 2.5), west(2.0, 2.5);
+    world.add_robot({0, 1}, er_ua().classes[0], at(from, std::numbers::pi));
+    world.follow({0, 1}, {from, west}, 2.0, 1);
+  }
+  Safety safety;
+  double fast_done_s = -1.0;
+  while (world.time() < seconds_to_millis(120.0)) {
+    world.step();
+    safety.check(world);
+    if (::testing::Test::HasFatalFailure()) return -1.0;
+    if (fast_done_s < 0.0 && world.state({0, 0}).done) fast_done_s = millis_to_seconds(world.time());
+    const Eigen::Vector2d fast = world.state({0, 0}).pose.position;
+    if (oncoming && fast.y() > 2.1) {
+      const double ahead = world.state({0, 1}).pose.position.x() - fast.x();
+      if (ahead > 0.0) faced = std::min(faced, ahead);
+    }
+    if (std::all_of(world.states().begin(), world.states().end(), [](const RobotState& s) { return s.done; })) break;
+  }
+  EXPECT_TRUE(std::all_of(world.states().begin(), world.states().end(), [](const RobotState& s) { return s.done; }));
+  stats = world.stats();
+  return fast_done_s;
+}
+
+TEST(WorldTraffic, AFasterRobotOvertakesASlowerOneWhereTheCorridorIsClear) {
+  WorldParams no_overtaking;
+  no_overtaking.pass_offset_m = 0.0;
+  WorldStats stats;
+  double faced = std::numeric_limits<double>::infinity();
+  const double behind_s = east_behind_a_slower_robot(no_overtaking, false, stats, faced);
+  EXPECT_EQ(stats.passes, 0u);
+  const double passing_s = east_behind_a_slower_robot(WorldParams{}, false, stats, faced);
+  EXPECT_GE(stats.passes, 1u);
+  // Held behind, the CL0 takes the CL3's 24 m at 0.5 m/s; passing, little more than 26 m at 1.5.
+  EXPECT_GT(behind_s, 45.0);
+  EXPECT_LT(passing_s, 30.0);
+  std::printf("[overtaking] CL0 behind a CL3 over 26 m of a 2 m corridor: %.1f s held behind, %.1f s passing\n",
+              behind_s, passing_s);
+}
+
+TEST(WorldTraffic, NobodyOvertakesIntoOncomingTraffic) {
+  WorldStats stats;
+  double faced = std::numeric_limits<double>::infinity();
+  const double s = east_behind_a_slower_robot(WorldParams{}, true, stats, faced);
+  EXPECT_GT(s, 0.0);  // and every step kept the bodies apart (Safety)
+  // The oncoming CL0 is in the passing lane from the start: the pass waits until it has gone by,
+  // then the CL0 still passes.
+  EXPECT_EQ(faced, std::numeric_limits<double>::infinity()) << "in the passing lane facing it " << faced << " m ahead";
+  EXPECT_GE(stats.passes, 1u);
+  EXPECT_LT(s, 45.0);
+  std::printf("[overtaking] with a robot coming the other way: %.1f s, %llu passes, %llu held back\n", s,
+              static_cast<unsigned long long>(stats.passes), static_cast<unsigned long long>(stats.emergency_stops));
 }
 
 TEST(WorldTraffic, ConvoysMeetInTheHospitalCorridor) {

@@ -52,7 +52,8 @@ void check_way_past_slots(Floor& f, Robot& r, const Eigen::Vector2d& p, double s
 // Pushed off its path, or without a clear view of its pursuit point: a new plan to its goal (at
 // most once per `replan_interval_s`).
 void replan_if_lost(Floor& f, Robot& r, const Eigen::Vector2d& p, double speed, PathFollower::Guidance& g) {
-  const bool lost = g.off_path_m > f.params.replan_off_path_m ||
+  // Overtaking, a robot drives a lane's width off its path on purpose.
+  const bool lost = (g.off_path_m > f.params.replan_off_path_m + (r.passing >= 0 ? f.params.pass_offset_m : 0.0)) ||
                     (!g.at_goal && !f.walls.segment_clear(p, g.target, f.params.body_radius_m));
   if (lost && (!r.replanned || f.time - r.last_replan >= seconds_to_millis(f.params.replan_interval_s))) {
     r.last_replan = f.time;

@@ -39,7 +39,8 @@ void apply(World& world, const RecordedCommand& c) {
 
 std::string to_json_line(const RecordingHeader& h) {
   return nlohmann::json{{"world_recording", kFormat}, {"fleet", h.fleet_file}, {"map", h.map_file},
-                        {"step_ms", h.step_ms}, {"robots_per_class", h.robots_per_class}}
+                        {"step_ms", h.step_ms}, {"robots_per_class", h.robots_per_class},
+                        {"overtaking", h.overtaking}}
       .dump();
 }
 
@@ -65,7 +66,7 @@ Recording read_recording(std::istream& in) {
       if (!have_header) {
         if (j.value("world_recording", 0) != kFormat) throw std::invalid_argument("not a world recording header");
         rec.header = {j.at("fleet").get<std::string>(), j.at("map").get<std::string>(), j.at("step_ms").get<Millis>(),
-                      j.at("robots_per_class").get<std::uint64_t>()};
+                      j.at("robots_per_class").get<std::uint64_t>(), j.value("overtaking", false)};
         have_header = true;
         continue;
       }

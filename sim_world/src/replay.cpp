@@ -28,6 +28,7 @@ ReplayOutcome replay(const Recording& rec, const std::string& file, const Replay
   const Fleet fleet = Fleet::load(beside_recording(rec.header.fleet_file));
   WorldParams params;
   params.step_ms = rec.header.step_ms;
+  if (!rec.header.overtaking) params.pass_offset_m = 0.0;
   World sim(Map::load(beside_recording(rec.header.map_file)), fleet.energy, params);
   add_fleet(sim, fleet, rec.header.robots_per_class);
   const Millis end = (rec.commands.empty() ? 0 : rec.commands.back().time) + static_cast<Millis>(options.extra_s * 1000.0);

@@ -183,8 +183,14 @@ void World::step() {
   // hour, waiting robots used up to half a battery.
   mark_still(f);
   // The traffic rules, in their order (traffic.hpp); the deadlock rules decide who gives way.
-  for (Robot& r : robots_)
+  for (std::size_t i = 0; i < robots_.size(); ++i) {
+    Robot& r = robots_[i];
+    const int was_passing = r.passing;
+    r.passing = overtaking(i, robots_, walls_, params_);
+    if (r.passing >= 0 && r.passing != was_passing) ++stats_.passes;
+    if (r.passing >= 0) r.preferred = passing_velocity(r, robots_[static_cast<std::size_t>(r.passing)], params_);
     if (r.driving && !r.stuck) r.preferred = follow_traffic(r, robots_, params_);
+  }
   deadlocks_.resolve(robots_, time_, walls_, params_, stats_);
   for (Robot& o : robots_)
     if (o.yield_to >= 0) o.preferred = give_way(o, robots_[static_cast<std::size_t>(o.yield_to)], walls_, params_);

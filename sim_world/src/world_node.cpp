@@ -69,9 +69,10 @@ void WorldNode::run() {
   }
   const auto& stats = world_.stats();
   std::fprintf(stderr,
-               "sim_world: stopping after %llu steps (%llu emergency stops, %llu give-ways, %llu waits for a "
-               "charging slot, %llu stalls); fell behind x%.1f by %.1f s of simulated time\n",
+               "sim_world: stopping after %llu steps (%llu emergency stops, %llu overtakings, %llu give-ways, %llu "
+               "waits for a charging slot, %llu stalls); fell behind x%.1f by %.1f s of simulated time\n",
                static_cast<unsigned long long>(stats.steps), static_cast<unsigned long long>(stats.emergency_stops),
+               static_cast<unsigned long long>(stats.passes),
                static_cast<unsigned long long>(stats.give_ways), static_cast<unsigned long long>(stats.slot_waits),
                static_cast<unsigned long long>(stalls_.stalls()), params_.real_time_factor,
                static_cast<double>(dropped_steps * static_cast<std::uint64_t>(step_ms)) / 1000.0);

@@ -2,7 +2,7 @@
 // robots tour random service points of the hospital, each leg the map's path at class speed, and
 // every leg's time is set against the planner's d/v. `--mode solo` drives one robot of a class at
 // a time (the physics: turns, corners, arrival); `--mode fleet` the whole fleet at once from its
-// docks (the traffic too). Prints per class the median and p90 of time / (d/v), of the time over
+// docks (the traffic too), all of it touring or `--touring N` of each class (a live run's traffic). Prints per class the median and p90 of time / (d/v), of the time over
 // d/v and of the metered energy over eq. 3's; then the lateral acceleration, the top speed against
 // the class's, the world's emergency stops and contacts.
 #include <algorithm>
@@ -97,7 +97,7 @@ class Touring {
 };
 
 struct Counts {
-  std::uint64_t emergency_stops = 0, steps = 0, contacts = 0, unfinished = 0;
+  std::uint64_t emergency_stops = 0, passes = 0, steps = 0, contacts = 0, unfinished = 0;
   std::vector<double> lateral_accel;  // |v·ω| of every moving body-step
   std::vector<double> top_speed_ratio;  // speed / class speed, the highest per robot
 
@@ -113,10 +113,11 @@ struct Counts {
 };
 
 // One robot of each class in turn, `legs` legs each, from a random service point.
-Counts run_solo(const hmr::Map& map, const hmr::Fleet& fleet, Touring& touring, std::uint64_t legs) {
+Counts run_solo(const hmr::Map& map, const hmr::Fleet& fleet, const hmr::world::WorldParams& params, Touring& touring,
+                std::uint64_t legs) {
   Counts c;
   for (int cls = 0; cls < static_cast<int>(fleet.classes.size()); ++cls) {
-    World world(map, fleet.energy);
+    World world(map, fleet.energy, params);
     const hmr::RobotId id{cls, 0};
     Tour tour{touring.random_service(), 0};
     world.add_robot(id, fleet.robot_class(cls), {map.location(tour.at).position, 0.0});
@@ -133,6 +134,7 @@ Counts run_solo(const hmr::Map& map, const hmr::Fleet& fleet, Touring& touring, 
       }
     }
     c.emergency_stops += world.stats().emergency_stops;
+    c.passes += world.stats().passes;
     c.steps += world.stats().steps;
     std::fprintf(stderr, "solo %s: %llu legs\n", fleet.robot_class(cls).name.c_str(),
                  static_cast<unsigned long long>(legs));
@@ -140,15 +142,19 @@ Counts run_solo(const hmr::Map& map, const hmr::Fleet& fleet, Touring& touring, 
   return c;
 }
 
-// The whole fleet from its docks, every robot touring, for `duration_s` of simulated time.
-Counts run_fleet(const hmr::Map& map, const hmr::Fleet& fleet, Touring& touring, double duration_s) {
+// The whole fleet from its docks, the first `touring_per_class` robots of each class touring (0:
+// all), the others staying on their docks, for `duration_s` of simulated time.
+Counts run_fleet(const hmr::Map& map, const hmr::Fleet& fleet, const hmr::world::WorldParams& params,
+                 Touring& touring, double duration_s, std::uint64_t touring_per_class) {
   Counts c;
-  World world(map, fleet.energy);
+  World world(map, fleet.energy, params);
   hmr::world::add_fleet(world, fleet);
   std::vector<Tour> tours;
+  std::vector<char> tours_on;
   for (const auto& s : world.states()) {
     tours.push_back({map.find(fleet.robot_class(s.id.cls).start_dock), 0});
-    touring.next(world, s.id, tours.back());
+    tours_on.push_back(touring_per_class == 0 || static_cast<std::uint64_t>(s.id.index) < touring_per_class);
+    if (tours_on.back()) touring.next(world, s.id, tours.back());
   }
   const hmr::Millis end = hmr::seconds_to_millis(duration_s);
   for (hmr::Millis report = 0; world.time() < end;) {
@@ -157,7 +163,7 @@ Counts run_fleet(const hmr::Map& map, const hmr::Fleet& fleet, Touring& touring,
     c.contacts += contacts(world);
     for (std::size_t i = 0; i < tours.size(); ++i) {
       const hmr::RobotId id = world.states()[i].id;
-      if (touring.finished(world, id, tours[i])) touring.next(world, id, tours[i]);
+      if (tours_on[i] && touring.finished(world, id, tours[i])) touring.next(world, id, tours[i]);
     }
     if (world.time() >= report) {
       std::fprintf(stderr, "fleet: %.0f of %.0f s simulated\n", hmr::millis_to_seconds(world.time()), duration_s);
@@ -165,6 +171,7 @@ Counts run_fleet(const hmr::Map& map, const hmr::Fleet& fleet, Touring& touring,
     }
   }
   c.emergency_stops = world.stats().emergency_stops;
+  c.passes = world.stats().passes;
   c.steps = world.stats().steps * world.size();
   return c;
 }
@@ -174,8 +181,8 @@ Counts run_fleet(const hmr::Map& map, const hmr::Fleet& fleet, Touring& touring,
 int main(int argc, char** argv) {
   std::string fleet_file = std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json";
   std::string map_file = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
-  std::string mode = "solo";
-  std::uint64_t legs = 200, seed = 1;
+  std::string mode = "solo", overtaking = "on";
+  std::uint64_t legs = 200, seed = 1, touring_per_class = 0;
   double duration_s = 600.0;
   hmr::CommandLine cli("hmr_world_legs_benchmark",
                        "How long the world's bodies take for the planner's legs, against d/v, per class.");
@@ -184,6 +191,9 @@ int main(int argc, char** argv) {
   cli.choice("mode", {"solo", "fleet"}, "One robot at a time, or the whole fleet at once", mode);
   cli.option("legs", "N", "Legs per class (solo)", legs);
   cli.option("duration", "S", "Simulated seconds (fleet)", duration_s);
+  cli.option("touring", "N", "Robots of each class touring (fleet; 0: all, the others stay on their docks)",
+             touring_per_class);
+  cli.choice("overtaking", {"on", "off"}, "Whether robots pass slower ones (docs/world.md, \"Overtaking\")", overtaking);
   cli.option("seed", "N", "Seed of the tours", seed);
   cli.parse_or_exit(argc, argv);
   try {
@@ -192,8 +202,11 @@ int main(int argc, char** argv) {
     // Batteries that outlast the tours: charging is not what this measures.
     for (hmr::RobotClass& cls : fleet.classes) cls.initial_energy_j *= 1000.0;
     Touring touring(map, fleet, seed);
-    const Counts c = mode == "solo" ? run_solo(map, fleet, touring, legs) : run_fleet(map, fleet, touring, duration_s);
-    std::printf("%s, seed %llu\n", mode.c_str(), static_cast<unsigned long long>(seed));
+    hmr::world::WorldParams params;
+    if (overtaking == "off") params.pass_offset_m = 0.0;
+    const Counts c = mode == "solo" ? run_solo(map, fleet, params, touring, legs)
+                                    : run_fleet(map, fleet, params, touring, duration_s, touring_per_class);
+    std::printf("%s, seed %llu, overtaking %s\n", mode.c_str(), static_cast<unsigned long long>(seed), overtaking.c_str());
     std::printf("%-5s %5s | %12s %9s | %12s %10s | %13s %9s\n", "class", "legs", "t/(d/v) p50", "p90", "t-d/v p50 s",
                 "p90 s", "J/planned p50", "p90");
     for (const auto& [cls, list] : touring.legs()) {
@@ -211,8 +224,9 @@ int main(int argc, char** argv) {
     std::printf("lateral acceleration |v·ω|: p50 %.2f, p99 %.2f, max %.2f m/s²; top speed / class speed %.3f\n",
                 quantile(c.lateral_accel, 0.5), quantile(c.lateral_accel, 0.99), quantile(c.lateral_accel, 1.0),
                 quantile(c.top_speed_ratio, 1.0));
-    std::printf("emergency stops %llu in %llu body-steps, contacts %llu, legs unfinished %llu\n",
+    std::printf("emergency stops %llu in %llu body-steps, overtakings %llu, contacts %llu, legs unfinished %llu\n",
                 static_cast<unsigned long long>(c.emergency_stops), static_cast<unsigned long long>(c.steps),
+                static_cast<unsigned long long>(c.passes),
                 static_cast<unsigned long long>(c.contacts), static_cast<unsigned long long>(c.unfinished));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "hmr_world_legs_benchmark: %s\n", e.what());

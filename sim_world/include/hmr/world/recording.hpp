@@ -23,6 +23,7 @@ struct RecordingHeader {
   std::string map_file;
   Millis step_ms = 50;
   std::uint64_t robots_per_class = 0;  // 0: all
+  bool overtaking = true;  // WorldParams::pass_offset_m > 0; recordings from before it have none
 };
 
 struct RecordedCommand {

@@ -69,6 +69,9 @@ struct Robot {
   Millis leading_since = -1;  // leading its jam, stuck, since
   Millis humble_until = 0;    // standing back from leading until then
 
+  // Traffic rules (traffic.cpp).
+  int passing = -1;  // index of the robot it is overtaking
+
   // Collision avoidance (World::avoid()).
   bool anchored = false;  // at rest on a slot: an obstacle to the others (mark_still())
   bool still = false;     // leaves the avoiding to the others: anchored, parked or waiting

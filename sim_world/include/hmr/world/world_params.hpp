@@ -34,14 +34,26 @@ struct WorldParams {
   double keep_right_rad = 0.35;
   double keep_right_range_m = 3.0;
 
-  // No overtaking in a lane: behind a robot going the same way (ahead within `follow_range_m`,
-  // less than two effective radii aside), the preferred speed is its speed, adjusted at
-  // `follow_gain_per_s` towards a gap of `follow_gap_m` between the enlarged bodies. Overtaking
-  // in 2 m corridors would put robots into the oncoming lane.
+  // Following in a lane: behind a robot going the same way (ahead within `follow_range_m`, less
+  // than two effective radii aside), the preferred speed is its speed, adjusted at
+  // `follow_gain_per_s` towards a gap of `follow_gap_m` between the enlarged bodies.
   double follow_range_m = 3.0;
   double follow_gap_m = 0.3;
   double follow_gain_per_s = 1.0;
   double follow_min_speed_mps = 0.2;  // only behind a robot moving at least this fast
+
+  // Overtaking (traffic.hpp, `overtaking`): behind a robot at least `pass_min_gain_mps` slower, a
+  // robot passes it `pass_offset_m` to its left when the floor there is clear of walls (by
+  // `pass_wall_clearance_m`) and of robots over the whole pass and the way an oncoming robot at
+  // the fleet's top speed covers meanwhile, plus `pass_margin_m`; it merges back once
+  // `pass_merge_gap_m` ahead. Not within `pass_min_left_m` of its goal. 0 offset: no overtaking.
+  double pass_offset_m = 0.9;
+  double pass_min_gain_mps = 0.3;
+  double pass_wall_clearance_m = 0.5;
+  double pass_margin_m = 2.0;
+  double pass_merge_gap_m = 0.4;
+  double pass_min_left_m = 3.0;
+  double pass_lateral_gain_per_s = 1.5;
 
   // Deadlock. A driving robot whose path length left has not shrunk by `stuck_progress_m` for
   // `stuck_after_s` is stuck. In each jam (robots closer than two effective radii plus
@@ -123,6 +135,7 @@ struct WorldStats {
   std::uint64_t lp_fallbacks = 0;     // ORCA programs that were infeasible (3-D fallback)
   std::uint64_t replans = 0;
   std::uint64_t detours = 0;          // plans round a jam
+  std::uint64_t passes = 0;           // overtakings begun
   std::uint64_t give_ways = 0;        // times a robot was told to give way
   std::uint64_t crowded_arrivals = 0;
   std::uint64_t slot_waits = 0;       // commands that had to wait for a parking slot
