@@ -23,6 +23,7 @@ namespace {
 struct Options {
   hmr::launch::FleetOptions launch;
   std::string scenario, run_dir = "hmr-run", deadlines = "E-10E", travel = "learned", idle_wait = "stay", monitor = "on";
+  std::string bound_sum = "quadrature";
   double hard_margin = -1, bound_quantile = hmr::TravelEstimator::Options{}.bound_quantile;
   std::uint64_t requests = 120, seed = 1;
   bool keep_running = false;
@@ -54,13 +55,15 @@ Options parse_options(int argc, char** argv) {
              o.hard_margin);
   cli.option("bound-quantile", "Q", "The agents' quantile of leg times hard deadlines hold for (robot_agent --bound-quantile)",
              o.bound_quantile);
+  cli.choice("bound-sum", {"linear", "quadrature"}, "How the agents add leg bounds up for hard deadlines (robot_agent --bound-sum)",
+             o.bound_sum);
   cli.option("run-dir", "DIR", "Folder for logs, the database and the trace", o.run_dir);
   cli.flag("keep-running", "After the scenario, keep the fleet up until Ctrl-C", o.keep_running);
   cli.parse_or_exit(argc, argv);
   launch.run_dir = o.run_dir;
   launch.agent_args = {"--travel", o.travel, "--idle-wait", o.idle_wait, "--monitor", o.monitor,
                        "--hard-margin-s", std::to_string(o.hard_margin), "--bound-quantile",
-                       std::to_string(o.bound_quantile)};
+                       std::to_string(o.bound_quantile), "--bound-sum", o.bound_sum};
   return o;
 }
 

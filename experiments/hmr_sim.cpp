@@ -27,7 +27,7 @@ struct Options {
   double hard_fraction = 0.5;
   std::string allocator = "hmr-odta";
   std::string capacity = "whole-list", penalty = "total", bids = "fast";
-  std::string travel = "nominal", idle_wait = "stay";
+  std::string travel = "nominal", idle_wait = "stay", bound_sum = "quadrature";
 };
 
 void print_summary(const hmr::Fleet& fleet, const hmr::SimulationResult& r, std::size_t requests) {
@@ -89,6 +89,8 @@ Options parse_options(int argc, char** argv) {
   cli.choice("travel", {"nominal", "fleet"},
              "Leg times planned: the paper's d/v, or each class's travel model from the fleet file\n"
              "      (what the agents start from); execution is ideal either way", o.travel);
+  cli.choice("bound-sum", {"linear", "quadrature"},
+             "With --travel fleet: how leg bounds add up for hard deadlines (robot_agent --bound-sum)", o.bound_sum);
   cli.choice("idle-wait", {"stay", "spread"},
              "Where free robots wait: where they are (the paper's), or spread over the service places", o.idle_wait);
   cli.parse_or_exit(argc, argv);
@@ -125,6 +127,7 @@ int main(int argc, char** argv) {
     options.winner.penalty = o.penalty == "marginal" ? hmr::PenaltyBasis::marginal : hmr::PenaltyBasis::total;
     options.bid_method = o.bids == "stn" ? hmr::BidMethod::stn_reference : hmr::BidMethod::fast;
     options.class_travel = o.travel == "fleet";
+    options.planning.bound_sum = o.bound_sum == "linear" ? hmr::BoundSum::linear : hmr::BoundSum::quadrature;
     if (o.idle_wait == "spread") options.waiting_places = hmr::waiting_places(fleet, map);
 
     std::size_t hard = 0;

@@ -22,7 +22,7 @@ struct Options {
   std::string robot, fleet_file = std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json";
   std::string map_file = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
   std::string capacity = "whole-list", penalty = "total", travel = "learned", idle_wait = "stay";
-  std::string monitor = "on";
+  std::string monitor = "on", bound_sum = "quadrature";
   std::uint64_t domain = 0, bid_window = 500, reply_window = 1500, grace = 3000, state_period = 1000;
   bool no_world = false;
   double rtf = 1.0, energy_reserve = 0.1, hard_margin = -1, blocked_after = 120;
@@ -51,6 +51,9 @@ Options parse_options(int argc, char** argv) {
              "      the paper's d/v and eq. 3", o.travel);
   cli.option("bound-quantile", "Q",
              "With learned travel: hard deadlines hold for legs at this quantile of the observed spread", o.bound_quantile);
+  cli.choice("bound-sum", {"linear", "quadrature"},
+             "How the legs' bounds add up for a hard deadline: every leg at its bound at once, or their\n"
+             "      excesses over the expected times in quadrature (independent legs; docs/model.md)", o.bound_sum);
   cli.choice("idle-wait", {"stay", "spread"},
              "Where the robot waits when free: where it is (the paper's), or at its place of the fleet\n"
              "      spread over the service places (docs/model.md, \"Where free robots wait\")", o.idle_wait);
@@ -97,6 +100,7 @@ hmr::agent::NodeConfig node_config(const Options& o, hmr::RobotId id, const hmr:
   config.energy_factor = o.travel == "nominal" ? 1.0 : fleet.robot_class(id.cls).energy_factor;
   if (!(o.bound_quantile >= 0.5 && o.bound_quantile <= 1.0)) throw std::runtime_error("--bound-quantile must be in [0.5, 1]");
   config.learning.bound_quantile = o.bound_quantile;
+  config.planning.bound_sum = o.bound_sum == "linear" ? hmr::BoundSum::linear : hmr::BoundSum::quadrature;
   if (o.idle_wait == "spread") {
     const std::vector<hmr::RobotId> robots = fleet.robots();
     const auto self = std::find(robots.begin(), robots.end(), id);

@@ -190,7 +190,7 @@ class AgentCoreTest : public ::testing::Test {
     return ids;
   }
   msg::ServiceRequest wire(const ServiceRequest& r) { return to_message(r, fleet, map.distances()); }
-  struct Monitored monitored(TimeConstraint constraint, double deadline_s);
+  struct Monitored monitored(TimeConstraint constraint, double deadline_s, TravelModel travel = {});
   std::vector<ServiceRequest> stream(std::size_t n, std::uint64_t seed, DeadlineConfig dd = DeadlineConfig::mixed) {
     ScenarioParams p;
     p.requests = n;
@@ -550,12 +550,18 @@ struct Monitored {
     return {holder.str(), t, command.path.front().x, command.path.front().y, 0.0, 0.0, 1000.0, false,
             command.command_id, false};
   }
+  // Its body 5 cm short of the leg's end, reporting at `t`.
+  msg::WorldRobot nearly_there(Millis t) const {
+    return {holder.str(), t, command.path.back().x - 0.05, command.path.back().y, 0.0, 0.0, 1000.0, false,
+            command.command_id, false};
+  }
 };
 
-Monitored AgentCoreTest::monitored(TimeConstraint constraint, double deadline_s) {
+Monitored AgentCoreTest::monitored(TimeConstraint constraint, double deadline_s, TravelModel travel) {
   AgentConfig base;
   base.driven_by_body = true;
   base.blocked_after_ms = 3600000;
+  base.planning.travel = travel;
   Monitored m{Fleetlet(fleet, map, eight(), 6, base), stream(1, 4, DeadlineConfig::five_to_ten_e)[0], {}, {}};
   m.request.constraint = constraint;
   m.request.deadline = seconds_to_millis(deadline_s);
@@ -610,6 +616,35 @@ TEST_F(AgentCoreTest, ARobotFallingBehindReleasesAHardRequestItWouldDeliverLate)
   std::size_t holders = 0;
   for (auto& a : f.agents()) holders += a->execution().srl().size();
   EXPECT_EQ(holders, 1u);
+}
+
+// Reports far apart (a minute of simulated time): the report at which a hard request is still on
+// time at the expected times but late at the bound is its last chance to be released, and it is.
+TEST_F(AgentCoreTest, AHardRequestLateAtTheBoundIsReleasedAtTheLastReportThatCan) {
+  // Legs at the bound take twice their expected time.
+  Monitored m = monitored(TimeConstraint::hard, 1000.0, {{0.0, 1.0}, {0.0, 0.5}});
+  const ServiceRequest& request = m.request;
+  AgentCore& holder = m.fleetlet.agent(m.holder);
+  ASSERT_EQ(m.command.goal, msg::MotionGoal::FOLLOW);
+  Millis pickup_end = 0, delivery_end = 0;
+  for (const Segment& seg : holder.execution().plan())
+    if (seg.serves_request == request.id) (seg.serves == StopKind::pickup ? pickup_end : delivery_end) = seg.end;
+  ASSERT_GT(delivery_end, pickup_end);
+  const Millis on_board = delivery_end - pickup_end;  // the leg from the pickup, expected
+  // Nearly at the pickup at t: there at t + 1 s (a second to arrive), delivered at the expected
+  // times half a second before the deadline, at the bound well after it.
+  const Millis t = request.deadline - 1000 - on_board - 500;
+  const double quickest_s = map.distances().meters(request.pickup, request.dropoff) / 1.5;
+  ASSERT_LE(t + seconds_to_millis(quickest_s), request.deadline) << "a robot at the pickup could still make it";
+  ASSERT_GT(t + 60000 + seconds_to_millis(quickest_s), request.deadline) << "the next report is too late";
+  Outbox out;
+  holder.on_body(m.nearly_there(t - 60000), t - 60000, out);
+  EXPECT_TRUE(out.events.empty()) << "on time at the bound a minute before";
+  holder.on_body(m.nearly_there(t), t, out);
+  ASSERT_EQ(out.events.size(), 1u);
+  EXPECT_EQ(out.events[0].kind, TaskEventKind::dropped);
+  EXPECT_EQ(out.events[0].request_id, request.id);
+  EXPECT_TRUE(holder.execution().srl().empty());
 }
 
 // A soft request is kept however late: it is delivered with its penalty.

@@ -237,6 +237,19 @@ TEST_F(DrivenExecutionTest, ALegPredictedLateRetimesTheRestAndNamesTheHardReques
   EXPECT_EQ(robot.plan().back().end, 19000);
 }
 
+// At the bound hard deadlines are accepted at, a request may be late before it is at the expected
+// times: what monitoring releases at its last chance (AgentCore::monitor).
+TEST_F(DrivenExecutionTest, AHardRequestCanBeLateAtTheBoundBeforeItIsAtTheExpectedTimes) {
+  // Expected: 5 s to A, 10 s on to B; bound: twice as long. Due at 30 s: just in time at the bound.
+  const RobotPlanner bounded(cls, 1.0, map, energy, {.travel = {{0.0, 1.0}, {0.0, 0.5}}});
+  RobotExecution robot({0, 0}, bounded, dock1, 0, 10000);
+  win(robot, 0, request(1, a, b, 1, 0, 30, TimeConstraint::hard));
+  EXPECT_TRUE(robot.late_hard_requests(2000, true).empty());
+  ASSERT_TRUE(robot.delay_front(2000, 11000));  // at A at 11 s: at B by 21 s expected, 31 s at the bound
+  EXPECT_TRUE(robot.late_hard_requests(2000).empty());
+  EXPECT_EQ(robot.late_hard_requests(2000, true), std::vector<RequestId>{1});
+}
+
 // A body that has not reported its arrival is still on the leg, past its planned end too: a bid
 // then plans from the leg's end, no sooner than now, never from the place the robot left.
 TEST_F(DrivenExecutionTest, AnOverdueLegIsStillUnderWay) {

@@ -182,6 +182,27 @@ TEST_F(PlannerTest, AWaitAtAPickupAbsorbsTheBound) {
   EXPECT_EQ(both(planner, {dock1, 0, 10000}, late, stops_in_list_order(late)).status, Infeasibility::deadline);
 }
 
+TEST_F(PlannerTest, BoundsOfConsecutiveLegsAddUpInQuadrature) {
+  // Expected 5 s to A and 10 s to B; bounds 10 s and 20 s: excesses of 5 s and 10 s. Every leg at
+  // its bound at once, B is reached by 30 s; in quadrature by 15 + sqrt(5² + 10²) = 26.180 s.
+  const auto deliver_by = [&](BoundSum sum, double earliest_s, double deadline_s) {
+    const RobotPlanner planner(cls, 1.0, map, energy, {.travel = {{0.0, 1.0}, {0.0, 0.5}}, .bound_sum = sum});
+    const std::vector<ScheduledRequest> srl = {{request(1, a, b, 5, earliest_s, deadline_s, TimeConstraint::hard), false}};
+    return both(planner, {dock1, 0, 10000}, srl, stops_in_list_order(srl));
+  };
+  EXPECT_EQ(deliver_by(BoundSum::linear, 0, 29.999).status, Infeasibility::deadline);
+  EXPECT_TRUE(deliver_by(BoundSum::quadrature, 0, 26.180).feasible());
+  EXPECT_EQ(deliver_by(BoundSum::quadrature, 0, 26.179).status, Infeasibility::deadline);
+  const Timeline t = deliver_by(BoundSum::quadrature, 0, 26.180);
+  EXPECT_EQ(t.stops[1].arrival, 15000) << "planned at the expected times all the same";
+  // A wait at A (opening at 7 s) absorbs 2 of the 5 s: 3 s carried, then sqrt(3² + 10²) =
+  // 10.440 s past B's expected 17 s.
+  EXPECT_TRUE(deliver_by(BoundSum::quadrature, 7, 27.440).feasible());
+  EXPECT_EQ(deliver_by(BoundSum::quadrature, 7, 27.439).status, Infeasibility::deadline);
+  EXPECT_EQ(combined_excess(BoundSum::quadrature, 3000, 4000), 5000);
+  EXPECT_EQ(combined_excess(BoundSum::linear, 3000, 4000), 7000);
+}
+
 TEST_F(PlannerTest, OnBoardLoadCountsFromTheStart) {
   const RobotPlanner planner(cls, 1.0, map, energy);
   std::vector<ScheduledRequest> srl = {{request(1, a, b, 10, 0, 100), true}};  // already picked up

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <algorithm>
+#include <utility>
 
 #include "hmr/msg/request_messages.hpp"
 
@@ -480,6 +481,8 @@ void AgentCore::watch_progress(const msg::WorldRobot& body, Millis sim, Outbox& 
 }
 
 void AgentCore::monitor(const msg::WorldRobot& body, Millis sim, Outbox& out) {
+  if (last_report_sim_) report_gap_ = std::max(sim - *last_report_sim_, report_gap_ - report_gap_ / 8);
+  last_report_sim_ = sim;
   if (!commanded_ || commanded_->kind == Segment::Kind::wait || body.command_id != command_id_ || body.command_done)
     return;
   const auto& plan = execution_.plan();
@@ -496,26 +499,41 @@ void AgentCore::monitor(const msg::WorldRobot& body, Millis sim, Outbox& out) {
     predicted += seconds_to_millis(left_m / (cls.speed_mps * planner_->options().travel.expected.pace));
   }
   const Millis delay = predicted - front.end;
-  if (delay < config_.retime_step_ms || !execution_.delay_front(sim, predicted)) return;
+  const bool retimed = delay >= config_.retime_step_ms && execution_.delay_front(sim, predicted);
   const Millis margin = planner_->options().hard_deadline_margin;
   double fastest_mps = 0.0;
   for (const RobotClass& c : fleet_.classes) fastest_mps = std::max(fastest_mps, c.speed_mps);
-  const std::vector<RequestId> late = execution_.late_hard_requests(sim);
-  std::vector<ServiceRequest> released;
-  for (const ScheduledRequest& e : execution_.srl())
-    if (std::find(late.begin(), late.end(), e.request.id) != late.end()) released.push_back(e.request);
-  for (const ServiceRequest& r : released) {
+  const auto quickest = [&](const ServiceRequest& r) {  // from its pickup, for the fastest class
+    return seconds_to_millis(map_.distances().meters(r.pickup, r.dropoff) / fastest_mps);
+  };
+  // Late at the expected times once re-timed; and late at the bound, when the next report would
+  // come too late to release it (at x20 a body reports every 15-20 simulated seconds: a leg
+  // that fell behind between two reports was found late only once no robot could make it).
+  const std::vector<RequestId> late = retimed ? execution_.late_hard_requests(sim) : std::vector<RequestId>{};
+  const std::vector<RequestId> late_at_bound = execution_.late_hard_requests(sim, true);
+  const auto named = [](const std::vector<RequestId>& ids, RequestId id) {
+    return std::find(ids.begin(), ids.end(), id) != ids.end();
+  };
+  std::vector<std::pair<ServiceRequest, const char*>> released;
+  for (const ScheduledRequest& e : execution_.srl()) {
+    const ServiceRequest& r = e.request;
+    const bool last_chance = sim + report_gap_ + quickest(r) > r.deadline - margin;
+    if (named(late, r.id))
+      released.emplace_back(r, "");
+    else if (last_chance && named(late_at_bound, r.id))
+      released.emplace_back(r, " at the bound, and the next report may come too late to release it");
+  }
+  for (const auto& [r, why] : released) {
     const RequestId id = r.id;
     // Released only while a robot at the pickup now could still make it; else this one keeps
     // it and delivers it late, which beats not at all.
-    const Millis quickest = seconds_to_millis(map_.distances().meters(r.pickup, r.dropoff) / fastest_mps);
-    if (sim + quickest > r.deadline - margin) continue;
-    char line[200];
+    if (sim + quickest(r) > r.deadline - margin) continue;
+    char line[300];
     std::snprintf(line, sizeof line,
                   "predicted late: the leg to %s now ends at t=%.1f, past what hard request %lld (deadline t=%.1f) "
-                  "allows; releasing it",
+                  "allows%s; releasing it",
                   map_.distances().name(front.to).c_str(), millis_to_seconds(predicted), static_cast<long long>(id),
-                  millis_to_seconds(r.deadline));
+                  millis_to_seconds(r.deadline), why);
     out.notes.push_back(line);
     drop(id, sim, out);
   }

@@ -81,7 +81,7 @@ bool RobotExecution::delay_front(Millis now, Millis end) {
   return true;
 }
 
-std::vector<RequestId> RobotExecution::late_hard_requests(Millis now) const {
+std::vector<RequestId> RobotExecution::late_hard_requests(Millis now, bool at_bound) const {
   std::vector<RequestId> late;
   const PlanningView view = planning_view(now);
   RobotPlanner::Cursor c = planner_->start(view.state, view.srl);
@@ -91,7 +91,7 @@ std::vector<RequestId> RobotExecution::late_hard_requests(Millis now) const {
     planner_->advance(c, entry, stop.kind);
     if (c.failure != Infeasibility::none) break;
     if (stop.kind == StopKind::dropoff && entry.request.hard() && !entry.picked_up &&
-        c.time > entry.request.deadline - margin)
+        (at_bound ? c.bound_time : c.time) > entry.request.deadline - margin)
       late.push_back(entry.request.id);
   }
   return late;

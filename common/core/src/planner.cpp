@@ -1,12 +1,19 @@
 #include "hmr/planner.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <optional>
 #include <stdexcept>
 
 #include "hmr/stn.hpp"
 
 namespace hmr {
+
+Millis combined_excess(BoundSum rule, Millis carried, Millis leg_excess) {
+  if (rule == BoundSum::linear) return carried + leg_excess;
+  const auto c = static_cast<double>(carried), e = static_cast<double>(leg_excess);
+  return static_cast<Millis>(std::llround(std::sqrt(c * c + e * e)));
+}
 
 RobotPlanner::RobotPlanner(const RobotClass& robot_class, double efficiency, const DistanceTable& map,
                            const EnergyModel& energy, PlanningOptions options)
@@ -118,7 +125,9 @@ void RobotPlanner::advance(Cursor& c, const ScheduledRequest& entry, StopKind ki
   const Millis departure = c.time;
   const Millis arrival = departure + leg.duration();
   const Millis begin = pickup ? std::max(arrival, req.earliest) : arrival;
-  const Millis bound_arrival = c.bound_time + leg.bound;
+  // c.bound_time - c.time: the excess over the expected times carried so far (hmr/schedule.hpp).
+  const Millis bound_arrival =
+      arrival + combined_excess(options_.bound_sum, c.bound_time - c.time, leg.bound - leg.duration());
   if (!pickup) {
     if (req.hard() && bound_arrival > req.deadline - options_.hard_deadline_margin) c.deadline_missed = true;
     c.penalty += penalty(arrival, req.deadline);
@@ -223,15 +232,36 @@ Timeline RobotPlanner::evaluate_stn(const RobotPlanState& state, const std::vect
   // 2. The STN: point 0 is the start state's time, point i the start of service at stop i.
   //    Hard deadlines must hold with every leg at its bound; the plan's times are the earliest
   //    with every leg at its expected time (the same network when the two agree, as the paper's).
+  //    Excesses added in quadrature are no difference constraint: then the times come from the
+  //    expected network and the hard deadlines are checked on them, carrying the excess stop by
+  //    stop as the forward pass does (the earliest times are the forward pass's times).
   const std::size_t n = sequence.size();
-  SimpleTemporalNetwork bounded = temporal_network(state, srl, sequence, legs, true);
-  if (!bounded.solve()) return infeasible(Infeasibility::deadline);
-  std::optional<SimpleTemporalNetwork> expected;
-  if (!(options_.travel.expected == options_.travel.bound)) {
+  const bool same_legs = options_.travel.expected == options_.travel.bound;
+  std::optional<SimpleTemporalNetwork> bounded, expected;
+  if (options_.bound_sum == BoundSum::linear || same_legs) {
+    bounded = temporal_network(state, srl, sequence, legs, true);
+    if (!bounded->solve()) return infeasible(Infeasibility::deadline);
+  }
+  if (!same_legs) {
     expected = temporal_network(state, srl, sequence, legs, false);
     expected->solve();  // lower bounds alone: always consistent
   }
-  const SimpleTemporalNetwork& stn = expected ? *expected : bounded;
+  const SimpleTemporalNetwork& stn = expected ? *expected : *bounded;
+  if (!bounded) {
+    Millis previous = state.time, carried = 0;
+    for (std::size_t i = 1; i <= n; ++i) {
+      const ServiceRequest& req = srl[sequence[i - 1].request].request;
+      const Millis start = state.time + stn.earliest(i);
+      const Millis arrival = previous + legs[i - 1].duration();
+      const Millis bound_arrival =
+          arrival + combined_excess(options_.bound_sum, carried, legs[i - 1].bound - legs[i - 1].duration());
+      const bool pickup = sequence[i - 1].kind == StopKind::pickup;
+      if (!pickup && req.hard() && bound_arrival > req.deadline - options_.hard_deadline_margin)
+        return infeasible(Infeasibility::deadline);
+      carried = (pickup ? std::max(bound_arrival, req.earliest) : bound_arrival) - start;
+      previous = start;
+    }
+  }
 
   // 3. The earliest solution minimises every completion time at once, hence the penalty.
   Timeline out;

@@ -103,9 +103,10 @@ class RobotExecution {
   // when the front is not under way or `end` is no later than planned.
   bool delay_front(Millis now, Millis end);
   // The hard requests not yet picked up that the plan, as it now stands, delivers later than
-  // their deadline (less the planner's hard margin) at the expected travel times: the ones to
-  // release while another robot may still make them.
-  std::vector<RequestId> late_hard_requests(Millis now) const;
+  // their deadline (less the planner's hard margin) at the expected travel times, or `at_bound`
+  // at the bound hard deadlines are accepted at: the ones to release while another robot may
+  // still make them.
+  std::vector<RequestId> late_hard_requests(Millis now, bool at_bound = false) const;
   // Free and at rest, the body's battery is the truth: parked off a way or nudged aside by
   // traffic, a body spends energy no plan counted. Adopts it (and goes charging below the idle
   // threshold); ignored while anything is planned. True when the plan changed.

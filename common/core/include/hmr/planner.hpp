@@ -36,7 +36,8 @@ class RobotPlanner {
   struct Cursor {
     LocationId location = kNoLocation;
     Millis time = 0;  // when the robot can leave `location`
-    Millis bound_time = 0;  // the same, every leg at the travel model's bound: hard deadlines hold it
+    Millis bound_time = 0;  // the same, the legs at their bounds added as PlanningOptions::bound_sum
+                            // says: hard deadlines hold it
     double energy_j = 0;
     double load_kg = 0;
     double used_energy_j = 0;

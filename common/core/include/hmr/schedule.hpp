@@ -40,6 +40,15 @@ struct RobotPlanState {
 // is carried at any moment (docs/model.md).
 enum class CapacityRule : std::uint8_t { whole_list, on_board };
 
+// How the spreads of consecutive legs add up for a hard deadline (docs/model.md, "How leg bounds
+// add up"). A leg's excess is its bound over its expected time. `linear`: every leg at its bound
+// at once (the excesses summed); `quadrature`: the root of the sum of their squares, the bound of
+// the sum of independent legs when each leg's bound is the same quantile of a normal spread. One
+// leg alone is bounded alike; a wait for an earliest pickup time absorbs the excess so far.
+enum class BoundSum : std::uint8_t { linear, quadrature };
+// The excess carried past a leg: `carried` before it, combined with the leg's own.
+Millis combined_excess(BoundSum rule, Millis carried, Millis leg_excess);
+
 struct PlanningOptions {
   CapacityRule capacity = CapacityRule::whole_list;
   // Energy kept in hand beyond ME at every stop, as a share of a full battery. The paper plans
@@ -49,6 +58,7 @@ struct PlanningOptions {
   // against. The paper's robots drive at their speed (both {0 s, 1}); a body that turns, brakes
   // at corners and gives way arrives later (hmr/travel_model.hpp).
   TravelModel travel{};
+  BoundSum bound_sum = BoundSum::linear;
   // A hard drop-off must be planned to arrive this long before its deadline at the latest, so
   // that a robot held up more than planned still delivers in time; penalties still count from the
   // deadline itself. The paper plans to the deadline (0).

@@ -122,7 +122,8 @@ class AgentCore {
   // This robot's bid, or none while it is blocked (an infeasible one, of the least reason).
   Bid own_bid(Millis sim, const ServiceRequest& request) const;
   void watch_progress(const msg::WorldRobot& body, Millis sim, Outbox& out);
-  // Re-times the plan from the body's progress and releases hard requests it would deliver late.
+  // Re-times the plan from the body's progress and releases hard requests it would deliver late:
+  // at the expected times; and, at the last report before releasing one is too late, at the bound.
   void monitor(const msg::WorldRobot& body, Millis sim, Outbox& out);
   enum class Resolution { open, assigned, rejected, cancelled, delivered };
   struct KnownRequest {
@@ -211,6 +212,10 @@ class AgentCore {
   std::optional<std::pair<double, double>> progress_at_;
   Millis progress_since_ = 0;
   bool blocked_ = false;
+  // Simulated time between the body's reports, the longest of late (decaying by 1/8 a report):
+  // a report this far away may come too late to release a request.
+  std::optional<Millis> last_report_sim_;
+  Millis report_gap_ = 0;
 };
 
 }  // namespace hmr::agent
