@@ -88,7 +88,8 @@ Options parse_options(int argc, char** argv) {
   cli.option("trace", "FILE", "Write the lifecycle trace as JSON Lines (docs/trace.md)", o.trace);
   cli.choice("travel", {"nominal", "fleet"},
              "Leg times planned: the paper's d/v, or each class's travel model from the fleet file\n"
-             "      (what the agents start from); execution is ideal either way", o.travel);
+             "      (what the agents start from, with a charge's wait for a slot in hard deadlines' bound);\n"
+             "      execution is ideal either way", o.travel);
   cli.choice("bound-sum", {"linear", "quadrature"},
              "With --travel fleet: how leg bounds add up for hard deadlines (robot_agent --bound-sum)", o.bound_sum);
   cli.choice("idle-wait", {"stay", "spread"},

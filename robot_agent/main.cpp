@@ -101,6 +101,8 @@ hmr::agent::NodeConfig node_config(const Options& o, hmr::RobotId id, const hmr:
   if (!(o.bound_quantile >= 0.5 && o.bound_quantile <= 1.0)) throw std::runtime_error("--bound-quantile must be in [0.5, 1]");
   config.learning.bound_quantile = o.bound_quantile;
   config.planning.bound_sum = o.bound_sum == "linear" ? hmr::BoundSum::linear : hmr::BoundSum::quadrature;
+  // The world's docks queue robots for their slots: a charge may wait up to another charge.
+  if (o.travel != "nominal") config.planning.charge_wait_bound = hmr::seconds_to_millis(fleet.energy.charging_time_s);
   if (o.idle_wait == "spread") {
     const std::vector<hmr::RobotId> robots = fleet.robots();
     const auto self = std::find(robots.begin(), robots.end(), id);

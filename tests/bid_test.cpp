@@ -87,6 +87,7 @@ TEST(Bid, FastPathAgreesWithFloydWarshallOnRandomCases) {
       const double spread = rc.chance(0.5) ? 1.0 : rc.uniform(1.0, 2.0);
       options.travel = {expected, {expected.fixed_s * spread, expected.pace / spread}};
       options.bound_sum = rc.chance(0.5) ? BoundSum::linear : BoundSum::quadrature;
+      if (rc.chance(0.5)) options.charge_wait_bound = seconds_to_millis(rc.uniform(0.0, 300.0));
     }
     const RobotPlanner planner(cls, 0.5, map, energy, options);
     const Millis now = seconds_to_millis(rc.uniform(0, 100));

@@ -44,7 +44,8 @@ TEST(FleetCrossCheck, TheDistributedFleetAndTheSimulatorAgreeOnOneScenario) {
 
   SimulationOptions options;
   options.planning.energy_reserve = 0.1;  // robot_agent's default
-  options.class_travel = true;
+  options.class_travel = true;  // with the charge's wait for a slot, as robot_agent plans
+  options.planning.bound_sum = BoundSum::quadrature;  // robot_agent's default
   options.planning.hard_deadline_margin = static_cast<Millis>(1000.0 * fleet.fleet().hard_deadline_margin_s);
   const SimulationResult simulated = simulate("hmr-odta", fleet.fleet(), map.distances(), scenario.requests, options);
 

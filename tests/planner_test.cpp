@@ -203,6 +203,22 @@ TEST_F(PlannerTest, BoundsOfConsecutiveLegsAddUpInQuadrature) {
   EXPECT_EQ(combined_excess(BoundSum::linear, 3000, 4000), 7000);
 }
 
+TEST_F(PlannerTest, AHardDeadlineAfterAChargeHoldsWithTheWaitForASlot) {
+  // ChargingDetourMakesARequestFeasible's leg: at C at 335 s via a charge at Dock1. A charge that
+  // may wait a minute for a slot needs a minute more before a hard deadline.
+  const RobotPlanner queued(cls, 1.0, map, energy, {.charge_wait_bound = 60000});
+  const auto deliver_by = [&](double deadline_s) {
+    const std::vector<ScheduledRequest> srl = {{request(1, a, c, 0, 0, deadline_s, TimeConstraint::hard), false}};
+    return both(queued, {a, 0, 400}, srl, stops_in_list_order(srl));
+  };
+  EXPECT_EQ(deliver_by(394.999).status, Infeasibility::deadline);
+  const Timeline t = deliver_by(395);
+  ASSERT_TRUE(t.feasible());
+  EXPECT_EQ(t.stops[1].charge_dock, dock1);
+  EXPECT_EQ(t.stops[1].arrival, 335000) << "planned to charge on arrival all the same";
+  EXPECT_THROW(RobotPlanner(cls, 1.0, map, energy, {.charge_wait_bound = -1}), std::invalid_argument);
+}
+
 TEST_F(PlannerTest, OnBoardLoadCountsFromTheStart) {
   const RobotPlanner planner(cls, 1.0, map, energy);
   std::vector<ScheduledRequest> srl = {{request(1, a, b, 10, 0, 100), true}};  // already picked up

@@ -77,6 +77,27 @@ TEST(ServerLifecycle, RepeatedEventsChangeNothing) {
   EXPECT_FALSE(lifecycle::task_event(s, event(TaskEvent::Kind::dropped, R1, 9500)));
 }
 
+// Two auctioneers raced in round 0 (a live run: R1_0 awarded request 1 to itself at 54.7 s, R1_2
+// to itself at 55.4 s; the robots kept R1_0's, the auctioneer earlier in the succession, and the
+// server, ordering by time, kept R1_2's: the request stayed in progress for good).
+TEST(ServerLifecycle, OfTwoAuctioneersInOneRoundTheEarlierInTheSuccessionWins) {
+  const RequestState first = after(lifecycle::award({}, 7, R1, 54700, 0, 1));
+  EXPECT_FALSE(lifecycle::award(first, 7, R2, 55400, 0, 3)) << "later, but from a later auctioneer";
+  const RequestState other_first = after(lifecycle::award({}, 7, R2, 55400, 0, 3));
+  const auto won = lifecycle::award(other_first, 7, R1, 54700, 0, 1);
+  ASSERT_TRUE(won) << "heard second and stamped earlier, from the earlier auctioneer";
+  EXPECT_EQ(won->next.robot, R1);
+  EXPECT_EQ(won->next.award_rank, 1);
+  EXPECT_EQ(won->record.event, "reassigned");
+  // The winner's events count; a later round supersedes whoever awarded it.
+  const RequestState s = after(lifecycle::task_event(won->next, event(TaskEvent::Kind::picked_up, R1, 82000)));
+  EXPECT_EQ(s.picked_up, 82000);
+  EXPECT_TRUE(lifecycle::award(first, 7, R2, 60000, 1, 5));
+  // Without a rank (an award recorded before ranks were kept), times order them as before.
+  const RequestState unranked = after(lifecycle::award({}, 7, R2, 55400, 0));
+  EXPECT_FALSE(lifecycle::award(unranked, 7, R1, 54700, 0, 1));
+}
+
 TEST(ServerLifecycle, EventsFromARobotNotHoldingItAreIgnored) {
   const RequestState s = after(lifecycle::award({}, 7, R1, 1000));
   EXPECT_FALSE(lifecycle::task_event(s, event(TaskEvent::Kind::picked_up, R2, 2000)));

@@ -56,29 +56,48 @@ TEST(ServerStore, CreatesAWalDatabaseWithTheSchema) {
   TempDir dir;
   { auto store = open_store(dir / "q.db"); }
   EXPECT_EQ(sql(dir / "q.db", "PRAGMA journal_mode"), "wal\n");
-  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "2\n");
+  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "3\n");
   EXPECT_EQ(sql(dir / "q.db", "SELECT name FROM sqlite_schema WHERE type = 'table' AND name NOT LIKE 'sqlite%' "
                               "ORDER BY name"),
             "events\nrequests\n");
 }
 
-// Schema 1 (the server before awards were ordered by auction round) gains the round column and
-// keeps every request.
+// Schema 1 (the server before awards were ordered by auction round) gains the round and rank
+// columns and keeps every request.
 TEST(ServerStore, MigratesASchema1DatabaseKeepingItsRequests) {
   TempDir dir;
   {
     auto store = open_store(dir / "q.db");
     store.add(request_at(10));
   }
-  sql(dir / "q.db", "ALTER TABLE requests DROP COLUMN auction_round; PRAGMA user_version = 1");
+  sql(dir / "q.db",
+      "ALTER TABLE requests DROP COLUMN auction_round; ALTER TABLE requests DROP COLUMN award_rank; "
+      "PRAGMA user_version = 1");
   {
     auto store = open_store(dir / "q.db");
     ASSERT_TRUE(store.get(1));
     EXPECT_EQ(store.get(1)->state.round, 0u);
     EXPECT_EQ(store.add(request_at(20)).request.request.id, 2);
   }
-  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "2\n");
-  EXPECT_EQ(sql(dir / "q.db", "SELECT id, auction_round FROM requests ORDER BY id"), "1|0\n2|0\n");
+  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "3\n");
+  EXPECT_EQ(sql(dir / "q.db", "SELECT id, auction_round, IFNULL(award_rank, '-') FROM requests ORDER BY id"),
+            "1|0|-\n2|0|-\n");
+}
+
+// Schema 2 (before awards of one round were ordered by auctioneer) gains the rank column.
+TEST(ServerStore, MigratesASchema2DatabaseKeepingItsRequests) {
+  TempDir dir;
+  {
+    auto store = open_store(dir / "q.db");
+    store.add(request_at(10));
+  }
+  sql(dir / "q.db", "ALTER TABLE requests DROP COLUMN award_rank; PRAGMA user_version = 2");
+  {
+    auto store = open_store(dir / "q.db");
+    ASSERT_TRUE(store.get(1));
+    EXPECT_FALSE(store.get(1)->state.award_rank);
+  }
+  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "3\n");
 }
 
 TEST(ServerStore, IdsAreMonotonicAcrossARestart) {

@@ -25,6 +25,17 @@ TEST(TravelEstimator, KeepsTheColdStartUntilEnoughLegs) {
   EXPECT_NE(estimator.model(), cold);
 }
 
+TEST(TravelEstimator, TheBoundOfAFewDozenLegsIsNoBolderThanTheColdStart) {
+  const TravelModel cold{{0.0, 1.0}, {3.0, 0.5}};
+  TravelEstimator estimator(cold, {.window = 200, .min_legs = 10, .bound_quantile = 0.95, .confident_legs = 100});
+  for (int i = 1; i <= 40; ++i) estimator.add({1.0 * (i % 20 + 1), 2.0 + 1.25 * (i % 20 + 1)});  // 2 s + d / (0.8 v)
+  EXPECT_NEAR(estimator.model().expected.pace, 0.8, 1e-9) << "the expected time is learned";
+  EXPECT_EQ(estimator.model().bound, cold.bound) << "the bound is not, yet";
+  for (int i = 41; i <= 100; ++i) estimator.add({1.0 * (i % 20 + 1), 2.0 + 1.25 * (i % 20 + 1)});
+  EXPECT_NEAR(estimator.model().bound.fixed_s, 2.0, 1e-9);
+  EXPECT_NEAR(estimator.model().bound.pace, 0.8, 1e-9);
+}
+
 TEST(TravelEstimator, FindsTheFixedPartAndThePaceOfExactLegs) {
   TravelEstimator estimator({}, {.window = 100, .min_legs = 10, .bound_quantile = 0.9});
   for (int i = 1; i <= 20; ++i) estimator.add({1.0 * i, 2.0 + 1.25 * i});  // 2 s + d / (0.8 v)

@@ -156,7 +156,8 @@ void DdsFleetLink::receive(RequestService& service) {
     for (const msg::Award& a : awards_.take()) {
       publish_held(a.request_id);  // allocated: now the whole fleet may learn it
       if (a.state == msg::AwardState::ASSIGNED) {
-        if (const auto robot = RobotId::parse(a.robot)) service.on_awarded(a.request_id, *robot, a.time_ms, a.round);
+        if (const auto robot = RobotId::parse(a.robot))
+          service.on_awarded(a.request_id, *robot, a.time_ms, a.round, RobotId::parse(a.auctioneer));
       } else if (a.state == msg::AwardState::REJECTED) {
         service.on_rejected(a.request_id, to_string(a.reason), a.time_ms, a.round);
       }

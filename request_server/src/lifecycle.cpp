@@ -54,7 +54,8 @@ std::string seconds(Millis t) {
 
 }  // namespace
 
-std::optional<Transition> award(const RequestState& s, RequestId id, RobotId robot, Millis t, unsigned round) {
+std::optional<Transition> award(const RequestState& s, RequestId id, RobotId robot, Millis t, unsigned round,
+                                std::optional<std::int64_t> rank) {
   RequestState next = s;
   next.round = std::max(s.round, round);
   TraceRecord r{t, "awarded", id, robot, {}, {}, {}, {}, {}};
@@ -71,8 +72,13 @@ std::optional<Transition> award(const RequestState& s, RequestId id, RobotId rob
       next.fleet_time = std::max(s.fleet_time, t);
       return Transition{next, r};
     }
-    // The fleet moved it to another robot (e.g. the holder failed and it was re-auctioned).
-    if (stale) return std::nullopt;
+    // Two auctioneers of one round: the earlier in the succession wins, whichever was heard
+    // first and whatever the times (the robots let go of the other's award alike).
+    if (round == s.round && rank && s.award_rank && *rank != *s.award_rank) {
+      if (*rank > *s.award_rank) return std::nullopt;
+    } else if (stale) {
+      return std::nullopt;  // else the fleet moved it to another robot (e.g. the holder failed)
+    }
     r.event = "reassigned";
   } else if (s.status == RequestStatus::completed && s.robot == robot && !s.awarded) {
     // Replayed after a restart, the delivery came before its award: fill in the award only.
@@ -86,6 +92,7 @@ std::optional<Transition> award(const RequestState& s, RequestId id, RobotId rob
   next.awarded = t;
   next.picked_up.reset();
   next.fleet_time = t;
+  next.award_rank = rank;
   return Transition{next, r};
 }
 

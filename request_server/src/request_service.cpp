@@ -1,5 +1,8 @@
 #include "hmr/server/request_service.hpp"
 
+#include <algorithm>
+
+#include "hmr/auction.hpp"
 #include "hmr/validation.hpp"
 
 namespace hmr::server {
@@ -144,12 +147,20 @@ bool RequestService::change(RequestId id, const char* what, const RequestStore::
   return true;
 }
 
-bool RequestService::on_awarded(RequestId id, RobotId robot, Millis t, unsigned round) {
+bool RequestService::on_awarded(RequestId id, RobotId robot, Millis t, unsigned round,
+                                std::optional<RobotId> auctioneer) {
   if (!fleet_.contains(robot)) {
     log("award of request " + std::to_string(id) + " to unknown robot " + robot.str() + ": ignored");
     return false;
   }
-  return change(id, "award", [&](const StoredRequest& r) { return lifecycle::award(r.state, id, robot, t, round); });
+  std::optional<std::int64_t> rank;
+  if (auctioneer) {
+    const std::vector<RobotId> order = auctioneer_succession(id, fleet_);
+    const auto at = std::find(order.begin(), order.end(), *auctioneer);
+    if (at != order.end()) rank = at - order.begin();
+  }
+  return change(id, "award",
+                [&](const StoredRequest& r) { return lifecycle::award(r.state, id, robot, t, round, rank); });
 }
 
 bool RequestService::on_rejected(RequestId id, const std::string& reason, Millis t, unsigned round) {

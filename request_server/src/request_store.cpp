@@ -18,9 +18,9 @@ std::size_t StatusCounts::total() const {
 
 namespace {
 
-constexpr int kSchemaVersion = 2;
+constexpr int kSchemaVersion = 3;
 
-// Schema 2 (1 had no auction_round; migrate() adds it). Times are simulation milliseconds, as everywhere in the code; the API converts.
+// Schema 3 (1 had no auction_round, 2 no award_rank; migrate() adds them). Times are simulation milliseconds, as everywhere in the code; the API converts.
 constexpr const char* kSchema = R"sql(
 CREATE TABLE requests (
   id              INTEGER PRIMARY KEY AUTOINCREMENT,
@@ -42,7 +42,8 @@ CREATE TABLE requests (
   penalty_ms      INTEGER,
   reason          TEXT,
   fleet_ms        INTEGER NOT NULL DEFAULT 0,
-  auction_round   INTEGER NOT NULL DEFAULT 0
+  auction_round   INTEGER NOT NULL DEFAULT 0,
+  award_rank      INTEGER
 );
 CREATE INDEX requests_by_status ON requests (status, id);
 CREATE TABLE events (
@@ -64,7 +65,8 @@ CREATE UNIQUE INDEX events_once ON events (event, IFNULL(request, -1), IFNULL(ro
 
 constexpr const char* kRequestColumns =
     "id, pickup, dropoff, type, demand_kg, arrival_ms, earliest_ms, deadline_ms, time_constraint, status, robot, "
-    "awarded_ms, picked_up_ms, delivered_ms, cancelled_ms, penalty_ms, reason, fleet_ms, auction_round";
+    "awarded_ms, picked_up_ms, delivered_ms, cancelled_ms, penalty_ms, reason, fleet_ms, auction_round, "
+    "award_rank";
 constexpr const char* kEventColumns = "seq, t_ms, event, request, robot, location, energy_j, load_kg, penalty_ms, reason";
 
 }  // namespace
@@ -148,7 +150,8 @@ struct RequestStore::Statements {
                         f),
         update_state(db,
                      "UPDATE requests SET status = ?, robot = ?, awarded_ms = ?, picked_up_ms = ?, delivered_ms = ?, "
-                     "cancelled_ms = ?, penalty_ms = ?, reason = ?, fleet_ms = ?, auction_round = ? WHERE id = ?",
+                     "cancelled_ms = ?, penalty_ms = ?, reason = ?, fleet_ms = ?, auction_round = ?, award_rank = ? "
+                     "WHERE id = ?",
                      f),
         count_by_status(db, "SELECT status, COUNT(*) FROM requests GROUP BY status", f),
         insert_event(db,
@@ -282,12 +285,14 @@ void RequestStore::migrate() {
   if (sqlite3_step(s) == SQLITE_ROW) version = sqlite3_column_int(s, 0);
   sqlite3_finalize(s);
   if (version == kSchemaVersion) return;
-  if (version == 1) {  // a database of the server before awards were ordered by round
-    exec("BEGIN IMMEDIATE", "migrating the schema to version 2");
+  if (version == 1 || version == 2) {  // before awards were ordered by round (1), by auctioneer (2)
+    exec("BEGIN IMMEDIATE", "migrating the schema to version 3");
     try {
-      exec("ALTER TABLE requests ADD COLUMN auction_round INTEGER NOT NULL DEFAULT 0", "migrating the schema to version 2");
+      if (version == 1)
+        exec("ALTER TABLE requests ADD COLUMN auction_round INTEGER NOT NULL DEFAULT 0", "migrating the schema to version 2");
+      exec("ALTER TABLE requests ADD COLUMN award_rank INTEGER", "migrating the schema to version 3");
       exec(("PRAGMA user_version = " + std::to_string(kSchemaVersion)).c_str(), "setting the schema version");
-      exec("COMMIT", "migrating the schema to version 2");
+      exec("COMMIT", "migrating the schema to version 3");
     } catch (...) {
       sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
       throw;
@@ -341,6 +346,7 @@ StoredRequest RequestStore::read_request(sqlite3_stmt* s) const {
   st.reason = opt_text(s, 16);
   st.fleet_time = sqlite3_column_int64(s, 17);
   st.round = static_cast<unsigned>(sqlite3_column_int64(s, 18));
+  st.award_rank = opt_int(s, 19);
   return out;
 }
 
@@ -447,6 +453,7 @@ RequestStore::UpdateResult RequestStore::update(RequestId id, const Change& chan
     Statement::Use use(st_->update_state);
     use.bind(to_string(s.status)).bind(s.robot).bind(s.awarded).bind(s.picked_up).bind(s.delivered);
     use.bind(s.cancelled).bind(s.penalty).bind(s.reason).bind(s.fleet_time).bind(static_cast<std::int64_t>(s.round));
+    use.bind(s.award_rank);
     use.bind(id);
     use.step("updating a request");
   }

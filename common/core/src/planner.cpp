@@ -24,6 +24,7 @@ RobotPlanner::RobotPlanner(const RobotClass& robot_class, double efficiency, con
     throw std::invalid_argument("energy reserve must be a share of the battery in [0, 1)");
   if (!options.travel.valid()) throw std::invalid_argument("travel model: fixed part must be >= 0 and pace in (0, 1]");
   if (options.hard_deadline_margin < 0) throw std::invalid_argument("hard deadline margin must not be negative");
+  if (options.charge_wait_bound < 0) throw std::invalid_argument("charge wait bound must not be negative");
   const std::size_t n = map.size();
   energy_per_kg_.resize(n * n);
   travel_ms_.resize(n * n);
@@ -84,7 +85,7 @@ LegPlan RobotPlanner::plan_leg(LocationId from, LocationId to, double energy_j, 
     leg.to_dock = leg_time(from, dock);
     leg.charging = charging_ms_;
     leg.to_target = leg_time(dock, to);
-    leg.bound = leg_bound(from, dock) + leg.charging + leg_bound(dock, to);
+    leg.bound = leg_bound(from, dock) + options_.charge_wait_bound + leg.charging + leg_bound(dock, to);
     leg.used_energy_j = to_dock + from_dock;
     leg.energy_on_arrival_j = cls_.initial_energy_j - from_dock;
     break;
@@ -236,7 +237,7 @@ Timeline RobotPlanner::evaluate_stn(const RobotPlanState& state, const std::vect
   //    expected network and the hard deadlines are checked on them, carrying the excess stop by
   //    stop as the forward pass does (the earliest times are the forward pass's times).
   const std::size_t n = sequence.size();
-  const bool same_legs = options_.travel.expected == options_.travel.bound;
+  const bool same_legs = options_.travel.expected == options_.travel.bound && options_.charge_wait_bound == 0;
   std::optional<SimpleTemporalNetwork> bounded, expected;
   if (options_.bound_sum == BoundSum::linear || same_legs) {
     bounded = temporal_network(state, srl, sequence, legs, true);

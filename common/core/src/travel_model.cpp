@@ -137,6 +137,11 @@ void TravelEstimator::refit() {
     bound.dock_exit_s = std::max(bound.dock_exit_s, q_dock * seconds_at(expected, typical_exit) -
                                                         (bound.fixed_s + mean_nominal / bound.pace));
   }
+  if (all.size() < options_.confident_legs) {
+    const LegTime& cold = cold_start_.bound;
+    bound = {std::max(bound.fixed_s, cold.fixed_s), std::min(bound.pace, cold.pace),
+             std::max(bound.dock_exit_s, cold.dock_exit_s)};
+  }
   model_ = {expected, bound};
 }
 

@@ -16,7 +16,10 @@ FleetSimulator::FleetSimulator(const Fleet& fleet, const DistanceTable& map, Sim
   planners_.reserve(fleet.classes.size());
   for (std::size_t c = 0; c < fleet.classes.size(); ++c) {
     PlanningOptions planning = options.planning;
-    if (options.class_travel) planning.travel = fleet.classes[c].travel;
+    if (options.class_travel) {  // as the agents plan (robot_agent)
+      planning.travel = fleet.classes[c].travel;
+      planning.charge_wait_bound = seconds_to_millis(fleet.energy.charging_time_s);
+    }
     planners_.emplace_back(fleet.classes[c], fleet.efficiency(static_cast<int>(c)), map, energy_, planning);
   }
 }

@@ -59,6 +59,10 @@ struct PlanningOptions {
   // at corners and gives way arrives later (hmr/travel_model.hpp).
   TravelModel travel{};
   BoundSum bound_sum = BoundSum::linear;
+  // A charge may wait this long for a free slot at its dock: a hard deadline after a charging
+  // detour holds with that wait (the bound only; planned times charge on arrival). The paper's
+  // docks charge any number at once (0); the world's have five slots each (docs/world.md).
+  Millis charge_wait_bound = 0;
   // A hard drop-off must be planned to arrive this long before its deadline at the latest, so
   // that a robot held up more than planned still delivers in time; penalties still count from the
   // deadline itself. The paper plans to the deadline (0).

@@ -51,7 +51,8 @@ struct LegObservation {
 // `typical_quantile` of actual / a first fit in their group (from a dock or not). The bound
 // scales the expected time by the `bound_quantile` of actual / expected over the legs not from a
 // dock, and its dock exit makes a leg of the mean length from a dock take its group's quantile.
-// Below `min_legs` legs, the cold start (the fleet file's) stands.
+// Below `min_legs` legs, the cold start (the fleet file's) stands; below `confident_legs`, the
+// bound is at least the cold start's.
 class TravelEstimator {
  public:
   struct Options {
@@ -59,6 +60,9 @@ class TravelEstimator {
     std::size_t min_legs = 30;
     double typical_quantile = 0.9;
     double bound_quantile = 0.95;
+    // Below this many legs the learned bound is only ever more pessimistic than the cold start's
+    // (each of its parts): the 95th percentile of a few dozen legs is itself a guess.
+    std::size_t confident_legs = 100;
   };
   explicit TravelEstimator(TravelModel cold_start) : TravelEstimator(cold_start, Options{}) {}
   TravelEstimator(TravelModel cold_start, Options options);

@@ -50,6 +50,11 @@ struct RequestState {
   // Auction round of the outcome applied: an award or rejection of an earlier round is stale (a
   // winner that accepted an offer after its auctioneer had moved on), whatever its time.
   unsigned round = 0;
+  // Place of the auctioneer of the award applied in algorithm 2's succession for the request:
+  // two auctioneers that raced in one round (views of liveness differing for a moment) both
+  // award it, and the one earlier in the succession wins, as the robots themselves decide
+  // (AgentCore). Unknown for awards recorded before it was kept.
+  std::optional<std::int64_t> award_rank;
   bool operator==(const RequestState&) const = default;
 };
 
@@ -75,8 +80,10 @@ struct Transition {
 
 namespace lifecycle {
 
-// The fleet assigned the request to `robot` in auction round `round` (hmr_msg::Award, ASSIGNED).
-std::optional<Transition> award(const RequestState& s, RequestId id, RobotId robot, Millis t, unsigned round = 0);
+// The fleet assigned the request to `robot` in auction round `round` (hmr_msg::Award, ASSIGNED),
+// by the auctioneer at `rank` in the request's succession when known.
+std::optional<Transition> award(const RequestState& s, RequestId id, RobotId robot, Millis t, unsigned round = 0,
+                                std::optional<std::int64_t> rank = std::nullopt);
 // No robot can take it (hmr_msg::Award, REJECTED), decided in round `round`.
 std::optional<Transition> reject(const RequestState& s, RequestId id, const std::string& reason, Millis t,
                                  unsigned round = 0);

@@ -81,8 +81,10 @@ class RequestService {
   // Each returns true when it changed something, false when it was repeated, late, about an
   // unknown request or robot, or contradicts what is known (logged).
 
-  // hmr_msg::Award, state ASSIGNED, of auction round `round` (later rounds supersede earlier ones).
-  bool on_awarded(RequestId id, RobotId robot, Millis t, unsigned round = 0);
+  // hmr_msg::Award, state ASSIGNED, of auction round `round` (later rounds supersede earlier ones),
+  // written by `auctioneer` when known (of one round, the earlier in algorithm 2's succession wins).
+  bool on_awarded(RequestId id, RobotId robot, Millis t, unsigned round = 0,
+                  std::optional<RobotId> auctioneer = std::nullopt);
   // hmr_msg::Award, state REJECTED; `reason` as to_string(Infeasibility), e.g. "hard deadline missed".
   bool on_rejected(RequestId id, const std::string& reason, Millis t, unsigned round = 0);
   // hmr_msg::TaskEvent: picked_up, delivered and dropped change the request (a dropped one is
