@@ -197,6 +197,24 @@ SimpleTemporalNetwork RobotPlanner::temporal_network(const RobotPlanState& state
   return stn;
 }
 
+bool RobotPlanner::hard_deadlines_hold(const RobotPlanState& state, const std::vector<ScheduledRequest>& srl,
+                                      const std::vector<Stop>& sequence, const std::vector<LegPlan>& legs,
+                                      const SimpleTemporalNetwork& expected) const {
+  Millis previous = state.time, carried = 0;
+  for (std::size_t i = 1; i <= sequence.size(); ++i) {
+    const ServiceRequest& req = srl[sequence[i - 1].request].request;
+    const Millis start = state.time + expected.earliest(i);
+    const Millis arrival = previous + legs[i - 1].duration();
+    const Millis bound_arrival =
+        arrival + combined_excess(options_.bound_sum, carried, legs[i - 1].bound - legs[i - 1].duration());
+    const bool pickup = sequence[i - 1].kind == StopKind::pickup;
+    if (!pickup && req.hard() && bound_arrival > req.deadline - options_.hard_deadline_margin) return false;
+    carried = (pickup ? std::max(bound_arrival, req.earliest) : bound_arrival) - start;
+    previous = start;
+  }
+  return true;
+}
+
 Timeline RobotPlanner::evaluate_stn(const RobotPlanState& state, const std::vector<ScheduledRequest>& srl,
                                     const std::vector<Stop>& sequence) const {
   // 1. Legs. Energy and load depend on the order of stops only (idling costs nothing), so the
@@ -248,21 +266,7 @@ Timeline RobotPlanner::evaluate_stn(const RobotPlanState& state, const std::vect
     expected->solve();  // lower bounds alone: always consistent
   }
   const SimpleTemporalNetwork& stn = expected ? *expected : *bounded;
-  if (!bounded) {
-    Millis previous = state.time, carried = 0;
-    for (std::size_t i = 1; i <= n; ++i) {
-      const ServiceRequest& req = srl[sequence[i - 1].request].request;
-      const Millis start = state.time + stn.earliest(i);
-      const Millis arrival = previous + legs[i - 1].duration();
-      const Millis bound_arrival =
-          arrival + combined_excess(options_.bound_sum, carried, legs[i - 1].bound - legs[i - 1].duration());
-      const bool pickup = sequence[i - 1].kind == StopKind::pickup;
-      if (!pickup && req.hard() && bound_arrival > req.deadline - options_.hard_deadline_margin)
-        return infeasible(Infeasibility::deadline);
-      carried = (pickup ? std::max(bound_arrival, req.earliest) : bound_arrival) - start;
-      previous = start;
-    }
-  }
+  if (!bounded && !hard_deadlines_hold(state, srl, sequence, legs, stn)) return infeasible(Infeasibility::deadline);
 
   // 3. The earliest solution minimises every completion time at once, hence the penalty.
   Timeline out;

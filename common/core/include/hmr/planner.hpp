@@ -89,6 +89,12 @@ class RobotPlanner {
                                          const std::vector<Stop>& sequence, const std::vector<LegPlan>& legs,
                                          bool bounded) const;
 
+  // The hard deadlines of `sequence` over `legs`, the excess over the expected network's earliest
+  // times carried stop by stop as PlanningOptions::bound_sum adds it (evaluate_stn, quadrature).
+  bool hard_deadlines_hold(const RobotPlanState& state, const std::vector<ScheduledRequest>& srl,
+                           const std::vector<Stop>& sequence, const std::vector<LegPlan>& legs,
+                           const SimpleTemporalNetwork& expected) const;
+
   const RobotClass& cls_;
   double efficiency_;
   const DistanceTable& map_;
