@@ -110,7 +110,7 @@ Options parse_options(int argc, char** argv) {
   cli.option("seed", "N", "Seed of the generated requests", o.seed);
   cli.choice("deadlines", {"E", "2E", "5E-10E", "E-10E"}, "Deadline configuration of generated requests", o.deadlines);
   cli.option("timeout", "S", "Give up waiting for outcomes after this many wall seconds", o.timeout_s);
-  cli.option("wait-robots", "N", "Before playing, wait until the server sees this many robots", o.wait_robots);
+  cli.option("wait-robots", "N", "Before playing, wait until the server sees this many robots alive, each seeing as many", o.wait_robots);
   cli.option("up-timeout", "S", "Give up waiting for those robots after this many wall seconds", o.up_timeout_s);
   cli.flag("promise",
            "After the live run, print beside it what the in-process allocator (hmr-odta, ideal\n"
@@ -129,34 +129,36 @@ hmr::Scenario scenario_to_play(const Options& o, const hmr::Fleet& fleet, const 
   return hmr::generate_scenario(p, fleet, map.distances());
 }
 
-// Until the server answers and sees --wait-robots robots; throws after --up-timeout.
+// Until the server answers and sees --wait-robots robots, each of which sees as many (who runs
+// an auction is decided on each robot's view of who is alive: requests sent while views differ
+// go to two auctioneers at once, each with a part of the bids); throws after --up-timeout.
 void wait_for_fleet(httplib::Client& http, const Options& o) {
   // The server and the robots start alongside: wait for them, with a deadline. 82 processes
   // discovering each other on 2 cores took 30 s on a quick day and 80 s on a slow one.
   const auto waiting_since = Clock::now();
   const auto ready_by = waiting_since + std::chrono::duration<double>(o.up_timeout_s);
   auto next_note = waiting_since + std::chrono::seconds(10);
+  const auto wanted = static_cast<unsigned long long>(o.wait_robots);
   while (true) {
     const auto health = http.Get("/healthz");
-    std::size_t seen = 0;
+    std::size_t seen = 0, seeing_all = 0;
     if (health && health->status == 200) {
-      const auto robots = http.Get("/api/v1/robots");
-      if (robots && robots->status == 200) seen = json::parse(robots->body).size();
-      if (seen >= o.wait_robots) return;
+      const json counts = json::parse(health->body);
+      seen = counts.value("robots_alive", std::size_t{0});
+      seeing_all = counts.value("robots_seeing_all", std::size_t{0});
+      if (seen >= wanted && seeing_all >= wanted) return;
     }
     const auto now = Clock::now();
-    if (now > ready_by) {
-      char what[160];
-      std::snprintf(what, sizeof what, "the fleet is not up after %.0f s (%zu of %llu robots seen; --up-timeout)",
-                    o.up_timeout_s, seen, static_cast<unsigned long long>(o.wait_robots));
-      throw std::runtime_error(what);
-    }
+    char status[120];
+    std::snprintf(status, sizeof status, "%zu of %llu robots, %zu of them seeing all", seen, wanted, seeing_all);
+    if (now > ready_by)
+      throw std::runtime_error("the fleet is not up after " + std::to_string(static_cast<int>(o.up_timeout_s)) +
+                               " s (" + status + "; --up-timeout)");
     if (isatty(STDOUT_FILENO)) {
-      std::printf("\r  waiting for the fleet: %zu of %llu robots", seen, static_cast<unsigned long long>(o.wait_robots));
+      std::printf("\r  waiting for the fleet: %s", status);
       std::fflush(stdout);
     } else if (now >= next_note) {  // a log or a pipe: a line every 10 s rather than none
-      std::printf("  waiting for the fleet: %zu of %llu robots after %.0f s\n", seen,
-                  static_cast<unsigned long long>(o.wait_robots),
+      std::printf("  waiting for the fleet: %s after %.0f s\n", status,
                   std::chrono::duration<double>(now - waiting_since).count());
       std::fflush(stdout);
       next_note += std::chrono::seconds(10);

@@ -68,7 +68,7 @@ Options parse_options(int argc, char** argv) {
              "      negative: the fleet file's hard_deadline_margin_s", o.hard_margin);
   cli.option("bid-window-ms", "MS", "Wall time an auction waits for bids", o.bid_window);
   cli.option("reply-window-ms", "MS", "Wall time an offer waits for the winner", o.reply_window);
-  cli.option("discovery-grace-ms", "MS", "Wall time before taking over auctions of robots not seen", o.grace);
+  cli.option("discovery-grace-ms", "MS", "Wall time without a robot newly seen before taking over auctions of robots not seen", o.grace);
   cli.option("state-period-ms", "MS", "Wall time between state messages", o.state_period);
   cli.flag("no-world", "Run without sim_world: the plan's times are the robot's (simulated on the spot)", o.no_world);
   cli.option("rtf", "X", "With --no-world: real-time factor of the agent's own clock", o.rtf);

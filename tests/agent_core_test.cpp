@@ -325,6 +325,32 @@ TEST_F(AgentCoreTest, SuccessorTakesOverWhenTheDesignatedAuctioneerIsGone) {
   EXPECT_NE(f.awards.back().robot, "R1_0");
 }
 
+// Algorithm 2 is decided on each robot's view of who is alive: while robots are still being
+// found (80 agents on two cores find each other over a minute), a robot that took over "after
+// 3 s" ran auctions of robots it had not yet seen, with part of the bids.
+TEST_F(AgentCoreTest, ARobotTakesOverNoAuctionWhileItIsStillFindingRobots) {
+  AgentConfig config;
+  config.self = {1, 1};  // next after R1_0, the designated auctioneer of j = 1
+  AgentCore core(config, fleet, map, 0);
+  const WallTime t0{};
+  const auto requests = stream(1, 4, DeadlineConfig::five_to_ten_e);
+  ASSERT_EQ(requests[0].id, 1);
+  Outbox out;
+  core.tick(0, t0, out);
+  core.on_request(wire(requests[0]), 0, t0, out);
+  core.on_peer({2, 0}, true, 0, t0 + 2s, out);  // still finding robots
+  core.tick(0, t0 + 4s, out);                   // 4 s since its start, 2 s since the last robot found
+  EXPECT_TRUE(out.calls.empty()) << "took over request 1 while still finding robots";
+  core.on_peer({1, 0}, true, 0, t0 + 4500ms, out);  // the designated auctioneer, found late
+  core.tick(0, t0 + 10s, out);
+  EXPECT_TRUE(out.calls.empty()) << "ran R1_0's auction";
+  // Its view settled; once R1_0 goes, R1_1 takes request 1 over.
+  core.on_peer({1, 0}, false, 0, t0 + 11s, out);
+  ASSERT_EQ(out.calls.size(), 1u);
+  EXPECT_EQ(out.calls[0].request_id, 1);
+  EXPECT_EQ(out.calls[0].auctioneer, "R1_1");
+}
+
 TEST_F(AgentCoreTest, ACallThatOvertakesItsRequestIsAnsweredAtOnceFromTheRequestItCarries) {
   const auto requests = stream(1, 12, DeadlineConfig::five_to_ten_e);
   AgentConfig config;

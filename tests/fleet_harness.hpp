@@ -143,17 +143,17 @@ class RunningFleet {
     c.set_keep_alive(true);
     return c;
   }
-  // Every robot reports (so the fleet has discovered itself) within the deadline.
+  // Every robot is alive at the server and sees every other (the fleet has discovered itself:
+  // /healthz) within the deadline.
   bool up(std::chrono::milliseconds timeout) {
     auto http = client();
     return eventually(
         [&] {
-          const auto r = http.Get("/api/v1/robots");
+          const auto r = http.Get("/healthz");
           if (!r || r->status != 200) return false;
-          std::size_t alive = 0;
-          const json robots = json::parse(r->body);
-          for (const auto& [id, state] : robots.items()) alive += state.value("alive", false);
-          return alive == fleet_.robot_count();
+          const json health = json::parse(r->body);
+          return health.value("robots_alive", std::size_t{0}) == fleet_.robot_count() &&
+                 health.value("robots_seeing_all", std::size_t{0}) == fleet_.robot_count();
         },
         timeout, std::chrono::milliseconds(200));
   }

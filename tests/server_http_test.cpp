@@ -312,6 +312,16 @@ TEST_F(ServerHttp, RobotsMapHealthAndTrace) {
   EXPECT_EQ(health["requests"]["in_progress"], 1);
   EXPECT_EQ(health["robots_reporting"], 1);
   EXPECT_EQ(health["trace_records"], 3);
+  EXPECT_EQ(health["robots_alive"], 0);  // R2_4's state did not say
+
+  // Ready for requests once every robot alive sees every other (fleet_seen counts itself).
+  stack->service.on_robot_state({{"robot", "R2_4"}, {"time_s", 0.2}, {"alive", true}, {"fleet_seen", 2}});
+  stack->service.on_robot_state({{"robot", "R0_0"}, {"time_s", 0.2}, {"alive", true}, {"fleet_seen", 1}});
+  const json filling = body_of(client->Get("/healthz"));
+  EXPECT_EQ(filling["robots_alive"], 2);
+  EXPECT_EQ(filling["robots_seeing_all"], 1);
+  stack->service.on_robot_state({{"robot", "R0_0"}, {"time_s", 0.3}, {"alive", true}, {"fleet_seen", 2}});
+  EXPECT_EQ(body_of(client->Get("/healthz"))["robots_seeing_all"], 2);
 
   auto r = client->Get("/api/v1/trace");
   ASSERT_TRUE(r);

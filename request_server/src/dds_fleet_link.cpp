@@ -188,7 +188,8 @@ void DdsFleetLink::receive(RequestService& service) {
                       {"status", to_string(s.data.status)},
                       {"location", s.data.location},
                       {"srl", s.data.srl},
-                      {"plan_version", s.data.plan_version}});
+                      {"plan_version", s.data.plan_version},
+                      {"fleet_seen", s.data.fleet_seen}});
       }
       // One state the service cannot take must not stop the server (seen once, under a load
       // average of 140: an nlohmann type_error 312 from merging a state): logged with the state.

@@ -161,10 +161,13 @@ void get_health(RequestService& svc, const httplib::Request& req, httplib::Respo
   const StatusCounts counts = svc.counts();
   json requests = {{"total", counts.total()}};
   for (const RequestStatus s : kStatuses) requests[to_string(s)] = counts.of(s);
+  const RequestService::FleetView fleet = svc.fleet_view();
   reply(res, 200,
         {{"status", "ok"},
          {"requests", requests},
          {"robots_reporting", svc.robots_reporting()},
+         {"robots_alive", fleet.alive},
+         {"robots_seeing_all", fleet.seeing_all},
          {"trace_records", svc.last_seq()},
          {"time_s", millis_to_seconds(svc.now())},
          {"real_time_factor", svc.real_time_factor()}});

@@ -126,6 +126,15 @@ std::size_t RequestService::robots_reporting() const {
   return robots_.size();
 }
 
+RequestService::FleetView RequestService::fleet_view() const {
+  const std::lock_guard lock(robots_mutex_);
+  FleetView view;
+  for (const auto& [id, state] : robots_) view.alive += state.value("alive", false);
+  for (const auto& [id, state] : robots_)
+    if (state.value("alive", false) && state.value("fleet_seen", std::size_t{0}) >= view.alive) ++view.seeing_all;
+  return view;
+}
+
 bool RequestService::change(RequestId id, const char* what, const RequestStore::Change& rule) {
   const std::lock_guard lock(change_mutex_);
   const auto result = store_.update(id, rule);

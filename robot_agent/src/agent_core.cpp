@@ -402,7 +402,7 @@ void AgentCore::on_task_event(const msg::TaskEvent& event, Millis sim, WallTime 
 void AgentCore::on_peer(RobotId robot, bool alive, Millis sim, WallTime wall, Outbox& out) {
   if (robot == config_.self || !fleet_.contains(robot)) return;
   if (alive) {
-    alive_.insert(robot);
+    if (alive_.insert(robot).second) view_grew_wall_ = wall;
     if (!discovered_ && alive_.size() == fleet_.robot_count()) discovered_ = true;
     return;
   }
@@ -653,8 +653,8 @@ void AgentCore::replan_with(PlanningOptions options, Millis sim, Outbox& out) {
 }
 
 void AgentCore::tick(Millis sim, WallTime wall, Outbox& out) {
-  if (!first_tick_wall_) first_tick_wall_ = wall;
-  if (!discovered_ && wall - *first_tick_wall_ >= config_.discovery_grace) discovered_ = true;
+  if (!view_grew_wall_) view_grew_wall_ = wall;
+  if (!discovered_ && wall - *view_grew_wall_ >= config_.discovery_grace) discovered_ = true;
   if (discovered_ && !took_over_) {
     took_over_ = true;
     take_over_orphans(sim, wall, out);
@@ -699,7 +699,7 @@ void AgentCore::tick(Millis sim, WallTime wall, Outbox& out) {
 
 WallTime AgentCore::next_timer(WallTime wall) const {
   WallTime next = last_state_wall_ ? *last_state_wall_ + config_.state_period : wall;
-  if (!discovered_ && first_tick_wall_) next = std::min(next, *first_tick_wall_ + config_.discovery_grace);
+  if (!discovered_ && view_grew_wall_) next = std::min(next, *view_grew_wall_ + config_.discovery_grace);
   for (const auto& [id, auction] : auctions_)
     next = std::min(next, auction.offered_to ? auction.offered_wall + config_.reply_window
                                              : auction.opened_wall + config_.bid_window);
@@ -784,6 +784,7 @@ void AgentCore::publish_state(Millis sim, WallTime wall, Outbox& out) {
   for (const Stop& s : execution_.planning_view(sim).sequence)
     if (s.kind == StopKind::dropoff) state.srl.push_back(execution_.srl()[s.request].request.id);
   state.plan_version = static_cast<std::uint32_t>(execution_.plan_version());
+  state.fleet_seen = static_cast<std::uint32_t>(alive_.size());
   out.state = std::move(state);
 }
 

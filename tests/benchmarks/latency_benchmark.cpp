@@ -508,8 +508,9 @@ void print_breakdown(const std::vector<Posted>& posted, const AwardWatch& awards
                 percentile(values[i], 0.5), percentile(values[i], 0.9));
 }
 
-// Until every robot is alive in the server's view (hmr_load --wait-robots, the integration test)
-// and every agent's award writer is matched with our reader, then the discovery grace.
+// Until every robot is alive in the server's view and sees every other (hmr_load --wait-robots,
+// the integration tests) and every agent's award writer is matched with our reader, then the
+// discovery grace.
 void wait_for_fleet(const Options& o, hmr::launch::FleetProcesses& fleet, httplib::Client& http,
                     const AwardWatch& awards, Progress& progress) {
   const std::size_t agents = fleet.agent_count();
@@ -517,15 +518,17 @@ void wait_for_fleet(const Options& o, hmr::launch::FleetProcesses& fleet, httpli
   const auto up_by = up_started + wall_seconds(o.up_timeout_s);
   while (true) {
     check_fleet(fleet);
-    std::size_t alive = 0;
-    if (const auto res = http.Get("/api/v1/robots"); res && res->status == 200) {
-      const json robots = json::parse(res->body);  // named: a range over a temporary's items() dangles
-      for (const auto& [id, state] : robots.items()) alive += state.value("alive", false);
+    std::size_t alive = 0, seeing_all = 0;
+    if (const auto res = http.Get("/healthz"); res && res->status == 200) {
+      const json health = json::parse(res->body);
+      alive = health.value("robots_alive", std::size_t{0});
+      seeing_all = health.value("robots_seeing_all", std::size_t{0});
     }
     const std::size_t matched = awards.matched_writers();
     const std::string line = "waiting for the fleet: " + std::to_string(alive) + " of " + std::to_string(agents) +
-                             " robots alive, awards matched from " + std::to_string(matched) + " agents";
-    if (alive >= agents && matched >= agents) {
+                             " robots alive, " + std::to_string(seeing_all) + " seeing all, awards matched from " +
+                             std::to_string(matched) + " agents";
+    if (alive >= agents && seeing_all >= agents && matched >= agents) {
       progress.show(line, true);
       break;
     }
@@ -540,7 +543,7 @@ void wait_for_fleet(const Options& o, hmr::launch::FleetProcesses& fleet, httpli
   }
   progress.done();
   // An agent takes over a silent robot's auctions only after it has seen the whole fleet or
-  // 3 s have passed (docs/protocol.md): let every view of who is alive settle first. And once
+  // none new for 3 s (docs/protocol.md): let every view of who is alive settle first. And once
   // every robot is alive, Cyclone still matches the endpoints of 82 processes, every pair, for
   // some 20 s on 2 cores (vmstat: no idle CPU): 30 s measure the fleet, not its start-up.
   std::printf("fleet up after %.1f s; %.0f s of discovery grace\n", ms_between(up_started, Clock::now()) / 1000,

@@ -71,6 +71,14 @@ class RequestService {
   // Robot id -> its last reported state (the JSON the link passed in).
   nlohmann::json robots() const;
   std::size_t robots_reporting() const;
+  // Robots alive, and of those the ones that see at least as many alive (fleet_seen): who runs
+  // an auction is decided on each robot's own view, so the fleet is ready for requests once
+  // every robot sees all of it (/healthz; hmr_load --wait-robots waits for it).
+  struct FleetView {
+    std::size_t alive = 0;
+    std::size_t seeing_all = 0;
+  };
+  FleetView fleet_view() const;
   Millis now() const { return link_.now(); }
   double real_time_factor() const { return link_.real_time_factor(); }
 

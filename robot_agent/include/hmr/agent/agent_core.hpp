@@ -35,8 +35,11 @@ struct AgentConfig {
   std::chrono::milliseconds reply_window{1500};  // wall time an offer waits for the winner's answer
   unsigned max_rounds = 6;                       // offers declined this often: the request is rejected
   std::chrono::milliseconds state_period{1000};  // wall time between RobotState messages
-  // Before this much wall time has passed (or every robot of the fleet is seen), a robot does
-  // not take over auctions: its view of who is alive is still filling.
+  // Until every robot of the fleet is seen, or no robot new to it has appeared for this much
+  // wall time, a robot does not take over auctions: its view of who is alive is still filling.
+  // (Counted from the last robot found, not from the start: 80 agents starting on two cores
+  // find each other over a minute or more, and a view complete "after 3 s" was not: the first
+  // requests went to two auctioneers at once, each with a part of the bids.)
   std::chrono::milliseconds discovery_grace{3000};
   bool driven_by_body = false;    // a world (or real body) reports arrivals; else plan time rules
   // A body that drives a command yet moves less than `blocked_distance_m` in `blocked_after_ms`
@@ -203,7 +206,7 @@ class AgentCore {
   bool holding_ = false;                   // the last command was HOLD with nothing planned
   std::optional<WallTime> last_state_wall_;  // none: no state published yet
   std::uint64_t published_version_ = ~std::uint64_t{0};
-  std::optional<WallTime> first_tick_wall_;
+  std::optional<WallTime> view_grew_wall_;  // the first tick, or a robot was found since
   bool discovered_ = false;  // the view of live robots is complete enough to take over auctions
   bool took_over_ = false;
   std::optional<double> body_x_, body_y_;

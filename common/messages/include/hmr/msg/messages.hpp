@@ -184,10 +184,12 @@ struct RobotState {
   std::string location{};
   std::vector<std::int64_t> srl{};
   std::uint32_t plan_version = 0;
+  std::uint32_t fleet_seen = 0;  // robots the agent sees alive, itself included
 
   bool operator==(const RobotState&) const = default;
 };
-HMR_MESSAGE_FIELDS(RobotState, robot, time_ms, x, y, yaw, energy_j, load_kg, status, location, srl, plan_version);
+HMR_MESSAGE_FIELDS(RobotState, robot, time_ms, x, y, yaw, energy_j, load_kg, status, location, srl, plan_version,
+                   fleet_seen);
 
 struct Waypoint {
   double x = 0;
