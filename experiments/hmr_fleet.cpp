@@ -22,7 +22,7 @@ namespace {
 
 struct Options {
   hmr::launch::FleetOptions launch;
-  std::string scenario, run_dir = "hmr-run", deadlines = "E-10E", travel = "learned", idle_wait = "stay", monitor = "on";
+  std::string scenario, run_dir = "hmr-run", deadlines = "E-10E", travel = "learned", idle_wait = "spread", monitor = "on";
   std::string bound_sum = "quadrature";
   double hard_margin = -1, bound_quantile = hmr::TravelEstimator::Options{}.bound_quantile;
   std::uint64_t requests = 120, seed = 1;

@@ -21,7 +21,7 @@ namespace {
 struct Options {
   std::string robot, fleet_file = std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json";
   std::string map_file = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
-  std::string capacity = "whole-list", penalty = "total", travel = "learned", idle_wait = "stay";
+  std::string capacity = "whole-list", penalty = "total", travel = "learned", idle_wait = "spread";
   std::string monitor = "on", bound_sum = "quadrature";
   std::uint64_t domain = 0, bid_window = 500, reply_window = 1500, grace = 3000, state_period = 1000;
   bool no_world = false;
@@ -55,8 +55,8 @@ Options parse_options(int argc, char** argv) {
              "How the legs' bounds add up for a hard deadline: every leg at its bound at once, or their\n"
              "      excesses over the expected times in quadrature (independent legs; docs/model.md)", o.bound_sum);
   cli.choice("idle-wait", {"stay", "spread"},
-             "Where the robot waits when free: where it is (the paper's), or at its place of the fleet\n"
-             "      spread over the service places (docs/model.md, \"Where free robots wait\")", o.idle_wait);
+             "Where the robot waits when free: at its place of the fleet spread over the service places\n"
+             "      (docs/model.md, \"Where free robots wait\"), or where it is (the paper's)", o.idle_wait);
   cli.choice("monitor", {"on", "off"},
              "Execution monitoring: re-time the plan as the body falls behind, and release for re-auction a\n"
              "      hard request it would deliver late while another robot can still make it", o.monitor);

@@ -32,7 +32,12 @@ TEST(FleetCrossCheck, TheDistributedFleetAndTheSimulatorAgreeOnOneScenario) {
   // run flat and hard requests arrive late), and the fleet file's travel model, what bodies that
   // turn, brake at corners and give way make on this map (not learned: the simulator cannot).
   // They differ in what executes the plans: bodies in sim_world, against the plans' own times.
-  test::RunningFleet fleet("crosscheck", 4, 10.0, {.agent_args = {"--travel", "fleet"}});
+  // Free robots wait where they are, as the simulator's robots do here: with the agents' default
+  // (spread over the service places) the counts agree too (31 / 9 both, 2026-12-21) but the
+  // live mean penalty is 58-65 s against the simulator's 39 s: the trips to the waiting places
+  // cost CL0s more energy on the floor than planned, and more charges hold soft requests on board
+  // (docs/model.md, "Where free robots wait").
+  test::RunningFleet fleet("crosscheck", 4, 10.0, {.agent_args = {"--travel", "fleet", "--idle-wait", "stay"}});
   const Map map = Map::load(std::string(HMR_DATA_DIR) + "/maps/hospital.map");
   ScenarioParams params;
   params.requests = 40;
