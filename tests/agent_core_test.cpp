@@ -749,6 +749,48 @@ TEST_F(AgentCoreTest, ARobotRecordsTheLegsItsBodyDrivesAndLearnsItsClassTravelTi
   EXPECT_EQ(still.execution().planner().options().travel, cold);
 }
 
+// An idle robot waits at its waiting place named (the world keeps it there, as to serve); an
+// idle robot the world parked off a way plans and bids from the named place nearest its body.
+TEST_F(AgentCoreTest, AnIdleRobotWaitsOnItsWaitingPlaceAndParkedOffPlansFromWhereItStands) {
+  const LocationId ward2 = map.find("GeneralWard2");
+  AgentConfig config;
+  config.self = {3, 0};
+  config.driven_by_body = true;
+  config.execution.waiting_place = ward2;
+  AgentCore waiting(config, fleet, map, 0);
+  Outbox out;
+  waiting.tick(0, WallTime{}, out);
+  ASSERT_TRUE(out.motion);
+  ASSERT_EQ(out.motion->goal, msg::MotionGoal::FOLLOW);  // to its waiting place
+  const Eigen::Vector2d at_ward2 = map.location(ward2).position;
+  Outbox there;
+  waiting.on_body({"R3_0", 60000, at_ward2.x(), at_ward2.y(), 0.0, 0.0, 9000.0, false, out.motion->command_id, true},
+                  60000, there);
+  EXPECT_EQ(waiting.execution().location(), ward2);
+  ASSERT_TRUE(there.motion);
+  EXPECT_EQ(there.motion->goal, msg::MotionGoal::HOLD);
+  ASSERT_EQ(there.motion->path.size(), 1u) << "an empty hold: the world may park it anywhere";
+  EXPECT_DOUBLE_EQ(there.motion->path[0].x, at_ward2.x());
+
+  config.execution.waiting_place = kNoLocation;
+  AgentCore idle(config, fleet, map, 0);
+  Outbox start;
+  idle.tick(0, WallTime{}, start);
+  ASSERT_TRUE(start.motion);
+  ASSERT_TRUE(start.motion->path.empty());  // idle on its dock: an empty hold
+  const LocationId dock = idle.execution().location();
+  Outbox near;  // nudged 1 m: still where it was
+  const Eigen::Vector2d at_dock = map.location(dock).position;
+  idle.on_body({"R3_0", 1000, at_dock.x() + 1.0, at_dock.y(), 0.0, 0.0, 9000.0, false, start.motion->command_id, true},
+               1000, near);
+  EXPECT_EQ(idle.execution().location(), dock);
+  Outbox parked;  // parked in GeneralWard2, far from its dock
+  idle.on_body({"R3_0", 2000, 15.4, 20.6, 0.0, 0.0, 9000.0, false, start.motion->command_id, true}, 2000, parked);
+  EXPECT_EQ(idle.execution().location(), ward2);
+  EXPECT_GT(idle.execution().off_place(), 0);  // 1.0 m from its point
+  EXPECT_FALSE(parked.notes.empty());
+}
+
 // The floor's energy factor: class mates' legs that took 1.3 x eq. 3 from their batteries make
 // the robot plan its legs at 1.3 x, to docks too (driving there is energy like any other).
 TEST_F(AgentCoreTest, ARobotLearnsWhatItsClassLegsTakeFromTheBattery) {

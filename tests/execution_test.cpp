@@ -353,6 +353,26 @@ TEST_F(ExecutionTest, AFreeRobotAdoptsTheBatteryItsBodyReportsAndChargesBelowThe
   EXPECT_DOUBLE_EQ(robot.plan().front().energy_begin_j, 2500);
 }
 
+TEST_F(ExecutionTest, AFreeRobotParkedOffItsPlacePlansFromTheNearestOne) {
+  RobotExecution robot = robot_at(b);
+  const auto version = robot.plan_version();
+  EXPECT_FALSE(robot.observe_idle_place(1000, b, 0.0));  // on its own place
+  EXPECT_TRUE(robot.observe_idle_place(1000, c, 3.0));   // parked 3 m from c
+  EXPECT_EQ(robot.location(), c);
+  EXPECT_NE(robot.plan_version(), version);  // bids anew, from there
+  EXPECT_EQ(robot.off_place(), 1500);  // 3 m at 2 m/s, back onto c
+  EXPECT_FALSE(robot.observe_idle_place(1500, c, 3.2));  // as good as the same
+  const ServiceRequest from_c = test::request(1, c, a, 1, 0, 1000000);
+  EXPECT_EQ(robot.bid(1000, from_c).completion, robot_at(c).bid(1000, from_c).completion + 1500);
+}
+
+TEST_F(ExecutionTest, ARobotWithAPlanIgnoresWhereItsBodyStands) {
+  RobotExecution robot = robot_at(dock1);
+  win(robot, 0, test::request(1, a, b, 5, 0, 100));
+  EXPECT_FALSE(robot.observe_idle_place(1000, c, 3.0));
+  EXPECT_EQ(robot.location(), dock1);
+}
+
 TEST_F(ExecutionTest, ARobotWithAPlanIgnoresTheIdleBattery) {
   RobotExecution robot = robot_at(dock1);
   win(robot, 0, test::request(1, a, b, 5, 0, 100));

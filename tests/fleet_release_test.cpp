@@ -108,7 +108,9 @@ class JammedWorld {
 };
 
 TEST(FleetRelease, ARobotHeldUpReleasesItsHardRequestAndTheFleetSettlesItOnce) {
-  test::RunningFleet fleet("release", 1, 10.0, {.world_later = true});
+  // The robots wait where they are: spread over the floor (the agents' default), the first robot
+  // to drive would be one going to its waiting place, not the winner.
+  test::RunningFleet fleet("release", 1, 10.0, {.agent_args = {"--idle-wait", "stay"}, .world_later = true});
   // This process joins the fleet's DDS domain the way its processes do.
   ::setenv("CYCLONEDDS_URI", fleet.env().front().substr(std::string("CYCLONEDDS_URI=").size()).c_str(), 1);
   const Map map = Map::load(std::string(HMR_DATA_DIR) + "/maps/hospital.map");

@@ -223,6 +223,21 @@ TEST(Map, PlansBetweenArbitraryFreePoints) {
   EXPECT_EQ(same->back(), Eigen::Vector2d(1.7, 0.9));
 }
 
+// Where an idle robot parked off its place is free from (robot_agent): along the floor, not
+// through walls. A point in ICU, 3.3 m from its point and 2.7 m from Sterilisation's through the wall.
+TEST(Map, TheNearestPlaceIsNearestAlongTheFloor) {
+  const Map map = Map::load(kHospital);
+  const Eigen::Vector2d in_icu(12.8, 12.5);
+  ASSERT_LT((map.location(map.find("Sterilisation")).position - in_icu).norm(),
+            (map.location(map.find("ICU")).position - in_icu).norm());
+  const auto nearest = map.nearest_along_floor(in_icu);
+  ASSERT_TRUE(nearest);
+  EXPECT_EQ(nearest->id, map.find("ICU"));
+  EXPECT_NEAR(nearest->meters, 3.3, 1e-9);  // in a straight line: ICU's point is in the same row
+  EXPECT_EQ(map.nearest_along_floor(Eigen::Vector2d(15.4, 20.6))->id, map.find("GeneralWard2"));
+  EXPECT_FALSE(map.nearest_along_floor(Eigen::Vector2d(10.5, 21.5)));  // in the wall between the wards
+}
+
 TEST(Map, PlanReportsNoPathAcrossASplitFloor) {
   // The right-hand pocket holds no named point, so the map loads, but nothing reaches the pocket.
   const Map map = Map::from_text("hmr-map 1\nresolution 1\norigin 0 0\ngrid 5 1\n..#..\nend\ndock D 0 0\n", "split");

@@ -11,6 +11,11 @@ namespace hmr::agent {
 
 namespace {
 
+// A body below this speed is at rest; one farther than this from the place its agent last
+// reached stands elsewhere (the world counts a robot arrived within 2 m where others crowd).
+constexpr double kAtRestMps = 0.05;
+constexpr double kOffPlaceM = 2.5;
+
 bool same_segment(const Segment& a, const Segment& b) {
   return a.kind == b.kind && a.from == b.from && a.to == b.to && a.begin == b.begin;
 }
@@ -550,6 +555,26 @@ void AgentCore::on_body(const msg::WorldRobot& body, Millis sim, Outbox& out) {
     command_body(out);  // gone below the idle threshold: to the dock
     return;
   }
+  if (config_.driven_by_body && body.command_id == command_id_ && body.command_done && !body.charging &&
+      body.speed_mps < kAtRestMps && execution_.plan().empty() && execution_.srl().empty()) {
+    // Parked off a way by the world while idle (seen: a CL3 parked 20 m along the floor from
+    // GeneralWard1, in GeneralWard2, bid and was awarded from GeneralWard1 and "drove" the 17 m
+    // between them in 8 s): plan and bid from the named place nearest where the body stands.
+    const Eigen::Vector2d at(body.x, body.y);
+    const LocationId was = execution_.location();
+    if ((at - map_.location(was).position).norm() > kOffPlaceM) {
+      const auto nearest = map_.nearest_along_floor(at);
+      if (nearest && execution_.observe_idle_place(sim, nearest->id, nearest->meters)) {
+        char line[160];
+        std::snprintf(line, sizeof line, "parked off %s: free at %s, %.1f m from it",
+                      map_.distances().name(was).c_str(), map_.distances().name(nearest->id).c_str(),
+                      nearest->meters);
+        out.notes.push_back(line);
+        command_body(out);
+        return;
+      }
+    }
+  }
   if (!config_.driven_by_body || body.command_id != command_id_ || !body.command_done || !commanded_) return;
   if (commanded_->kind == Segment::Kind::wait) return;
   const Segment done = *commanded_;
@@ -743,6 +768,12 @@ void AgentCore::command_body(Outbox& out) {
   if (plan.empty()) {
     command.goal = msg::MotionGoal::HOLD;
     commanded_.reset();
+    // At its waiting place the robot waits on it, named, as to serve: idle (an empty hold) the
+    // world parks it off the ways, up to 25 m away, where it no longer waits where it serves best.
+    if (execution_.location() == execution_.waiting_place()) {
+      const Eigen::Vector2d here = map_.location(execution_.location()).position;
+      command.path.push_back({here.x(), here.y()});
+    }
   } else {
     const Segment& front = plan.front();
     commanded_ = front;
@@ -758,9 +789,11 @@ void AgentCore::command_body(Outbox& out) {
       command.path.push_back({dock.x(), dock.y()});
     } else {
       // Waiting to serve here: the place is named, so the world keeps the robot on it (an idle
-      // robot, sent an empty hold, may be moved off the ways).
-      command.goal = msg::MotionGoal::HOLD;
+      // robot, sent an empty hold, may be moved off the ways). A body parked off it drives
+      // back onto it first (the plan gave it the time: RobotExecution::off_place).
       const Eigen::Vector2d here = map_.location(front.to).position;
+      const bool off_place = body_x_ && body_y_ && (Eigen::Vector2d(*body_x_, *body_y_) - here).norm() > kOffPlaceM;
+      command.goal = off_place ? msg::MotionGoal::FOLLOW : msg::MotionGoal::HOLD;
       command.path.push_back({here.x(), here.y()});
     }
   }

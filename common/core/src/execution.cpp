@@ -125,7 +125,7 @@ RobotExecution::PlanningView RobotExecution::planning_view(Millis now) const {
     const Segment& s = plan_.front();
     view.state = {s.to, std::max(s.end, now), s.energy_end_j};  // overdue: it ends now at the soonest
   } else {
-    view.state = {location_, std::max(now, time_), energy_j_};
+    view.state = {location_, std::max(now, time_) + (plan_.empty() ? off_place_ : 0), energy_j_};
   }
   view.srl = srl_;
   view.sequence = remaining_sequence();
@@ -252,6 +252,7 @@ bool RobotExecution::maybe_go_waiting() {
 bool RobotExecution::settle_when_free() { return maybe_go_charging() || maybe_go_waiting(); }
 
 void RobotExecution::finish_segment(const Segment& s, std::vector<ExecutionEvent>& events) {
+  off_place_ = 0;  // the body drove (or served) on from where it stood
   location_ = s.to;
   time_ = s.end;
   energy_j_ = s.energy_end_j;
@@ -336,6 +337,19 @@ bool RobotExecution::observe_idle_battery(Millis now, double energy_j) {
   time_ = std::max(time_, now);
   energy_j_ = std::clamp(energy_j, 0.0, planner_->robot_class().initial_energy_j);
   return settle_when_free();
+}
+
+bool RobotExecution::observe_idle_place(Millis now, LocationId nearest, double meters) {
+  if (!plan_.empty() || !srl_.empty() || nearest == kNoLocation) return false;
+  const Millis back = planner_->options().travel.expected.at(meters, planner_->robot_class().speed_mps);
+  // A body a little farther or nearer than last seen changes nothing worth a new bid.
+  if (nearest == location_ && std::abs(back - off_place_) < 1000) return false;
+  time_ = std::max(time_, now);
+  location_ = nearest;
+  off_place_ = back;
+  ++plan_version_;
+  settle_when_free();
+  return true;
 }
 
 void RobotExecution::charge_first(PlanningView view, std::vector<ExecutionEvent>& events) {

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <mutex>
 #include <sstream>
 #include <system_error>
@@ -571,6 +572,27 @@ std::optional<std::vector<Eigen::Vector2d>> Map::plan(const Eigen::Vector2d& fro
   const std::optional<GridPath> p = jump_point_search(grid_, grid_.cell_of(from), grid_.cell_of(to));
   if (!p) return std::nullopt;
   return to_world(grid_, p->waypoints, from, to);
+}
+
+std::optional<Map::Nearest> Map::nearest_along_floor(const Eigen::Vector2d& point) const {
+  // Nearest in a straight line first: once a point's straight line is longer than the best
+  // way found, no way to it can be shorter.
+  std::vector<std::pair<double, LocationId>> by_line;
+  for (LocationId id = 0; id < locations_.size(); ++id)
+    by_line.emplace_back((locations_[id].position - point).norm(), id);
+  std::sort(by_line.begin(), by_line.end());
+  LocationId best = kNoLocation;
+  double best_m = std::numeric_limits<double>::infinity();
+  for (const auto& [line_m, id] : by_line) {
+    if (line_m >= best_m) break;
+    const auto way = plan(point, locations_[id].position);
+    if (!way) continue;
+    double meters = 0;
+    for (std::size_t k = 1; k < way->size(); ++k) meters += ((*way)[k] - (*way)[k - 1]).norm();
+    if (meters < best_m) best_m = meters, best = id;
+  }
+  if (best == kNoLocation) return std::nullopt;
+  return Nearest{best, best_m};
 }
 
 const octomap::OcTree& Map::octree() const {

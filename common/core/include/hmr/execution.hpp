@@ -111,6 +111,15 @@ class RobotExecution {
   // traffic, a body spends energy no plan counted. Adopts it (and goes charging below the idle
   // threshold); ignored while anything is planned. True when the plan changed.
   bool observe_idle_battery(Millis now, double energy_j);
+  // Free and at rest, the body's place is the truth too: an idle robot the world parked off a
+  // way (docs/world.md, "Idle robots and the ways") may stand 20 m by the floor from the place
+  // it last reached, nearer another. Plans and bids start from `nearest`, the named place
+  // nearest the body along the floor, once the body has driven the `meters` back to it (at the
+  // expected pace); ignored while anything is planned. True when the plans' start changed.
+  bool observe_idle_place(Millis now, LocationId nearest, double meters);
+  // The time a free robot needs to get back onto its place (0 unless parked off it).
+  Millis off_place() const { return off_place_; }
+  LocationId waiting_place() const { return options_.waiting_place; }
 
   Millis time() const { return time_; }
   RobotStatus status() const;
@@ -154,6 +163,7 @@ class RobotExecution {
   ExecutionOptions options_;
   LocationId location_;
   Millis time_;
+  Millis off_place_ = 0;  // observe_idle_place: from where the body stands back to location_
   double energy_j_;
   std::vector<ScheduledRequest> srl_;  // not yet delivered
   std::vector<Segment> plan_;          // from the current time on; front() may be under way

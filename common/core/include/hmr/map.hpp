@@ -66,6 +66,13 @@ class Map {
   // The same for any two world points; std::nullopt if either is outside the free space or no
   // path joins them.
   std::optional<std::vector<Eigen::Vector2d>> plan(const Eigen::Vector2d& from, const Eigen::Vector2d& to) const;
+  // The named point nearest `point` along the floor (not through walls) and the way's length
+  // there; std::nullopt when the point is outside the free space or joins none.
+  struct Nearest {
+    LocationId id = kNoLocation;
+    double meters = 0.0;
+  };
+  std::optional<Nearest> nearest_along_floor(const Eigen::Vector2d& point) const;
 
   // The floor as a 3-D OctoMap at the grid's resolution: walls are occupied and free cells free
   // from z = 0 up to about 2 m. Built on first use (thread-safe), then kept.
