@@ -562,7 +562,10 @@ void AgentCore::on_body(const msg::WorldRobot& body, Millis sim, Outbox& out) {
     // between them in 8 s): plan and bid from the named place nearest where the body stands.
     const Eigen::Vector2d at(body.x, body.y);
     const LocationId was = execution_.location();
-    if ((at - map_.location(was).position).norm() > kOffPlaceM) {
+    // The search runs once per place the body rests at, not at every report from there.
+    const bool moved = !place_checked_at_ || (at - *place_checked_at_).norm() > 0.1;
+    if (moved && (at - map_.location(was).position).norm() > kOffPlaceM) {
+      place_checked_at_ = at;
       const auto nearest = map_.nearest_along_floor(at);
       if (nearest && execution_.observe_idle_place(sim, nearest->id, nearest->meters)) {
         char line[160];
@@ -574,6 +577,8 @@ void AgentCore::on_body(const msg::WorldRobot& body, Millis sim, Outbox& out) {
         return;
       }
     }
+  } else {
+    place_checked_at_.reset();  // busy or moving: where it rests next is checked anew
   }
   if (!config_.driven_by_body || body.command_id != command_id_ || !body.command_done || !commanded_) return;
   if (commanded_->kind == Segment::Kind::wait) return;

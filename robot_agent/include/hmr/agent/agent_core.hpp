@@ -210,6 +210,7 @@ class AgentCore {
   bool discovered_ = false;  // the view of live robots is complete enough to take over auctions
   bool took_over_ = false;
   std::optional<double> body_x_, body_y_;
+  std::optional<Eigen::Vector2d> place_checked_at_;  // where an idle body was last matched to a place
   double body_yaw_ = 0;
   // Progress of the body on its command: where and when it last moved blocked_distance_m.
   std::optional<std::pair<double, double>> progress_at_;
