@@ -23,7 +23,7 @@ namespace {
 struct Options {
   hmr::launch::FleetOptions launch;
   std::string scenario, run_dir = "hmr-run", deadlines = "E-10E", travel = "learned", idle_wait = "spread", monitor = "on";
-  std::string bound_sum = "quadrature";
+  std::string bound_sum = "quadrature", allocator = "hmr-odta";
   double hard_margin = -1, bound_quantile = hmr::TravelEstimator::Options{}.bound_quantile;
   std::uint64_t requests = 120, seed = 1;
   bool keep_running = false;
@@ -48,6 +48,7 @@ Options parse_options(int argc, char** argv) {
   cli.option("domain", "N", "DDS domain id", launch.domain);
   cli.option("port", "N", "HTTP port of the request server", launch.port);
   cli.choice("discovery", {"multicast", "unicast"}, "Cyclone DDS discovery config (deploy/cyclonedds)", launch.discovery);
+  cli.choice("allocator", {"hmr-odta", "hmr-odta+"}, "The agents' allocator (robot_agent --allocator)", o.allocator);
   cli.choice("travel", {"learned", "fleet", "nominal"}, "The agents' leg times (robot_agent --travel)", o.travel);
   cli.choice("idle-wait", {"stay", "spread"}, "Where free robots wait (robot_agent --idle-wait)", o.idle_wait);
   cli.choice("monitor", {"on", "off"}, "The agents' execution monitoring (robot_agent --monitor)", o.monitor);
@@ -61,7 +62,7 @@ Options parse_options(int argc, char** argv) {
   cli.flag("keep-running", "After the scenario, keep the fleet up until Ctrl-C", o.keep_running);
   cli.parse_or_exit(argc, argv);
   launch.run_dir = o.run_dir;
-  launch.agent_args = {"--travel", o.travel, "--idle-wait", o.idle_wait, "--monitor", o.monitor,
+  launch.agent_args = {"--allocator", o.allocator, "--travel", o.travel, "--idle-wait", o.idle_wait, "--monitor", o.monitor,
                        "--hard-margin-s", std::to_string(o.hard_margin), "--bound-quantile",
                        std::to_string(o.bound_quantile), "--bound-sum", o.bound_sum};
   return o;

@@ -22,7 +22,7 @@ struct Options {
   std::string robot, fleet_file = std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json";
   std::string map_file = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
   std::string capacity = "whole-list", penalty = "total", travel = "learned", idle_wait = "spread";
-  std::string monitor = "on", bound_sum = "quadrature";
+  std::string monitor = "on", bound_sum = "quadrature", allocator = "hmr-odta";
   std::uint64_t domain = 0, bid_window = 500, reply_window = 1500, grace = 3000, state_period = 1000;
   bool no_world = false;
   double rtf = 1.0, energy_reserve = 0.1, hard_margin = -1, blocked_after = 120;
@@ -40,6 +40,10 @@ Options parse_options(int argc, char** argv) {
   cli.option("fleet", "FILE", "Fleet file", o.fleet_file);
   cli.option("map", "FILE", "Map file", o.map_file);
   cli.option("domain", "N", "DDS domain id (CYCLONEDDS_URI selects the discovery config)", o.domain);
+  cli.choice("allocator", {"hmr-odta", "hmr-odta+"},
+             "The paper's auction, or with hmr-odta+'s move: a request no robot would take (or only late) may\n"
+             "      move one request not yet picked up from a robot that then takes it (docs/protocol.md, \"Hand-over\")",
+             o.allocator);
   cli.choice("capacity", {"whole-list", "on-board"}, "Eq. 7 as written (whole SRL) or load on board", o.capacity);
   cli.choice("penalty", {"total", "marginal"}, "Winner rule compares total or added penalty", o.penalty);
   cli.option("energy-reserve", "SHARE",
@@ -111,6 +115,7 @@ hmr::agent::NodeConfig node_config(const Options& o, hmr::RobotId id, const hmr:
   if (o.blocked_after <= 0) throw std::runtime_error("--blocked-after-s must be positive");
   config.blocked_after_ms = static_cast<hmr::Millis>(1000.0 * o.blocked_after);
   config.monitor_execution = o.monitor == "on";
+  config.hmr_odta_plus = o.allocator == "hmr-odta+";
   config.planning.hard_deadline_margin =
       static_cast<hmr::Millis>(1000.0 * (o.hard_margin >= 0 ? o.hard_margin : fleet.hard_deadline_margin_s));
   config.winner.penalty = o.penalty == "marginal" ? hmr::PenaltyBasis::marginal : hmr::PenaltyBasis::total;

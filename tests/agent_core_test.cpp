@@ -106,6 +106,15 @@ class Fleetlet {
       }
     }
   }
+  // Delivers queued messages one at a time until `done` holds (true) or none is left (false).
+  template <class Done>
+  bool settle_until(Done done) {
+    while (!done()) {
+      if (queue_.empty()) return false;
+      settle(1);
+    }
+    return true;
+  }
   // Lets protocol timers fire: wall time jumps, every agent ticks, queued messages settle.
   void run_timers(std::chrono::milliseconds wall_step, int rounds) {
     for (int i = 0; i < rounds; ++i) {
@@ -131,7 +140,7 @@ class Fleetlet {
  private:
   void deliver(AgentCore& a, const msg::AuctionCall& m, Outbox& out) { a.on_call(m, sim_, wall_, out); }
   void deliver(AgentCore& a, const msg::Bid& m, Outbox& out) { a.on_bid(m, sim_, wall_, out); }
-  void deliver(AgentCore& a, const msg::Offer& m, Outbox& out) { a.on_offer(m, sim_, out); }
+  void deliver(AgentCore& a, const msg::Offer& m, Outbox& out) { a.on_offer(m, sim_, wall_, out); }
   void deliver(AgentCore& a, const msg::Award& m, Outbox& out) { a.on_award(m, sim_, wall_, out); }
   void deliver(AgentCore& a, const msg::AwardReply& m, Outbox& out) { a.on_reply(m, sim_, wall_, out); }
 
@@ -385,13 +394,13 @@ TEST_F(AgentCoreTest, ALateOfferIsDeclinedOrLetGoOnceALaterRoundSettledIt) {
   // A call of round 1 is known: round 0's offer is stale.
   robot.on_call({late, 1, 1, "R1_0", 500, wire(requests[0])}, 0, WallTime{}, out);
   Outbox first;
-  robot.on_offer({late, 0, "R1_0", "R0_1", 0}, 0, first);
+  robot.on_offer({late, 0, "R1_0", "R0_1", 0}, 0, WallTime{}, first);
   ASSERT_EQ(first.replies.size(), 1u);
   EXPECT_FALSE(first.replies[0].accepted);
   EXPECT_TRUE(robot.execution().srl().empty());
   // Round 0's offer taken; round 1 then rejected by the fleet: the robot lets it go.
   Outbox second;
-  robot.on_offer({rejected, 0, "R2_0", "R0_1", 0}, 0, second);
+  robot.on_offer({rejected, 0, "R2_0", "R0_1", 0}, 0, WallTime{}, second);
   ASSERT_EQ(second.replies.size(), 1u);
   ASSERT_TRUE(second.replies[0].accepted);
   ASSERT_EQ(robot.execution().srl().size(), 1u);
@@ -421,10 +430,10 @@ TEST_F(AgentCoreTest, ALateWinnersAwardGivesWayToTheLaterRoundsWhicheverComesFir
     Outbox accepted;
     if (later_first) {
       robot.on_award(later, 0, WallTime{}, out);
-      robot.on_offer({id, 0, "R1_0", "R0_1", 0}, 0, accepted);  // resolved: ignored
+      robot.on_offer({id, 0, "R1_0", "R0_1", 0}, 0, WallTime{}, accepted);  // resolved: ignored
       EXPECT_TRUE(accepted.awards.empty());
     } else {
-      robot.on_offer({id, 0, "R1_0", "R0_1", 0}, 0, accepted);
+      robot.on_offer({id, 0, "R1_0", "R0_1", 0}, 0, WallTime{}, accepted);
       ASSERT_EQ(accepted.awards.size(), 1u);
       ASSERT_EQ(robot.execution().srl().size(), 1u);
       robot.on_award(accepted.awards[0], 0, WallTime{}, out);  // its own award, heard back
@@ -875,6 +884,140 @@ TEST_F(AgentCoreTest, ARobotTakenForFailedLetsGoWhatTheFleetGaveAnother) {
   EXPECT_NE(f.awards.back().robot, holder.str());
   EXPECT_EQ(holders_of(f, requests[0].id), 1u) << "the old holder let go of it";
   EXPECT_TRUE(f.agent(holder).execution().srl().empty());
+}
+
+// hmr-odta+'s move over the protocol. R0_0 (CL0, at Dock2) wins k (T1, Radiology to
+// DoctorOffice3, soft) on time; R1_0 (CL1, at Dock3) would be late with it. Then j (T2, which
+// only CL0 serves: Emergency to Reception, hard) comes, auctioned by R3_0: R0_0 could take it
+// only by making k late. With hmr-odta+, R0_0 gives k up to R1_0 and takes j.
+struct HandOverCase {
+  ServiceRequest k, j;
+  RobotId holder{0, 0}, taker{1, 0}, auctioneer{3, 0};
+};
+
+class HandOverTest : public AgentCoreTest {
+ protected:
+  static AgentConfig plus(bool on) {
+    AgentConfig config;
+    config.hmr_odta_plus = on;
+    return config;
+  }
+  std::vector<RobotId> robots() const { return {{0, 0}, {1, 0}, {3, 0}}; }
+  HandOverCase make_case(Fleetlet& f) {
+    HandOverCase c;
+    c.k = {1, map.find("Radiology"), map.find("DoctorOffice3"), *fleet.find_type("T1"), 5, 0, 0, 0,
+           TimeConstraint::soft};
+    c.k.deadline = f.agent(c.holder).execution().bid(0, c.k).completion + 2000;
+    c.j = {3, map.find("Emergency"), map.find("Reception"), *fleet.find_type("T2"), 5, 0, 0, 3600000,
+           TimeConstraint::hard};  // its deadline: award_k
+    return c;
+  }
+  // Posts k and settles it with R0_0; then sets j's deadline to what R0_0 could make without k.
+  void award_k(Fleetlet& f, HandOverCase& c) {
+    EXPECT_GT(f.agent(c.taker).execution().bid(0, c.k).penalty, 0) << "R1_0 is to be late with k";
+    f.post(wire(c.k));
+    f.settle();
+    ASSERT_EQ(f.agent(c.holder).execution().srl().size(), 1u);
+    const auto without_k = f.agent(c.holder).execution().bid_without(0, c.j, c.k.id);
+    ASSERT_TRUE(without_k);
+    c.j.deadline = without_k->bid.completion + f.agent(c.holder).execution().planner().options().hard_deadline_margin + 3000;
+    const Bid with_k = f.agent(c.holder).execution().bid(0, c.j);
+    ASSERT_TRUE(!with_k.feasible() || with_k.marginal_penalty > 0) << "j is to cost R0_0 k's lateness";
+  }
+  static std::set<std::string> holders(Fleetlet& f, RequestId id) {
+    std::set<std::string> out;
+    for (auto& a : f.agents())
+      for (const auto& e : a->execution().srl())
+        if (e.request.id == id) out.insert(a->id().str());
+    return out;
+  }
+};
+
+TEST_F(HandOverTest, WithoutTheMoveTheHolderTakesTheNewRequestAndTheOldOneIsLate) {
+  Fleetlet f(fleet, map, robots(), 3, plus(false));
+  HandOverCase c = make_case(f);
+  award_k(f, c);
+  f.post(wire(c.j));
+  f.settle();
+  f.run_timers(600ms, 10);
+  EXPECT_EQ(holders(f, c.k.id), (std::set<std::string>{"R0_0"}));
+  const std::set<std::string> j_holders = holders(f, c.j.id);
+  EXPECT_TRUE(j_holders.empty() || j_holders == std::set<std::string>{"R0_0"});
+  expect_settled(f, {c.k, c.j});
+}
+
+TEST_F(HandOverTest, TheHolderHandsItsRequestToTheTakerAndTakesTheNewOne) {
+  for (std::uint64_t seed : {3, 4, 5, 6}) {  // message orders
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    Fleetlet f(fleet, map, robots(), seed, plus(true));
+    HandOverCase c = make_case(f);
+    award_k(f, c);
+    f.post(wire(c.j));
+    f.settle();
+    f.run_timers(600ms, 10);
+    EXPECT_EQ(holders(f, c.k.id), (std::set<std::string>{"R1_0"}));
+    EXPECT_EQ(holders(f, c.j.id), (std::set<std::string>{"R0_0"}));
+    EXPECT_FALSE(f.agent(c.taker).reserved(c.k.id)) << "handed over, no longer a reservation";
+    // k's hand-over is an award of a later round, written by its holder for the auctioneer of j.
+    ASSERT_FALSE(f.awards.empty());
+    const auto handed = std::find_if(f.awards.begin(), f.awards.end(), [&](const msg::Award& a) {
+      return a.request_id == c.k.id && a.robot == "R1_0";
+    });
+    ASSERT_NE(handed, f.awards.end());
+    EXPECT_GE(handed->round, 1u);
+    EXPECT_EQ(handed->auctioneer, "R3_0");
+    expect_settled(f, {c.k, c.j});
+    // Each then delivers its own, once.
+    f.advance_sim(3600000);
+    std::map<RequestId, std::set<std::string>> delivered;
+    for (const auto& e : f.events)
+      if (e.kind == TaskEventKind::delivered) delivered[e.request_id].insert(e.robot);
+    EXPECT_EQ(delivered[c.k.id], (std::set<std::string>{"R1_0"}));
+    EXPECT_EQ(delivered[c.j.id], (std::set<std::string>{"R0_0"}));
+  }
+}
+
+// The race: the holder picks its request up after proposing it and before the swap reaches it.
+// It keeps it; the taker lets its reservation go, never having picked it up; j is settled as
+// hmr-odta would, and nothing is held twice.
+TEST_F(HandOverTest, AHolderThatPickedItsRequestUpMeanwhileKeepsItAndTheTakerLetsGo) {
+  Fleetlet f(fleet, map, robots(), 3, plus(true));
+  HandOverCase c = make_case(f);
+  award_k(f, c);
+  f.post(wire(c.j));
+  ASSERT_TRUE(f.settle_until([&] { return f.agent(c.taker).reserved(c.k.id); }));
+  // R0_0 reaches Radiology and picks k up (plan time), the offer to swap still on its way.
+  const Millis pickup = f.agent(c.holder).execution().plan().front().end;
+  f.advance_sim(pickup);
+  ASSERT_TRUE(std::any_of(f.events.begin(), f.events.end(), [&](const msg::TaskEvent& e) {
+    return e.kind == TaskEventKind::picked_up && e.request_id == c.k.id && e.robot == "R0_0";
+  }));
+  f.settle();
+  f.run_timers(600ms, 10);
+  EXPECT_EQ(holders(f, c.k.id), (std::set<std::string>{"R0_0"}));
+  EXPECT_FALSE(f.agent(c.taker).reserved(c.k.id));
+  for (const auto& a : f.awards)
+    EXPECT_FALSE(a.request_id == c.k.id && a.robot == "R1_0") << "k was never handed over";
+  expect_settled(f, {c.k, c.j});
+  f.advance_sim(3600000);
+  for (const auto& e : f.events)
+    EXPECT_FALSE(e.request_id == c.k.id && e.robot == "R1_0") << "the taker never served k";
+}
+
+// The auctioneer of j is gone after the reservation: the taker lets it go after its window,
+// and the holder keeps what it holds.
+TEST_F(HandOverTest, AReservationNobodySettlesIsLetGoAndTheHolderKeepsItsRequest) {
+  Fleetlet f(fleet, map, robots(), 3, plus(true));
+  HandOverCase c = make_case(f);
+  award_k(f, c);
+  f.post(wire(c.j));
+  ASSERT_TRUE(f.settle_until([&] { return f.agent(c.taker).reserved(c.k.id); }));
+  f.muted.insert(c.auctioneer);  // its swap offer, and all it says after, are lost
+  f.settle();
+  EXPECT_TRUE(f.agent(c.taker).reserved(c.k.id));
+  f.run_timers(1000ms, 8);
+  EXPECT_FALSE(f.agent(c.taker).reserved(c.k.id));
+  EXPECT_EQ(holders(f, c.k.id), (std::set<std::string>{"R0_0"}));
 }
 
 TEST_F(AgentCoreTest, WinnersDriveTheirSchedulesAndReportEvents) {

@@ -130,6 +130,48 @@ TEST_F(ExecutionTest, CancelDropsARequestNotYetPickedUp) {
   EXPECT_EQ(delivered, (std::vector<RequestId>{1}));
 }
 
+// hmr-odta+'s move at one robot: the bid without a request is the bid after cancel(), and the
+// swap makes exactly that plan.
+TEST_F(ExecutionTest, ABidWithoutARequestIsTheBidOnThePlanCancelLeaves) {
+  RobotExecution robot = robot_at(dock1);
+  win(robot, 0, request(1, a, b, 1, 0, 1000));
+  win(robot, 0, request(2, c, c, 1, 0, 40));  // on time only if served first
+  const ServiceRequest next = request(3, c, a, 1, 0, 1000);
+  const auto without_1 = robot.bid_without(0, next, 1);
+  ASSERT_TRUE(without_1);
+  RobotExecution cancelled = robot;
+  ASSERT_TRUE(cancelled.cancel(0, 1));
+  const Bid after_cancel = cancelled.bid(0, next);
+  EXPECT_EQ(without_1->bid.completion, after_cancel.completion);
+  EXPECT_EQ(without_1->bid.penalty, after_cancel.penalty);
+  EXPECT_EQ(without_1->saving, robot.bid(0, next).penalty - robot.bid(0, next).marginal_penalty - after_cancel.penalty +
+                                   after_cancel.marginal_penalty);
+  EXPECT_FALSE(robot.bid_without(0, next, 9));  // not held
+  robot.swap(0, next, *without_1);
+  std::vector<RequestId> ids;
+  for (const auto& e : robot.srl()) ids.push_back(e.request.id);
+  EXPECT_EQ(ids, (std::vector<RequestId>{2, 3}));
+  // Once picked up, a request is not the robot's to give up.
+  robot.advance_to(100000);
+  EXPECT_FALSE(robot.bid_without(100000, next, 2));
+}
+
+// A request held for a hand-over is planned but its pickup waits until it is handed over.
+TEST_F(ExecutionTest, AHeldPickupIsNotServedUntilReleased) {
+  RobotExecution robot = robot_at(dock1);
+  win(robot, 0, request(1, a, b, 1, 0, 1000));
+  robot.hold_pickup(1, true);
+  EXPECT_TRUE(robot.pickup_held(1));
+  EXPECT_TRUE(robot.advance_to(60000).empty()) << "neither picked up nor delivered";
+  ASSERT_EQ(robot.srl().size(), 1u);
+  EXPECT_FALSE(robot.srl()[0].picked_up);
+  robot.hold_pickup(1, false);
+  std::vector<Kind> kinds;
+  for (const auto& e : robot.advance_to(200000)) kinds.push_back(e.kind);
+  EXPECT_EQ(kinds, (std::vector<Kind>{Kind::picked_up, Kind::delivered}));
+  EXPECT_THROW(robot.hold_pickup(1, true), std::logic_error);  // delivered: nothing to hold
+}
+
 TEST_F(ExecutionTest, ChargingDetourIsReported) {
   RobotExecution robot = robot_at(a, 400);
   win(robot, 0, request(1, a, c, 0, 0, 400, TimeConstraint::hard));
@@ -324,6 +366,17 @@ TEST_F(DrivenExecutionTest, WaitsEndByTime) {
   EXPECT_EQ(events[0].time, 20000);
   EXPECT_EQ(robot.plan().front().kind, Segment::Kind::travel);
   EXPECT_TRUE(robot.complete_front(20000, 9000).size() == 1);
+}
+
+TEST_F(DrivenExecutionTest, AWaitAtAHeldPickupDoesNotEnd) {
+  RobotExecution robot = robot_with(request(1, a, b, 1, 20, 100));
+  robot.complete_front(5000, 9800);  // at A at 5 s; the pickup is not before 20 s
+  robot.hold_pickup(1, true);
+  EXPECT_TRUE(robot.finish_waits(60000).empty());
+  EXPECT_EQ(robot.plan().front().kind, Segment::Kind::wait);
+  EXPECT_TRUE(robot.cancel(60000, 1));  // let go: not the robot's after all
+  EXPECT_FALSE(robot.pickup_held(1));
+  EXPECT_TRUE(robot.srl().empty());
 }
 
 TEST_F(DrivenExecutionTest, CompleteFrontIgnoresWaits) {

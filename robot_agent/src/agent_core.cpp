@@ -87,6 +87,8 @@ void AgentCore::open_auction(RequestId id, Millis sim, WallTime wall, Outbox& ou
   for (const RobotId& r : alive_)
     if (std::find(first.begin(), first.end(), r.cls) != first.end()) auction.expected.insert(r);
   auction.bids.clear();
+  auction.swaps.clear();
+  auction.move.reset();
   const std::optional<RobotId> offered_before = auction.offered_to;
   auction.offered_to.reset();
   if (auction.round > 0)
@@ -97,16 +99,25 @@ void AgentCore::open_auction(RequestId id, Millis sim, WallTime wall, Outbox& ou
                          to_message(known.request, fleet_, map_.distances())});
   if (const auto early = early_bids_.find({id, auction.round}); early != early_bids_.end()) {
     auction.bids = std::move(early->second.bids);
+    auction.swaps = std::move(early->second.swaps);
     early_bids_.erase(early);
   }
   // The auctioneer bids too (algorithm 1), without a round trip.
-  auction.bids[config_.self] = own_bid(sim, known.request);
+  if (!reserved_.contains(id)) {
+    const Bid bid = own_bid(sim, known.request);
+    auction.bids[config_.self] = bid;
+    if (const auto swap = own_swap(sim, known.request, bid)) auction.swaps[config_.self] = *swap;
+  }
   if (all_bids_in(auction)) end_stage(id, sim, wall, out);
 }
 
 void AgentCore::end_stage(RequestId id, Millis sim, WallTime wall, Outbox& out) {
   Auction& auction = auctions_.at(id);
   const KnownRequest& known = requests_.at(id);
+  if (auction.for_request) {
+    close_hand_over_auction(id, sim, wall, out);
+    return;
+  }
   if (auction.stage == 0) {
     std::vector<Bid> bids;
     for (const auto& [robot, bid] : auction.bids) bids.push_back(bid);
@@ -149,7 +160,7 @@ void AgentCore::on_call(const msg::AuctionCall& call, Millis sim, WallTime wall,
   }
   known->second.last_round = std::max(known->second.last_round, call.round);
   known->second.seen_round = true;
-  if (call.auctioneer == config_.self.str()) return;
+  if (call.auctioneer == config_.self.str() || call.holder == config_.self.str()) return;
   if (!bids_in_stage(fleet_, known->second.request.type, config_.self.cls, call.stage)) return;  // not asked
   answer(known->second, call.round, call.auctioneer, sim, out);
 }
@@ -157,6 +168,8 @@ void AgentCore::on_call(const msg::AuctionCall& call, Millis sim, WallTime wall,
 void AgentCore::answer(const KnownRequest& known, unsigned round, const std::string& auctioneer, Millis sim,
                        Outbox& out) {
   const RequestId id = known.request.id;
+  // Held reserved for a hand-over, it is neither this robot's to claim nor free to bid on.
+  if (reserved_.contains(id)) return;
   const auto& srl = execution_.srl();
   if (std::any_of(srl.begin(), srl.end(), [&](const auto& e) { return e.request.id == id; })) {
     // A new auctioneer took over a request this robot already holds: say so instead of bidding.
@@ -164,9 +177,26 @@ void AgentCore::answer(const KnownRequest& known, unsigned round, const std::str
     return;
   }
   const Bid bid = own_bid(sim, known.request);
-  out.bids.push_back({id, round, config_.self.str(), bid.status, bid.penalty, bid.marginal_penalty,
-                      bid.completion, bid.efficiency, bid.used_energy_j, bid.remaining_energy_j,
-                      static_cast<std::uint32_t>(execution_.plan_version()), auctioneer});
+  msg::Bid m{id, round, config_.self.str(), bid.status, bid.penalty, bid.marginal_penalty,
+             bid.completion, bid.efficiency, bid.used_energy_j, bid.remaining_energy_j,
+             static_cast<std::uint32_t>(execution_.plan_version()), auctioneer};
+  if (const auto swap = own_swap(sim, known.request, bid)) {
+    m.swap_request_id = swap->give_up;
+    m.swap_marginal_penalty_ms = swap->marginal;
+    m.swap_saving_ms = swap->saving;
+  }
+  out.bids.push_back(std::move(m));
+}
+
+std::optional<AgentCore::SwapProposal> AgentCore::own_swap(Millis sim, const ServiceRequest& request,
+                                                           const Bid& bid) const {
+  if (!config_.hmr_odta_plus || blocked_ || (bid.feasible() && bid.marginal_penalty == 0)) return std::nullopt;
+  std::vector<RequestId> keep;  // a reservation is not this robot's to give
+  for (const auto& [id, reservation] : reserved_) keep.push_back(id);
+  const auto swap = execution_.best_swap(sim, request, BidMethod::fast, keep);
+  // Worth a hand-over only if it does better here than the bid itself.
+  if (!swap || (bid.feasible() && swap->floor() >= bid.marginal_penalty)) return std::nullopt;
+  return SwapProposal{swap->give_up, swap->bid.marginal_penalty, swap->saving};
 }
 
 void AgentCore::on_bid(const msg::Bid& m, Millis sim, WallTime wall, Outbox& out) {
@@ -184,15 +214,19 @@ void AgentCore::on_bid(const msg::Bid& m, Millis sim, WallTime wall, Outbox& out
   bid.efficiency = m.efficiency;
   bid.used_energy_j = m.used_energy_j;
   bid.remaining_energy_j = m.remaining_energy_j;
+  std::optional<SwapProposal> swap;
+  if (m.swap_request_id >= 0) swap = SwapProposal{m.swap_request_id, m.swap_marginal_penalty_ms, m.swap_saving_ms};
   if (early) {
     const auto known = requests_.find(m.request_id);
     if (known != requests_.end() && known->second.resolution != Resolution::open) return;  // settled
     auto [slot, fresh] = early_bids_.try_emplace({m.request_id, m.round});
     if (fresh) slot->second.first_wall = wall;
     slot->second.bids[*robot] = bid;
+    if (swap) slot->second.swaps[*robot] = *swap;
     return;
   }
   it->second.bids[*robot] = bid;
+  if (swap) it->second.swaps[*robot] = *swap;
   if (all_bids_in(it->second)) end_stage(m.request_id, sim, wall, out);
 }
 
@@ -202,6 +236,10 @@ void AgentCore::close_auction(RequestId id, Millis sim, WallTime wall, Outbox& o
   std::vector<Bid> bids;
   for (const auto& [robot, bid] : auction.bids) bids.push_back(bid);
   const auto winner = select_winner(bids, config_.winner);
+  if (config_.hmr_odta_plus && !auction.move_tried && auction.round < config_.max_rounds &&
+      (!winner || bids[*winner].marginal_penalty > 0) &&
+      try_move(id, winner ? bids[*winner].marginal_penalty : kNever, sim, wall, out))
+    return;
   if (!winner || auction.round >= config_.max_rounds) {
     Infeasibility reason = Infeasibility::type;
     for (const Bid& b : bids) reason = std::max(reason, b.status);
@@ -231,6 +269,241 @@ void AgentCore::close_auction(RequestId id, Millis sim, WallTime wall, Outbox& o
   auction.offered_to = chosen;
   auction.offered_wall = wall;
   out.offers.push_back({id, auction.round, config_.self.str(), chosen.str(), sim});
+}
+
+namespace {
+
+std::string ms_text(Millis t) { return t == kNever ? "inf" : std::to_string(t / 1000) + " s"; }
+
+}  // namespace
+
+bool AgentCore::try_move(RequestId id, Millis budget, Millis sim, WallTime wall, Outbox& out) {
+  Auction& auction = auctions_.at(id);
+  auction.move_tried = true;
+  // The proposal of least floor whose request this robot knows is still its robot's, unstarted,
+  // and not being auctioned here already.
+  std::optional<std::pair<RobotId, SwapProposal>> best;
+  for (const auto& [robot, proposal] : auction.swaps) {
+    if (proposal.floor() >= budget || !alive_.contains(robot) || auctions_.contains(proposal.give_up)) continue;
+    const auto held = requests_.find(proposal.give_up);
+    if (held == requests_.end() || held->second.resolution != Resolution::assigned ||
+        held->second.robot != robot.str() || held->second.picked_up)
+      continue;
+    if (!best || proposal.floor() < best->second.floor()) best = {robot, proposal};
+  }
+  if (!best) return false;
+  const auto& [holder, proposal] = *best;
+  KnownRequest& moved = requests_.at(proposal.give_up);
+  Auction& hand_over = auctions_[proposal.give_up];
+  hand_over.round = moved.last_round + 1;  // supersedes every award of it so far
+  moved.last_round = hand_over.round;
+  moved.seen_round = true;
+  hand_over.stage = 1;  // every serving class at once: one window, not two
+  hand_over.opened_wall = wall;
+  hand_over.for_request = id;
+  hand_over.holder = holder;
+  for (const RobotId& r : alive_)
+    if (r != holder && fleet_.robot_class(r.cls).serves(moved.request.type)) hand_over.expected.insert(r);
+  for (unsigned stage : {0u, 1u})
+    if (!bidding_classes(fleet_, moved.request.type, stage).empty())
+      out.calls.push_back({proposal.give_up, hand_over.round, stage, config_.self.str(),
+                           closes_at(sim, config_.bid_window), to_message(moved.request, fleet_, map_.distances()),
+                           holder.str()});
+  auction.move = Move{holder, proposal.give_up, proposal.floor(), budget, std::nullopt, 0};
+  out.notes.push_back("request " + std::to_string(id) + ": " + holder.str() + " would take it in place of request " +
+                      std::to_string(proposal.give_up) + " (adding " + ms_text(proposal.floor()) +
+                      " of penalty before that one's, against " + ms_text(budget) + " directly): auctioning " +
+                      std::to_string(proposal.give_up) + " among the others");
+  if (holder != config_.self && hand_over.expected.contains(config_.self))
+    hand_over.bids[config_.self] = own_bid(sim, moved.request);
+  if (all_bids_in(hand_over)) close_hand_over_auction(proposal.give_up, sim, wall, out);
+  return true;
+}
+
+void AgentCore::close_hand_over_auction(RequestId id, Millis sim, WallTime wall, Outbox& out) {
+  Auction& hand_over = auctions_.at(id);
+  const RequestId for_request = *hand_over.for_request;
+  const auto waiting = auctions_.find(for_request);
+  if (waiting == auctions_.end() || !waiting->second.move || waiting->second.move->give_up != id) {
+    auctions_.erase(id);  // the request it was for was settled meanwhile
+    return;
+  }
+  const Move& move = *waiting->second.move;
+  std::vector<Bid> bids;
+  for (const auto& [robot, bid] : hand_over.bids)
+    if (robot != move.holder) bids.push_back(bid);
+  const auto taker = select_winner(bids, config_.winner);
+  if (!taker || move.floor + bids[*taker].marginal_penalty >= move.budget) {
+    auctions_.erase(id);
+    abandon_move(for_request, "no robot takes request " + std::to_string(id) + " for less", sim, wall, out);
+    return;
+  }
+  const RobotId chosen = bids[*taker].robot;
+  hand_over.offered_to = chosen;
+  hand_over.offered_wall = wall;
+  const msg::Offer reservation{id, hand_over.round, config_.self.str(), chosen.str(), sim, move.holder.str()};
+  if (chosen == config_.self) {
+    offer_reservation(reservation, sim, wall, out);  // answers itself: see on_reply
+    return;
+  }
+  out.offers.push_back(reservation);
+}
+
+void AgentCore::on_reservation_reply(RequestId id, bool accepted, Millis sim, WallTime wall, Outbox& out) {
+  Auction& hand_over = auctions_.at(id);
+  const RequestId for_request = *hand_over.for_request;
+  const RobotId taker = *hand_over.offered_to;
+  const unsigned round = hand_over.round;
+  const RobotId holder = *hand_over.holder;
+  auctions_.erase(id);
+  const auto waiting = auctions_.find(for_request);
+  const bool still_wanted =
+      waiting != auctions_.end() && waiting->second.move && waiting->second.move->give_up == id;
+  const msg::Offer withdrawal{id, round, config_.self.str(), taker.str(), sim, holder.str(), true};
+  if (!accepted || !still_wanted) {
+    if (accepted) {  // reserved for nothing: let it go
+      if (taker == config_.self) offer_reservation(withdrawal, sim, wall, out);
+      else out.offers.push_back(withdrawal);
+    }
+    if (still_wanted) abandon_move(for_request, taker.str() + " declined request " + std::to_string(id), sim, wall, out);
+    return;
+  }
+  // The taker holds it reserved: the holder may now take the new request in its place.
+  Auction& auction = waiting->second;
+  auction.move->taker = taker;
+  auction.move->give_up_round = round;
+  auction.offered_to = holder;
+  auction.offered_wall = wall;
+  msg::Offer swap{for_request, auction.round, config_.self.str(), holder.str(), sim};
+  swap.give_up_request_id = id;
+  swap.give_up_to = taker.str();
+  swap.give_up_round = round;
+  if (holder == config_.self) {
+    offer_swap(swap, sim, wall, out);  // answers itself
+    return;
+  }
+  out.offers.push_back(swap);
+}
+
+void AgentCore::end_auction(RequestId id, Millis sim, WallTime wall, Outbox& out) {
+  const auto it = auctions_.find(id);
+  if (it == auctions_.end()) return;
+  const std::optional<RequestId> for_request = it->second.for_request;
+  auctions_.erase(it);
+  // A hand-over auction of a request settled otherwise: the taker, if it reserved it, lets it
+  // go on the same news (an award of the request) or on its reservation's window.
+  if (for_request && auctions_.contains(*for_request) && auctions_.at(*for_request).move &&
+      auctions_.at(*for_request).move->give_up == id)
+    abandon_move(*for_request, "request " + std::to_string(id) + " was settled otherwise", sim, wall, out);
+}
+
+void AgentCore::abandon_move(RequestId for_request, const std::string& why, Millis sim, WallTime wall, Outbox& out) {
+  Auction& auction = auctions_.at(for_request);
+  auction.move.reset();
+  auction.offered_to.reset();
+  out.notes.push_back("request " + std::to_string(for_request) + ": no move (" + why + "), settled on its bids");
+  close_auction(for_request, sim, wall, out);  // move_tried: as hmr-odta
+}
+
+void AgentCore::offer_reservation(const msg::Offer& offer, Millis sim, WallTime wall, Outbox& out) {
+  const RequestId id = offer.request_id;
+  const std::string what = "hand-over of request " + std::to_string(id) + " from " + offer.holder + " (round " +
+                           std::to_string(offer.round) + ", " + offer.auctioneer + ")";
+  const auto reply = [&](bool accepted) {
+    const msg::AwardReply answer{id, offer.round, config_.self.str(), accepted, offer.auctioneer};
+    if (offer.auctioneer == config_.self.str()) on_reply(answer, sim, wall, out);
+    else out.replies.push_back(answer);
+  };
+  const auto reservation = reserved_.find(id);
+  if (offer.withdrawn) {
+    if (reservation != reserved_.end() && held_from_.at(id).auctioneer == offer.auctioneer &&
+        held_from_.at(id).round == offer.round)
+      release_reservation(id, "withdrawn: " + offer.holder + " kept it", sim, out);
+    return;
+  }
+  const auto known = requests_.find(id);
+  const auto holder = RobotId::parse(offer.holder);
+  const auto& srl = execution_.srl();
+  const bool holds = std::any_of(srl.begin(), srl.end(), [&](const auto& e) { return e.request.id == id; });
+  if (known == requests_.end() || !holder || holds || known->second.resolution != Resolution::assigned ||
+      known->second.picked_up) {
+    out.notes.push_back(what + ": declined");
+    reply(false);
+    return;
+  }
+  const Bid fresh = own_bid(sim, known->second.request);
+  if (!fresh.feasible()) {
+    out.notes.push_back(what + ": declined, no longer fits");
+    reply(false);
+    return;
+  }
+  execution_.assign(sim, known->second.request, fresh);
+  execution_.hold_pickup(id, true);
+  held_from_[id] = {offer.auctioneer, offer.round};
+  reserved_[id] = {*holder, wall};
+  out.notes.push_back(what + ": reserved");
+  command_body(out);
+  reply(true);
+}
+
+void AgentCore::offer_swap(const msg::Offer& offer, Millis sim, WallTime wall, Outbox& out) {
+  const RequestId id = offer.request_id, give_up = offer.give_up_request_id;
+  const std::string what = "offer of request " + std::to_string(id) + " round " + std::to_string(offer.round) +
+                           " in place of request " + std::to_string(give_up) + " from " + offer.auctioneer;
+  const auto reply = [&](bool accepted) {
+    const msg::AwardReply answer{id, offer.round, config_.self.str(), accepted, offer.auctioneer};
+    out.notes.push_back(what + (accepted ? ": accepted, " + std::to_string(give_up) + " handed to " + offer.give_up_to
+                                         : std::string(": declined")));
+    if (offer.auctioneer == config_.self.str()) on_reply(answer, sim, wall, out);
+    else out.replies.push_back(answer);
+  };
+  const auto known = requests_.find(id);
+  const auto taker = RobotId::parse(offer.give_up_to);
+  std::optional<RobotExecution::SwapBid> swap;
+  if (known != requests_.end() && known->second.resolution == Resolution::open && taker && !blocked_ &&
+      held_from_.contains(give_up) && !reserved_.contains(give_up))
+    swap = execution_.bid_without(sim, known->second.request, give_up);  // none once picked up
+  if (!swap) {
+    reply(false);
+    return;
+  }
+  // The hand-over: this robot lets the request go and takes the new one in one step, and its
+  // awards tell the taker (whose reservation becomes its own), the fleet and the server.
+  execution_.swap(sim, known->second.request, *swap);
+  held_from_.erase(give_up);
+  held_from_[id] = {offer.auctioneer, offer.round};
+  out.awards.push_back({give_up, offer.give_up_round, offer.auctioneer, offer.give_up_to, msg::AwardState::ASSIGNED,
+                        Infeasibility::none, sim});
+  out.awards.push_back({id, offer.round, offer.auctioneer, config_.self.str(), msg::AwardState::ASSIGNED,
+                        Infeasibility::none, sim});
+  KnownRequest& moved = requests_.at(give_up);
+  moved.robot = offer.give_up_to;
+  moved.award_round = std::max(moved.award_round, offer.give_up_round);
+  moved.last_round = std::max(moved.last_round, offer.give_up_round);
+  known->second.resolution = Resolution::assigned;
+  known->second.robot = config_.self.str();
+  command_body(out);
+  reply(true);
+}
+
+void AgentCore::release_reservation(RequestId id, const std::string& why, Millis sim, Outbox& out) {
+  const auto reservation = reserved_.find(id);
+  if (reservation == reserved_.end()) return;
+  released_reservations_[id] = held_from_.at(id).round;
+  reserved_.erase(reservation);
+  held_from_.erase(id);
+  execution_.cancel(sim, id);  // never picked up: its pickup waits for the hand-over
+  out.notes.push_back("reservation of request " + std::to_string(id) + " let go: " + why);
+  resume_gated_arrival(sim, out);
+  command_body(out);
+}
+
+void AgentCore::resume_gated_arrival(Millis sim, Outbox& out) {
+  if (!gated_ || execution_.pickup_held(gated_->leg.serves_request)) return;
+  const GatedArrival arrival = *gated_;
+  gated_.reset();
+  const auto& plan = execution_.plan();
+  if (!plan.empty() && same_segment(plan.front(), arrival.leg)) arrive(arrival.leg, arrival.arrived, arrival.energy_j, sim, out);
 }
 
 bool AgentCore::take_offer(const KnownRequest& known, const std::string& auctioneer, Millis sim, Outbox& out) {
@@ -269,8 +542,16 @@ void AgentCore::end_assigned(RequestId id, const RobotId& robot) {
   auctions_.erase(id);
 }
 
-void AgentCore::on_offer(const msg::Offer& offer, Millis sim, Outbox& out) {
+void AgentCore::on_offer(const msg::Offer& offer, Millis sim, WallTime wall, Outbox& out) {
   if (offer.robot != config_.self.str()) return;
+  if (!offer.holder.empty()) {
+    offer_reservation(offer, sim, wall, out);
+    return;
+  }
+  if (offer.give_up_request_id >= 0) {
+    offer_swap(offer, sim, wall, out);
+    return;
+  }
   const auto it = requests_.find(offer.request_id);
   if (it == requests_.end()) return;  // never bid on it: the auctioneer's reply window runs out
   KnownRequest& known = it->second;
@@ -312,10 +593,42 @@ void AgentCore::on_award(const msg::Award& award, Millis sim, WallTime wall, Out
   known.seen_award = true;
   known.last_round = std::max(known.last_round, award.round);
   known.seen_round = true;
+  const std::string outcome = "request " + std::to_string(award.request_id) + " round " + std::to_string(award.round);
+  if (const auto reservation = reserved_.find(award.request_id);
+      reservation != reserved_.end() && award.round >= held_from_.at(award.request_id).round) {
+    // Its holder handed it over (or a hand-over to another robot, or a re-auction, settled it).
+    if (award.state == msg::AwardState::ASSIGNED && award.robot == config_.self.str()) {
+      held_from_[award.request_id] = {award.auctioneer, award.round};
+      execution_.hold_pickup(award.request_id, false);
+      reserved_.erase(reservation);
+      out.notes.push_back(outcome + ": handed over by " + reservation->second.holder.str());
+      resume_gated_arrival(sim, out);
+      command_body(out);
+    } else {
+      release_reservation(award.request_id, outcome + " settled elsewhere", sim, out);
+    }
+  } else if (const auto released = released_reservations_.find(award.request_id);
+             released != released_reservations_.end() && award.state == msg::AwardState::ASSIGNED &&
+             award.robot == config_.self.str() && award.round >= released->second) {
+    // Handed over after the reservation was let go: take it after all, or hand it back.
+    released_reservations_.erase(released);
+    const Bid fresh = own_bid(sim, known.request);
+    if (fresh.feasible()) {
+      execution_.assign(sim, known.request, fresh);
+      held_from_[award.request_id] = {award.auctioneer, award.round};
+      out.notes.push_back(outcome + ": handed over late, taken");
+      command_body(out);
+    } else {
+      out.notes.push_back(outcome + ": handed over late, no longer fits: dropped");
+      publish_events({{ExecutionEvent::Kind::dropped, sim, award.request_id, execution_.location(),
+                       execution_.energy_j(), execution_.load_kg(), 0}},
+                     out);
+    }
+  }
   // Our own auction ends when its round (or a later one) is settled, by us or by its winner.
   const auto settles_ours = [&] {
     const auto a = auctions_.find(award.request_id);
-    if (a != auctions_.end() && a->second.round <= award.round) auctions_.erase(a);
+    if (a != auctions_.end() && a->second.round <= award.round) end_auction(award.request_id, sim, wall, out);
   };
   switch (award.state) {
     case msg::AwardState::ASSIGNED: {
@@ -362,6 +675,22 @@ void AgentCore::on_reply(const msg::AwardReply& reply, Millis sim, WallTime wall
   const auto robot = RobotId::parse(reply.robot);
   if (!robot) return;
   Auction& auction = it->second;
+  if (auction.for_request) {  // a hand-over auction: only its taker's answer to the reservation counts
+    if (auction.offered_to == robot && reply.round == auction.round)
+      on_reservation_reply(reply.request_id, reply.accepted, sim, wall, out);
+    return;
+  }
+  if (auction.move && auction.offered_to == robot && reply.round == auction.round && !reply.accepted) {
+    // The holder kept its request (picked up meanwhile, or the new one no longer fits): the
+    // taker lets its reservation go, and the request is settled on its bids.
+    const Move move = *auction.move;
+    const msg::Offer withdrawal{move.give_up, move.give_up_round, config_.self.str(), move.taker->str(), sim,
+                                move.holder.str(), true};
+    if (*move.taker == config_.self) offer_reservation(withdrawal, sim, wall, out);
+    else out.offers.push_back(withdrawal);
+    abandon_move(reply.request_id, move.holder.str() + " kept request " + std::to_string(move.give_up), sim, wall, out);
+    return;
+  }
   if (reply.accepted && auction.offered_to == robot && reply.round == auction.round) {
     end_assigned(reply.request_id, *robot);  // the winner accepted this round's offer and wrote the award
   } else if (reply.accepted && (auction.offered_to == robot || !auction.offered_to)) {
@@ -374,15 +703,21 @@ void AgentCore::on_reply(const msg::AwardReply& reply, Millis sim, WallTime wall
   }
 }
 
-void AgentCore::on_cancel(const msg::RequestCancel& cancel, Millis sim, Outbox& out) {
+void AgentCore::on_cancel(const msg::RequestCancel& cancel, Millis sim, WallTime wall, Outbox& out) {
   const auto it = requests_.find(cancel.id);
   if (it != requests_.end()) it->second.resolution = Resolution::cancelled;
-  auctions_.erase(cancel.id);
-  if (execution_.cancel(sim, cancel.id)) command_body(out);
+  end_auction(cancel.id, sim, wall, out);
+  reserved_.erase(cancel.id);
+  released_reservations_.erase(cancel.id);
+  if (execution_.cancel(sim, cancel.id)) {
+    resume_gated_arrival(sim, out);
+    command_body(out);
+  }
 }
 
 bool AgentCore::drop(RequestId id, Millis sim, Outbox& out) {
-  if (!execution_.cancel(sim, id)) return false;
+  // A reservation is not yet this robot's to hand back: its holder may be handing it over.
+  if (reserved_.contains(id) || !execution_.cancel(sim, id)) return false;
   publish_events({{ExecutionEvent::Kind::dropped, sim, id, execution_.location(), execution_.energy_j(),
                    execution_.load_kg(), 0}},
                  out);
@@ -420,13 +755,26 @@ void AgentCore::on_peer(RobotId robot, bool alive, Millis sim, WallTime wall, Ou
     known.robot.clear();
     out.notes.push_back("request " + std::to_string(id) + " of " + robot.str() + ", gone: auctioned again");
   }
-  // Auctions waiting on it: stop waiting; an offer to it is as good as declined.
-  std::vector<RequestId> to_close, to_reopen;
+  // Auctions waiting on it: stop waiting; an offer to it is as good as declined. A hand-over
+  // from it, or to it, is given up (what it held goes back to the fleet above).
+  std::vector<RequestId> to_close, to_reopen, hand_overs_off;
   for (const auto& [id, auction] : auctions_) {
-    if (auction.offered_to == robot) to_reopen.push_back(id);
-    else if (!auction.offered_to && all_bids_in(auction)) to_close.push_back(id);
+    if (auction.for_request && (auction.holder == robot || auction.offered_to == robot)) hand_overs_off.push_back(id);
+    else if (auction.offered_to == robot) to_reopen.push_back(id);
+    else if (!auction.offered_to && !waiting_on_hand_over(auction) && all_bids_in(auction)) to_close.push_back(id);
   }
-  for (RequestId id : to_reopen) open_auction(id, sim, wall, out);
+  for (RequestId id : hand_overs_off) {
+    if (!auctions_.contains(id)) continue;
+    if (auctions_.at(id).offered_to) {
+      on_reservation_reply(id, false, sim, wall, out);
+      continue;
+    }
+    const RequestId for_request = *auctions_.at(id).for_request;
+    auctions_.erase(id);
+    if (auctions_.contains(for_request)) abandon_move(for_request, robot.str() + " is gone", sim, wall, out);
+  }
+  for (RequestId id : to_reopen)
+    if (auctions_.contains(id)) open_auction(id, sim, wall, out);
   for (RequestId id : to_close)
     if (auctions_.contains(id) && !auctions_.at(id).offered_to) end_stage(id, sim, wall, out);
   if (discovered_) take_over_orphans(sim, wall, out);
@@ -585,15 +933,25 @@ void AgentCore::on_body(const msg::WorldRobot& body, Millis sim, Outbox& out) {
   const Segment done = *commanded_;
   commanded_.reset();  // a command is completed once
   if (execution_.plan().empty() || !same_segment(execution_.plan().front(), done)) return;
-  std::optional<LegObservation> driven;
-  if (done.kind == Segment::Kind::travel) driven = record_leg(done, body.time_ms, body.energy_j, out);
-  publish_events(execution_.complete_front(body.time_ms, body.energy_j), out);
-  if (driven) {
-    learn_energy(out.legs.back().model_j, out.legs.back().used_j, body.time_ms, out);
-    // A leg to a dock ends when a charging slot is free: its wait is the dock's, not travel.
-    if (!map_.distances().is_dock(done.to)) learn(*driven, body.time_ms, out);
+  if (done.serves == StopKind::pickup && execution_.pickup_held(done.serves_request)) {
+    gated_ = GatedArrival{done, body.time_ms, body.energy_j};
+    out.notes.push_back("at the pickup of request " + std::to_string(done.serves_request) +
+                        ", held for its hand-over");
+    return;
   }
+  arrive(done, body.time_ms, body.energy_j, body.time_ms, out);
   command_body(out);
+}
+
+void AgentCore::arrive(const Segment& done, Millis arrived, double energy_j, Millis now, Outbox& out) {
+  std::optional<LegObservation> driven;
+  if (done.kind == Segment::Kind::travel) driven = record_leg(done, arrived, energy_j, out);
+  publish_events(execution_.complete_front(std::max(now, arrived), energy_j), out);
+  if (driven) {
+    learn_energy(out.legs.back().model_j, out.legs.back().used_j, arrived, out);
+    // A leg to a dock ends when a charging slot is free: its wait is the dock's, not travel.
+    if (!map_.distances().is_dock(done.to)) learn(*driven, arrived, out);
+  }
 }
 
 LegObservation AgentCore::record_leg(const Segment& leg, Millis arrived, double energy_j, Outbox& out) {
@@ -694,6 +1052,7 @@ void AgentCore::tick(Millis sim, WallTime wall, Outbox& out) {
 
   std::vector<RequestId> due_close, due_reoffer;
   for (const auto& [id, auction] : auctions_) {
+    if (waiting_on_hand_over(auction)) continue;  // its hand-over auction's timers run
     if (!auction.offered_to && wall - auction.opened_wall >= config_.bid_window) due_close.push_back(id);
     if (auction.offered_to && wall - auction.offered_wall >= config_.reply_window) due_reoffer.push_back(id);
   }
@@ -716,11 +1075,25 @@ void AgentCore::tick(Millis sim, WallTime wall, Outbox& out) {
   }
   // Early bids whose auction never opened here (another robot ran it, or it was settled).
   std::erase_if(early_bids_, [&](const auto& e) { return wall - e.second.first_wall >= 20 * config_.bid_window; });
-  for (RequestId id : due_reoffer)
-    if (auctions_.contains(id)) {
-      auctions_.at(id).declined.insert(*auctions_.at(id).offered_to);
-      open_auction(id, sim, wall, out);
+  for (RequestId id : due_reoffer) {
+    if (!auctions_.contains(id)) continue;
+    Auction& auction = auctions_.at(id);
+    if (auction.for_request) {
+      // No word from the taker: withdrawn in case it reserved it late; the move is off. (An
+      // unanswered holder is not withdrawn from: it may have handed the request over.)
+      out.offers.push_back({id, auction.round, config_.self.str(), auction.offered_to->str(), sim,
+                            auction.holder->str(), true});
+      on_reservation_reply(id, false, sim, wall, out);
+      continue;
     }
+    auction.declined.insert(*auction.offered_to);
+    open_auction(id, sim, wall, out);
+  }
+  // Reservations nobody settled: the auctioneer arranging them is gone, or its word was lost.
+  std::vector<RequestId> stale;
+  for (const auto& [id, reservation] : reserved_)
+    if (wall - reservation.since >= config_.reservation_window) stale.push_back(id);
+  for (RequestId id : stale) release_reservation(id, "no word of its hand-over", sim, out);
 
   if (!last_state_wall_ || wall - *last_state_wall_ >= config_.state_period ||
       published_version_ != execution_.plan_version())
@@ -731,8 +1104,10 @@ WallTime AgentCore::next_timer(WallTime wall) const {
   WallTime next = last_state_wall_ ? *last_state_wall_ + config_.state_period : wall;
   if (!discovered_ && view_grew_wall_) next = std::min(next, *view_grew_wall_ + config_.discovery_grace);
   for (const auto& [id, auction] : auctions_)
-    next = std::min(next, auction.offered_to ? auction.offered_wall + config_.reply_window
-                                             : auction.opened_wall + config_.bid_window);
+    if (!waiting_on_hand_over(auction))
+      next = std::min(next, auction.offered_to ? auction.offered_wall + config_.reply_window
+                                               : auction.opened_wall + config_.bid_window);
+  for (const auto& [id, reservation] : reserved_) next = std::min(next, reservation.since + config_.reservation_window);
   return std::max(next, wall);
 }
 
@@ -759,7 +1134,7 @@ void AgentCore::publish_events(const std::vector<ExecutionEvent>& events, Outbox
 }
 
 void AgentCore::command_body(Outbox& out) {
-  if (!config_.driven_by_body) return;
+  if (!config_.driven_by_body || gated_) return;  // held at a pickup: it stays where it arrived
   const auto& plan = execution_.plan();
   if (!plan.empty() && commanded_ && same_segment(plan.front(), *commanded_)) return;
   if (plan.empty() && !commanded_ && command_id_ > 0 && holding_) return;

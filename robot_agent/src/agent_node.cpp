@@ -161,8 +161,8 @@ AgentNode::Listening AgentNode::listen() {
           })),
       dds::make_addressed_reader<msg::Offer>(
           participant_, name_, own_class,
-          handler<msg::Offer>([](AgentCore& core, const msg::Offer& m, Millis sim, WallTime, Outbox& out) {
-            core.on_offer(m, sim, out);
+          handler<msg::Offer>([](AgentCore& core, const msg::Offer& m, Millis sim, WallTime wall, Outbox& out) {
+            core.on_offer(m, sim, wall, out);
           })),
       dds::make_addressed_reader<msg::AwardReply>(
           participant_, name_, own_class,
@@ -216,7 +216,7 @@ void AgentNode::take_what_came() {
   note_peers(sim, wall, out);
   AgentCore& core = *core_;
   for (const auto& m : requests_in_.take()) core.on_request(m, sim, wall, out);
-  for (const auto& m : cancels_.take()) core.on_cancel(m, sim, out);
+  for (const auto& m : cancels_.take()) core.on_cancel(m, sim, wall, out);
   for (const auto& m : awards_in_.take()) core.on_award(m, sim, wall, out);
   for (const auto& m : other_calls_.take()) core.on_call(m, sim, wall, out);
   for (const auto& m : events_in_.take()) core.on_task_event(m, sim, wall, out);

@@ -8,7 +8,7 @@ set -euo pipefail
 
 bin=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 trap 'echo "hmr_promise_benchmark: interrupted" >&2; exit 130' INT TERM  # hmr_fleet stops its own processes
-fleets="er-ua ur-ua" seeds="1 2 3 4 5" deadlines="E-10E" rtf=20 repeat=1 out="hmr-promise-run"
+fleets="er-ua ur-ua" seeds="1 2 3 4 5" deadlines="E-10E" rtf=20 repeat=1 out="hmr-promise-run" allocator="hmr-odta"
 usage() {
   cat <<EOF
 Usage: hmr_promise_benchmark [options]
@@ -23,6 +23,8 @@ Options:
   --deadlines D       E, 2E, 5E-10E or E-10E (default: $deadlines)
   --rtf X             real-time factor asked of the world (default: $rtf)
   --repeat N          run each fleet and seed N times: the live fleet's spread (default: $repeat)
+  --allocator A       the agents' allocator, hmr-odta or hmr-odta+ (default: $allocator); the
+                      in-process column is hmr-odta's either way
   --out DIR           run folders and the table go here (default: $out)
   --help              this text
 EOF
@@ -34,17 +36,19 @@ while [[ $# -gt 0 ]]; do
     --deadlines) deadlines="$2"; shift 2 ;;
     --rtf) rtf="$2"; shift 2 ;;
     --repeat) repeat="$2"; shift 2 ;;
+    --allocator) allocator="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --help|-h) usage; exit 0 ;;
     *) echo "hmr_promise_benchmark: unknown option '$1' (--help lists them)" >&2; exit 2 ;;
   esac
 done
 [[ "$deadlines" =~ ^(E|2E|5E-10E|E-10E)$ ]] || { echo "hmr_promise_benchmark: --deadlines must be E, 2E, 5E-10E or E-10E" >&2; exit 2; }
+[[ "$allocator" =~ ^hmr-odta\+?$ ]] || { echo "hmr_promise_benchmark: --allocator must be hmr-odta or hmr-odta+" >&2; exit 2; }
 [[ "$repeat" =~ ^[1-9][0-9]*$ ]] || { echo "hmr_promise_benchmark: --repeat must be a positive integer" >&2; exit 2; }
 # The fleet files next to hmr_fleet's default one.
 data=$("$bin/hmr_fleet" --help | grep -o 'default: [^)]*/config/fleet-er-ua.json' | head -1 | sed 's/^default: //; s#/config/fleet-er-ua.json$##')
 mkdir -p "$out"
-table="$out/promise-$deadlines-x$rtf.md"
+table="$out/promise-$allocator-$deadlines-x$rtf.md"
 header="| fleet | seed | run | live completed / rejected | live total penalty | live hard late | in process completed / rejected | in process total penalty | gap | world x | trace |"
 echo "$header" | tee "$table"
 echo "|---|---|---|---|---|---|---|---|---|---|---|" | tee -a "$table"
@@ -57,7 +61,7 @@ for fleet in $fleets; do
       dir="$out/$fleet-$deadlines-seed$seed-x$rtf-run$run"
       rm -rf "$dir"
       echo "  running $fleet seed $seed ($deadlines, x$rtf, run $run of $repeat): $dir" >&2
-      if ! "$bin/hmr_fleet" --fleet "$fleet_file" --seed "$seed" --deadlines "$deadlines" --rtf "$rtf" \
+      if ! "$bin/hmr_fleet" --allocator "$allocator" --fleet "$fleet_file" --seed "$seed" --deadlines "$deadlines" --rtf "$rtf" \
            --run-dir "$dir" > "$dir.out" 2>&1; then
         failed=$((failed + 1))
         echo "  hmr_fleet failed (see $dir.out)" >&2

@@ -195,29 +195,74 @@ void RobotExecution::assign(Millis now, const ServiceRequest& request, const Bid
   rebuild_or_throw(now, std::move(view));
 }
 
+RobotExecution::PlanningView RobotExecution::without_entry(const PlanningView& view, std::size_t index) {
+  PlanningView out{view.state, view.srl, {}};
+  out.srl.erase(out.srl.begin() + static_cast<std::ptrdiff_t>(index));
+  for (Stop s : view.sequence) {
+    if (s.request == index) continue;
+    if (s.request > index) --s.request;
+    out.sequence.push_back(s);
+  }
+  return out;
+}
+
 bool RobotExecution::cancel(Millis now, RequestId request) {
   const auto it = std::find_if(srl_.begin(), srl_.end(), [&](const auto& e) { return e.request.id == request; });
   if (it == srl_.end() || it->picked_up) return false;
-  PlanningView view = planning_view(now);
-  const auto removed = static_cast<std::uint16_t>(it - srl_.begin());
-  view.srl.erase(view.srl.begin() + removed);
-  std::vector<Stop> sequence;
-  for (Stop s : view.sequence) {
-    if (s.request == removed) continue;
-    if (s.request > removed) --s.request;
-    sequence.push_back(s);
-  }
-  view.sequence = std::move(sequence);
+  held_pickups_.erase(request);
+  const auto removed = static_cast<std::size_t>(it - srl_.begin());
   try {
-    rebuild_or_throw(now, std::move(view));
+    rebuild_or_throw(now, without_entry(planning_view(now), removed));
   } catch (const std::runtime_error&) {
     // Dropping a stop can, rarely, move a charging detour so that the rest no longer fits; then
     // keep driving the old route and just skip the cancelled stops.
     for (Segment& s : plan_)
       if (s.serves_request == request) s.serves.reset();
-    srl_.erase(srl_.begin() + removed);
+    srl_.erase(srl_.begin() + static_cast<std::ptrdiff_t>(removed));
   }
   return true;
+}
+
+std::optional<RobotExecution::SwapBid> RobotExecution::bid_without(Millis now, const ServiceRequest& request,
+                                                                   RequestId give_up, BidMethod method) const {
+  const auto it = std::find_if(srl_.begin(), srl_.end(), [&](const auto& e) { return e.request.id == give_up; });
+  if (it == srl_.end() || it->picked_up) return std::nullopt;
+  const PlanningView view = planning_view(now);
+  const Timeline before = planner_->evaluate(view.state, view.srl, view.sequence);
+  const PlanningView rest = without_entry(view, static_cast<std::size_t>(it - srl_.begin()));
+  const Timeline after = planner_->evaluate(rest.state, rest.srl, rest.sequence);
+  if (!before.feasible() || !after.feasible()) return std::nullopt;  // cancel() could not re-plan without it
+  SwapBid swap{give_up, compute_bid(*planner_, rest.state, rest.srl, rest.sequence, request, id_, method),
+               before.total_penalty - after.total_penalty};
+  if (!swap.bid.feasible()) return std::nullopt;
+  return swap;
+}
+
+std::optional<RobotExecution::SwapBid> RobotExecution::best_swap(Millis now, const ServiceRequest& request,
+                                                                 BidMethod method,
+                                                                 const std::vector<RequestId>& keep) const {
+  std::optional<SwapBid> best;
+  for (const ScheduledRequest& e : srl_) {
+    if (e.picked_up || std::find(keep.begin(), keep.end(), e.request.id) != keep.end()) continue;
+    const auto swap = bid_without(now, request, e.request.id, method);
+    if (swap && (!best || swap->floor() < best->floor())) best = swap;
+  }
+  return best;
+}
+
+void RobotExecution::hold_pickup(RequestId request, bool held) {
+  if (!held) {
+    held_pickups_.erase(request);
+    return;
+  }
+  if (std::none_of(srl_.begin(), srl_.end(), [&](const auto& e) { return e.request.id == request && !e.picked_up; }))
+    throw std::logic_error("robot " + id_.str() + " holds no such request to hold back");
+  held_pickups_.insert(request);
+}
+
+void RobotExecution::swap(Millis now, const ServiceRequest& request, const SwapBid& swap) {
+  if (!cancel(now, swap.give_up)) throw std::logic_error("robot " + id_.str() + " cannot give up its request");
+  assign(now, request, swap.bid);
 }
 
 bool RobotExecution::maybe_go_charging() {
@@ -279,7 +324,7 @@ std::vector<ExecutionEvent> RobotExecution::advance_to(Millis t) {
       events.push_back({ExecutionEvent::Kind::charge_start, s.begin, -1, s.to, s.energy_begin_j, s.load_kg, 0});
       front_announced_ = true;
     }
-    if (!plan_.empty() && plan_.front().end <= t) {
+    if (!plan_.empty() && plan_.front().end <= t && !held_back(plan_.front())) {
       const Segment s = plan_.front();
       plan_.erase(plan_.begin());
       front_announced_ = false;
@@ -319,7 +364,8 @@ std::vector<ExecutionEvent> RobotExecution::complete_front(Millis t, double ener
 
 std::vector<ExecutionEvent> RobotExecution::finish_waits(Millis now) {
   std::vector<ExecutionEvent> events;
-  while (!plan_.empty() && plan_.front().kind == Segment::Kind::wait && plan_.front().end <= now) {
+  while (!plan_.empty() && plan_.front().kind == Segment::Kind::wait && plan_.front().end <= now &&
+         !held_back(plan_.front())) {
     const Segment done = plan_.front();
     plan_.erase(plan_.begin());
     front_announced_ = false;

@@ -39,22 +39,6 @@ Allocation AuctionPolicy::allocate(Millis now, const ServiceRequest& request,
   return Allocation::rejected(reason);
 }
 
-namespace {
-
-// A robot's planning view without SRL entry `index` (not picked up): what cancel() plans.
-RobotExecution::PlanningView without_entry(const RobotExecution::PlanningView& view, std::size_t index) {
-  RobotExecution::PlanningView out{view.state, view.srl, {}};
-  out.srl.erase(out.srl.begin() + static_cast<std::ptrdiff_t>(index));
-  for (Stop s : view.sequence) {
-    if (s.request == index) continue;
-    if (s.request > index) --s.request;
-    out.sequence.push_back(s);
-  }
-  return out;
-}
-
-}  // namespace
-
 Allocation PlusPolicy::allocate(Millis now, const ServiceRequest& request,
                                 std::span<const RobotExecution> robots) const {
   const WinnerRule rule{options_.penalty};
@@ -82,30 +66,20 @@ Allocation PlusPolicy::allocate(Millis now, const ServiceRequest& request,
   for (std::size_t r = 0; r < robots.size(); ++r) {
     const RobotExecution& robot = robots[r];
     if (!capable(robot, request)) continue;
-    const auto& srl = robot.srl();
-    if (std::none_of(srl.begin(), srl.end(), [](const ScheduledRequest& e) { return !e.picked_up; })) continue;
-    const RobotPlanner& planner = robot.planner();
-    const RobotExecution::PlanningView view = robot.planning_view(now);
-    const Timeline before = planner.evaluate(view.state, view.srl, view.sequence);
-    if (!before.feasible()) continue;
-    for (std::size_t k = 0; k < view.srl.size(); ++k) {
-      if (view.srl[k].picked_up) continue;
-      const RobotExecution::PlanningView rest = without_entry(view, k);
-      const Timeline after = planner.evaluate(rest.state, rest.srl, rest.sequence);
-      if (!after.feasible()) continue;  // cancel() could not re-plan without it
-      const Bid new_bid = compute_bid(planner, rest.state, rest.srl, rest.sequence, request, robot.id(), method_);
-      if (!new_bid.feasible()) continue;
+    for (const ScheduledRequest& entry : robot.srl()) {
+      const auto swap = robot.bid_without(now, request, entry.request.id, method_);
+      if (!swap) continue;  // on board, or cancel() could not re-plan without it
       // The moved request adds at least 0 where it goes.
-      const Millis floor = new_bid.marginal_penalty - (before.total_penalty - after.total_penalty);
+      const Millis floor = swap->floor();
       if (floor >= budget || (best && floor >= best->cost)) continue;
-      const ServiceRequest& moved = view.srl[k].request;
+      const ServiceRequest& moved = entry.request;
       for (std::size_t s = 0; s < robots.size(); ++s)
         moved_bids[s] = s == r ? Bid{} : robots[s].bid(now, moved, method_);
       const auto home = select_winner(moved_bids, rule);
       if (!home) continue;
       const Millis cost = floor + moved_bids[*home].marginal_penalty;
       if (cost >= budget || (best && cost >= best->cost)) continue;
-      best = Move{cost, r, *home, moved.id, new_bid, moved_bids[*home]};
+      best = Move{cost, r, *home, moved.id, swap->bid, moved_bids[*home]};
     }
   }
   if (best) {

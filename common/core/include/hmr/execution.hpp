@@ -5,6 +5,7 @@
 #pragma once
 
 #include <optional>
+#include <set>
 #include <vector>
 
 #include "hmr/bid.hpp"
@@ -77,6 +78,8 @@ class RobotExecution {
     std::vector<Stop> sequence;  // stops not yet served, in plan order, indexing `srl`
   };
   PlanningView planning_view(Millis now) const;
+  // `view` without SRL entry `index`: what cancel() plans.
+  static PlanningView without_entry(const PlanningView& view, std::size_t index);
   Bid bid(Millis now, const ServiceRequest& request, BidMethod method = BidMethod::fast,
           InsertionRule insertion = InsertionRule::anywhere) const;
 
@@ -85,6 +88,31 @@ class RobotExecution {
   void assign(Millis now, const ServiceRequest& request, const Bid& bid);
   // Drops a request not yet picked up; false if unknown or already on board.
   bool cancel(Millis now, RequestId request);
+
+  // hmr-odta+'s move (docs/baselines.md): the bid for `request` once this robot gives up
+  // `give_up`, an SRL entry not picked up, planned as cancel() plans without it; and what the
+  // rest of its requests gain from losing it. None when it holds no such entry, or cancel()
+  // could not re-plan without it.
+  struct SwapBid {
+    RequestId give_up = -1;
+    Bid bid;                 // on the plan without give_up
+    Millis saving = 0;       // total penalty of the plan now, less the plan without give_up
+    // What the move adds to the fleet's penalty before give_up's new robot: at least this.
+    Millis floor() const { return bid.marginal_penalty - saving; }
+  };
+  std::optional<SwapBid> bid_without(Millis now, const ServiceRequest& request, RequestId give_up,
+                                     BidMethod method = BidMethod::fast) const;
+  // Of the entries not picked up (less `keep`, which it may not give up), the feasible swap of
+  // least floor, then the earlier in the SRL.
+  std::optional<SwapBid> best_swap(Millis now, const ServiceRequest& request, BidMethod method = BidMethod::fast,
+                                   const std::vector<RequestId>& keep = {}) const;
+  // Takes `request` in place of `swap.give_up` (cancel, then assign with `swap.bid`).
+  void swap(Millis now, const ServiceRequest& request, const SwapBid& swap);
+  // A request held for a hand-over is planned but not picked up until it is handed over: a
+  // wait serving its pickup does not end (advance_to, finish_waits), nor, in plan time, a leg.
+  // (A body's arrival there is its agent's to hold back: see complete_front.) cancel() ends it.
+  void hold_pickup(RequestId request, bool held);
+  bool pickup_held(RequestId request) const { return held_pickups_.contains(request); }
 
   // Simulated time: moves time forward to `t`, returning every event up to and including `t`,
   // in order, each segment ending when its plan says.
@@ -150,6 +178,9 @@ class RobotExecution {
   bool maybe_go_charging();
   bool maybe_go_waiting();  // to options_.waiting_place
   bool settle_when_free();  // charge, else go to wait: true when the plan changed
+  bool held_back(const Segment& s) const {  // it serves a pickup held by hold_pickup
+    return s.serves == StopKind::pickup && held_pickups_.contains(s.serves_request);
+  }
   void charge_first(PlanningView view, std::vector<ExecutionEvent>& events);
   void announce_front(std::vector<ExecutionEvent>& events);
   void finish_segment(const Segment& s, std::vector<ExecutionEvent>& events);
@@ -166,6 +197,7 @@ class RobotExecution {
   Millis off_place_ = 0;  // observe_idle_place: from where the body stands back to location_
   double energy_j_;
   std::vector<ScheduledRequest> srl_;  // not yet delivered
+  std::set<RequestId> held_pickups_;
   std::vector<Segment> plan_;          // from the current time on; front() may be under way
   bool front_announced_ = false;       // charge_start of a charge segment at the front was reported
   std::uint64_t plan_version_ = 0;     // changes whenever the plan does

@@ -34,6 +34,13 @@ struct AgentConfig {
   unsigned silent_stage_extensions = 3;
   std::chrono::milliseconds reply_window{1500};  // wall time an offer waits for the winner's answer
   unsigned max_rounds = 6;                       // offers declined this often: the request is rejected
+  // hmr-odta+ (docs/protocol.md, "Hand-over"): a request no robot would take, or only with a
+  // penalty, may move one request not yet picked up from a robot that then takes it to another
+  // robot. Else hmr-odta, the paper's.
+  bool hmr_odta_plus = false;
+  // A robot holding a request reserved for a hand-over lets it go after this much wall time
+  // without word of it (the auctioneer arranging it is gone).
+  std::chrono::milliseconds reservation_window{6000};
   std::chrono::milliseconds state_period{1000};  // wall time between RobotState messages
   // Until every robot of the fleet is seen, or no robot new to it has appeared for this much
   // wall time, a robot does not take over auctions: its view of who is alive is still filling.
@@ -88,10 +95,10 @@ class AgentCore {
   // `sim`: fleet time in ms (the world's clock); `wall`: the steady clock, for protocol
   // timeouts, which are about message delays and not about simulated travel.
   void on_request(const msg::ServiceRequest& request, Millis sim, WallTime wall, Outbox& out);
-  void on_cancel(const msg::RequestCancel& cancel, Millis sim, Outbox& out);
+  void on_cancel(const msg::RequestCancel& cancel, Millis sim, WallTime wall, Outbox& out);
   void on_call(const msg::AuctionCall& call, Millis sim, WallTime wall, Outbox& out);
   void on_bid(const msg::Bid& bid, Millis sim, WallTime wall, Outbox& out);
-  void on_offer(const msg::Offer& offer, Millis sim, Outbox& out);
+  void on_offer(const msg::Offer& offer, Millis sim, WallTime wall, Outbox& out);
   void on_award(const msg::Award& award, Millis sim, WallTime wall, Outbox& out);
   void on_reply(const msg::AwardReply& reply, Millis sim, WallTime wall, Outbox& out);
   // This robot lets a request go that it has not picked up (it can no longer do it): it says
@@ -117,6 +124,8 @@ class AgentCore {
   std::optional<Millis> next_sim_timer() const;
 
   const RobotExecution& execution() const { return execution_; }
+  // Requests held reserved for a hand-over: in the plan, not to be picked up until handed over.
+  bool reserved(RequestId id) const { return reserved_.contains(id); }
   const TravelEstimator& travel() const { return travel_; }
   RobotId id() const { return config_.self; }
   std::size_t auctions_running() const { return auctions_.size(); }
@@ -139,6 +148,22 @@ class AgentCore {
     unsigned award_round = 0;   // round of the outcome applied (awards are applied in round order)
     bool seen_award = false;
   };
+  // A robot's offer, in its bid, to give up one of its requests for the one auctioned.
+  struct SwapProposal {
+    RequestId give_up = -1;
+    Millis marginal = 0;  // what the auctioned request adds to its plan without give_up
+    Millis saving = 0;    // what its other requests gain from losing give_up
+    Millis floor() const { return marginal - saving; }
+  };
+  // The auctioneer of a request j, moving `give_up` from `holder` to make room for j.
+  struct Move {
+    RobotId holder;
+    RequestId give_up = -1;
+    Millis floor = 0;   // the fleet penalty it adds before give_up's new robot
+    Millis budget = 0;  // awarding j directly adds this (kNever: j would be rejected)
+    std::optional<RobotId> taker;  // once it holds give_up reserved, in this round of it
+    unsigned give_up_round = 0;
+  };
   struct Auction {
     unsigned round = 0;
     unsigned stage = 0;          // bidding stage (hmr/auction.hpp)
@@ -149,6 +174,12 @@ class AgentCore {
     WallTime offered_wall;
     std::set<RobotId> declined;  // robots that declined in earlier rounds
     unsigned extensions = 0;     // windows added to this stage for want of any bid
+    std::map<RobotId, SwapProposal> swaps;  // hmr-odta+: with the bids
+    bool move_tried = false;       // a request is moved for it at most once
+    std::optional<Move> move;      // under way: a hand-over auction, then the offer to the holder
+    // A hand-over auction of a request held by `holder`, arranged for request `for_request`.
+    std::optional<RequestId> for_request;
+    std::optional<RobotId> holder;
   };
 
   std::optional<RobotId> responsible(RequestId id) const;  // the first live robot of algorithm 2's order
@@ -160,6 +191,28 @@ class AgentCore {
   void end_stage(RequestId id, Millis sim, WallTime wall, Outbox& out);  // widen to stage 1, or close
   void close_auction(RequestId id, Millis sim, WallTime wall, Outbox& out);
   void answer(const KnownRequest& known, unsigned round, const std::string& auctioneer, Millis sim, Outbox& out);
+  // hmr-odta+: the request this robot would give up for `request`, when its own bid is
+  // infinite or adds penalty.
+  std::optional<SwapProposal> own_swap(Millis sim, const ServiceRequest& request, const Bid& bid) const;
+  // An auction of a request its proposals could help: auctions the best proposal's request
+  // among the others (a hand-over auction). False when no proposal can beat `budget`.
+  bool try_move(RequestId id, Millis budget, Millis sim, WallTime wall, Outbox& out);
+  void close_hand_over_auction(RequestId id, Millis sim, WallTime wall, Outbox& out);
+  // The taker's reservation was answered (or not): offer the swap to the holder, or give up.
+  void on_reservation_reply(RequestId id, bool accepted, Millis sim, WallTime wall, Outbox& out);
+  // A move given up: the request it was for is settled on its bids as hmr-odta would.
+  void abandon_move(RequestId for_request, const std::string& why, Millis sim, WallTime wall, Outbox& out);
+  bool waiting_on_hand_over(const Auction& auction) const { return auction.move && !auction.offered_to; }
+  // Ends our auction of `id` (settled elsewhere, or cancelled); a move waiting on it is given up.
+  void end_auction(RequestId id, Millis sim, WallTime wall, Outbox& out);
+  // The three hand-over offers, at the robot they are addressed to (this one, or by message).
+  void offer_reservation(const msg::Offer& offer, Millis sim, WallTime wall, Outbox& out);
+  void offer_swap(const msg::Offer& offer, Millis sim, WallTime wall, Outbox& out);
+  void release_reservation(RequestId id, const std::string& why, Millis sim, Outbox& out);
+  // A pickup that waited for its request's hand-over may go on (or the request went elsewhere).
+  void resume_gated_arrival(Millis sim, Outbox& out);
+  // The body ended segment `done` at `arrived` (reported at `now`): record, complete, learn.
+  void arrive(const Segment& done, Millis arrived, double energy_j, Millis now, Outbox& out);
   bool take_offer(const KnownRequest& known, const std::string& auctioneer, Millis sim, Outbox& out);
   std::size_t rank(RequestId id, const std::string& auctioneer) const;
   void accept(RequestId id, const RobotId& robot, Millis sim, Outbox& out);  // writes the award, then ends
@@ -193,6 +246,7 @@ class AgentCore {
   struct EarlyBids {
     WallTime first_wall;
     std::map<RobotId, Bid> bids;
+    std::map<RobotId, SwapProposal> swaps;
   };
   std::map<std::pair<RequestId, unsigned>, EarlyBids> early_bids_;
   struct Held {
@@ -200,6 +254,21 @@ class AgentCore {
     unsigned round = 0;      // in which round
   };
   std::map<RequestId, Held> held_from_;  // the requests this robot holds
+  // Requests reserved here for a hand-over (held_from_ names the auctioneer and round too): in
+  // the plan, never picked up until the holder's award hands them over.
+  struct Reservation {
+    RobotId holder;
+    WallTime since;
+  };
+  std::map<RequestId, Reservation> reserved_;
+  std::map<RequestId, unsigned> released_reservations_;  // let go without word, in this round
+  // The body reached the pickup of a reserved request: the arrival is completed once it is settled.
+  struct GatedArrival {
+    Segment leg;
+    Millis arrived = 0;
+    double energy_j = 0;
+  };
+  std::optional<GatedArrival> gated_;
   std::uint64_t event_sequence_ = 0;
   std::uint32_t command_id_ = 0;
   std::optional<Segment> commanded_;       // the segment the body was last told to drive

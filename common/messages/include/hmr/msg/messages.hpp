@@ -78,10 +78,11 @@ struct AuctionCall {
   std::string auctioneer{};
   std::int64_t closes_ms = 0;
   ServiceRequest request{};  // the request auctioned, so that a robot can bid on the call alone
+  std::string holder{};      // a hand-over's: the robot giving it up
 
   bool operator==(const AuctionCall&) const = default;
 };
-HMR_MESSAGE_FIELDS(AuctionCall, request_id, round, stage, auctioneer, closes_ms, request);
+HMR_MESSAGE_FIELDS(AuctionCall, request_id, round, stage, auctioneer, closes_ms, request, holder);
 
 struct Bid {
   std::int64_t request_id = 0;  // key
@@ -96,11 +97,15 @@ struct Bid {
   double remaining_energy_j = 0;
   std::uint32_t plan_version = 0;
   std::string auctioneer{};  // addressee: see dds::make_addressed_reader
+  std::int64_t swap_request_id = -1;  // hmr-odta+: the request it could give up for this one
+  std::int64_t swap_marginal_penalty_ms = 0;
+  std::int64_t swap_saving_ms = 0;
 
   bool operator==(const Bid&) const = default;
 };
 HMR_MESSAGE_FIELDS(Bid, request_id, round, robot, status, penalty_ms, marginal_penalty_ms, completion_ms, efficiency,
-                   used_energy_j, remaining_energy_j, plan_version, auctioneer);
+                   used_energy_j, remaining_energy_j, plan_version, auctioneer, swap_request_id,
+                   swap_marginal_penalty_ms, swap_saving_ms);
 
 struct Offer {
   std::int64_t request_id = 0;  // key
@@ -108,10 +113,16 @@ struct Offer {
   std::string auctioneer{};
   std::string robot{};  // addressee: see dds::make_addressed_reader
   std::int64_t time_ms = 0;
+  std::string holder{};              // a hand-over's reservation: take it over from this robot
+  bool withdrawn = false;            // the reservation is off
+  std::int64_t give_up_request_id = -1;  // a swap: take this offer's request in place of this one,
+  std::string give_up_to{};              // handed to this robot
+  std::uint32_t give_up_round = 0;       // in this round of it
 
   bool operator==(const Offer&) const = default;
 };
-HMR_MESSAGE_FIELDS(Offer, request_id, round, auctioneer, robot, time_ms);
+HMR_MESSAGE_FIELDS(Offer, request_id, round, auctioneer, robot, time_ms, holder, withdrawn, give_up_request_id,
+                   give_up_to, give_up_round);
 
 enum class AwardState { ASSIGNED, REJECTED };
 
