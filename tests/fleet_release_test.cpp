@@ -1,8 +1,10 @@
-// The release path across processes: the real robot_agent and request_server executables over
-// real Cyclone DDS, with this test as the world on sim_world's topics (the clock, one body state
-// per robot in its partition, the motion commands). The first robot sent to drive is held where
-// it set off, as in a jam; it releases the hard request it would now deliver late, and the fleet
-// settles it with another robot, or rejects it: never held by two robots, never lost.
+// The protocol's paths that move a request between robots, across processes: the real
+// robot_agent and request_server executables over real Cyclone DDS, with this test as the world
+// on sim_world's topics (the clock, one body state per robot in its partition, the motion
+// commands). Release: the first robot sent to drive is held where it set off, as in a jam; it
+// releases the hard request it would now deliver late, and the fleet settles it with another
+// robot, or rejects it. Hand-over (hmr-odta+): a robot gives a request it holds to another to
+// take a new one only it can serve. Either way never held by two robots, never lost.
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -25,13 +27,13 @@ namespace {
 using namespace std::chrono_literals;
 using json = nlohmann::json;
 
-// Bodies that do what they are told at once (a follow ends at its path's end after its length at
-// class speed), but for the first robot sent to drive: that one never gets anywhere.
-class JammedWorld {
+// Bodies that do what they are told (a follow ends at its path's end after its length at class
+// speed), but, with `hold_first_driver`, the first robot sent to drive: that one never gets anywhere.
+class ScriptedWorld {
  public:
-  JammedWorld(const Fleet& fleet, const Map& map, std::uint32_t domain, double rtf)
+  ScriptedWorld(const Fleet& fleet, const Map& map, std::uint32_t domain, double rtf, bool hold_first_driver)
       : fleet_(fleet), participant_(domain), commands_(dds::make_reader<msg::MotionCommand>(participant_)),
-        clock_(dds::make_writer<msg::Clock>(participant_)), rtf_(rtf) {
+        clock_(dds::make_writer<msg::Clock>(participant_)), rtf_(rtf), hold_first_driver_(hold_first_driver) {
     for (const RobotId& id : fleet.robots()) {
       Body body;
       body.position = map.location(map.find(fleet.robot_class(id.cls).start_dock)).position;
@@ -40,7 +42,7 @@ class JammedWorld {
     }
     thread_ = std::thread([this] { run(); });
   }
-  ~JammedWorld() {
+  ~ScriptedWorld() {
     stop_ = true;
     thread_.join();
   }
@@ -90,7 +92,7 @@ class JammedWorld {
     const RobotClass& cls = fleet_.robot_class(RobotId::parse(c.robot)->cls);
     body.done_at = now + static_cast<std::int64_t>(1000.0 * meters / cls.speed_mps) + c.charge_ms;
     std::lock_guard lock(mutex_);
-    if (held_.empty() && c.goal == msg::MotionGoal::FOLLOW) held_ = c.robot;
+    if (hold_first_driver_ && held_.empty() && c.goal == msg::MotionGoal::FOLLOW) held_ = c.robot;
     if (held_ == c.robot) body.done_at = std::numeric_limits<std::int64_t>::max();
   }
 
@@ -101,6 +103,7 @@ class JammedWorld {
   std::map<std::string, dds::Writer<msg::WorldRobot>> writers_;
   std::map<std::string, Body> bodies_;
   double rtf_;
+  bool hold_first_driver_;
   std::mutex mutex_;
   std::string held_;
   std::atomic<bool> stop_{false};
@@ -114,7 +117,7 @@ TEST(FleetRelease, ARobotHeldUpReleasesItsHardRequestAndTheFleetSettlesItOnce) {
   // This process joins the fleet's DDS domain the way its processes do.
   ::setenv("CYCLONEDDS_URI", fleet.env().front().substr(std::string("CYCLONEDDS_URI=").size()).c_str(), 1);
   const Map map = Map::load(std::string(HMR_DATA_DIR) + "/maps/hospital.map");
-  JammedWorld world(fleet.fleet(), map, test::test_slot().domain(), 10.0);
+  ScriptedWorld world(fleet.fleet(), map, test::test_slot().domain(), 10.0, true);
   ASSERT_TRUE(fleet.up(90s)) << fleet.logs();
   auto http = fleet.client();
   const double now = fleet.get("/healthz").value("time_s", 0.0);
@@ -150,6 +153,60 @@ TEST(FleetRelease, ARobotHeldUpReleasesItsHardRequestAndTheFleetSettlesItOnce) {
   EXPECT_EQ(holders.front(), held);
   for (std::size_t i = 1; i < holders.size(); ++i) EXPECT_NE(holders[i], held) << "given back to the held robot";
   EXPECT_LE(holders.size(), 2u);
+}
+
+// One robot per class, waiting where they start. R0_0 (CL0, the only class serving T2, at Dock2)
+// wins k (T1, soft, Kitchen to GeneralWard3 from t+80 s, due 19 s later), which CL1 (R1_0, at
+// Dock3) would deliver a few seconds late. Then j (T2, hard, Emergency to GeneralWard1 by
+// t+130 s): R0_0 can make it only by serving j first, which makes k over a minute late. With
+// hmr-odta+ R0_0 hands k to R1_0 and takes j; each delivers its own.
+TEST(FleetHandOver, ARobotHandsARequestItHoldsToAnotherToTakeOneOnlyItServes) {
+  test::RunningFleet fleet("hand-over", 1, 10.0,
+                           {.agent_args = {"--allocator", "hmr-odta+", "--idle-wait", "stay", "--travel", "fleet"},
+                            .world_later = true});
+  ::setenv("CYCLONEDDS_URI", fleet.env().front().substr(std::string("CYCLONEDDS_URI=").size()).c_str(), 1);
+  const Map map = Map::load(std::string(HMR_DATA_DIR) + "/maps/hospital.map");
+  ScriptedWorld world(fleet.fleet(), map, test::test_slot().domain(), 10.0, false);
+  ASSERT_TRUE(fleet.up(90s)) << fleet.logs();
+  auto http = fleet.client();
+  const double t0 = fleet.get("/healthz").value("time_s", 0.0);
+  const auto post = [&](const json& body) {
+    const auto r = http.Post("/api/v1/requests", body.dump(), "application/json");
+    EXPECT_TRUE(r && r->status == 201) << (r ? r->body : "no answer");
+    return r && r->status == 201 ? json::parse(r->body)["id"].get<std::int64_t>() : std::int64_t{-1};
+  };
+  const auto status = [&](std::int64_t id) {
+    return fleet.get("/api/v1/requests/" + std::to_string(id)).value("status", "");
+  };
+  const std::int64_t k = post({{"pickup", "Kitchen"}, {"dropoff", "GeneralWard3"}, {"type", "T1"}, {"demand_kg", 5},
+                               {"earliest_time", t0 + 80}, {"deadline", t0 + 99}, {"constraint", "soft"}});
+  ASSERT_TRUE(test::eventually([&] { return status(k) == "in_progress"; }, 30s, 100ms)) << status(k) << fleet.logs();
+  ASSERT_EQ(fleet.get("/api/v1/requests/" + std::to_string(k)).value("robot", ""), "R0_0") << fleet.logs();
+  const std::int64_t j = post({{"pickup", "Emergency"}, {"dropoff", "GeneralWard1"}, {"type", "T2"}, {"demand_kg", 5},
+                               {"deadline", t0 + 130}, {"constraint", "hard"}});
+  for (const std::int64_t id : {k, j})
+    ASSERT_TRUE(test::eventually([&] { return status(id) == "completed" || status(id) == "rejected"; }, 120s, 500ms))
+        << id << ": " << status(id) << "\n" << fleet.logs();
+
+  std::map<std::int64_t, std::vector<std::string>> awarded, picked_up, delivered;
+  std::map<std::int64_t, double> penalty;
+  for (const json& e : fleet.http_trace()) {
+    if (!e["request"].is_number() || !e["robot"].is_string()) continue;  // received, charging
+    const std::int64_t id = e["request"].get<std::int64_t>();
+    const std::string event = e["event"].get<std::string>(), robot = e["robot"].get<std::string>();
+    if (event == "awarded" || event == "reassigned") awarded[id].push_back(robot);
+    if (event == "picked_up") picked_up[id].push_back(robot);
+    if (event == "delivered") {
+      delivered[id].push_back(robot);
+      penalty[id] = e.value("penalty_s", 0.0);
+    }
+  }
+  EXPECT_EQ(awarded[k], (std::vector<std::string>{"R0_0", "R1_0"})) << fleet.logs();
+  EXPECT_EQ(picked_up[k], (std::vector<std::string>{"R1_0"}));
+  EXPECT_EQ(delivered[k], (std::vector<std::string>{"R1_0"}));
+  EXPECT_EQ(awarded[j], (std::vector<std::string>{"R0_0"}));
+  EXPECT_EQ(delivered[j], (std::vector<std::string>{"R0_0"}));
+  EXPECT_EQ(penalty[j], 0.0) << "a hard request, on time";
 }
 
 }  // namespace
