@@ -798,6 +798,24 @@ TEST_F(AgentCoreTest, AnIdleRobotWaitsOnItsWaitingPlaceAndParkedOffPlansFromWher
   EXPECT_EQ(idle.execution().location(), ward2);
   EXPECT_GT(idle.execution().off_place(), 0);  // 1.0 m from its point
   EXPECT_FALSE(parked.notes.empty());
+  // Parked farther into the ward, 3.2 m from its point, and given a request to pick up there, it
+  // first drives onto the place, not serves from where it was parked.
+  Outbox deeper;
+  idle.on_body({"R3_0", 2000, 12.5, 22.5, 0.0, 0.0, 9000.0, false, start.motion->command_id, true}, 2000, deeper);
+  ASSERT_EQ(idle.execution().location(), ward2);
+  Outbox alone;
+  idle.tick(2000, WallTime{} + config.discovery_grace, alone);  // the only robot it sees: it runs auctions
+  const ServiceRequest here{7, ward2, map.find("GeneralWard1"), *fleet.find_type("T6"), 5, 2000, 0, 3600000,
+                            TimeConstraint::soft};
+  Outbox won;
+  idle.on_request(wire(here), 2000, WallTime{} + config.discovery_grace, won);
+  ASSERT_EQ(idle.execution().srl().size(), 1u);
+  ASSERT_TRUE(won.motion);
+  EXPECT_EQ(won.motion->goal, msg::MotionGoal::FOLLOW);
+  ASSERT_FALSE(won.motion->path.empty());
+  const Eigen::Vector2d onto = map.location(ward2).position;
+  EXPECT_DOUBLE_EQ(won.motion->path.back().x, onto.x());
+  EXPECT_DOUBLE_EQ(won.motion->path.back().y, onto.y());
 }
 
 // The floor's energy factor: class mates' legs that took 1.3 x eq. 3 from their batteries make

@@ -389,9 +389,16 @@ void AgentCore::end_auction(RequestId id, Millis sim, WallTime wall, Outbox& out
   const auto it = auctions_.find(id);
   if (it == auctions_.end()) return;
   const std::optional<RequestId> for_request = it->second.for_request;
-  auctions_.erase(it);
-  // A hand-over auction of a request settled otherwise: the taker, if it reserved it, lets it
-  // go on the same news (an award of the request) or on its reservation's window.
+  if (for_request && it->second.offered_to) {  // the taker may hold it reserved: no longer wanted
+    const msg::Offer withdrawal{id, it->second.round, config_.self.str(), it->second.offered_to->str(), sim,
+                                it->second.holder->str(), true};
+    auctions_.erase(it);
+    if (withdrawal.robot == config_.self.str()) offer_reservation(withdrawal, sim, wall, out);
+    else out.offers.push_back(withdrawal);
+  } else {
+    auctions_.erase(it);
+  }
+  // A hand-over auction of a request settled otherwise: the move waiting on it is off.
   if (for_request && auctions_.contains(*for_request) && auctions_.at(*for_request).move &&
       auctions_.at(*for_request).move->give_up == id)
     abandon_move(*for_request, "request " + std::to_string(id) + " was settled otherwise", sim, wall, out);
@@ -735,6 +742,10 @@ void AgentCore::on_task_event(const msg::TaskEvent& event, Millis sim, WallTime 
   if (!own && (it->second.resolution != Resolution::assigned || it->second.robot != event.robot)) return;
   it->second.resolution = Resolution::open;
   it->second.robot.clear();
+  // Its holder let it go while we were arranging its hand-over: the move is off, and it is
+  // auctioned as any dropped request.
+  if (auctions_.contains(event.request_id) && auctions_.at(event.request_id).for_request)
+    end_auction(event.request_id, sim, wall, out);
   if (discovered_ && responsible_for(event.request_id) && !auctions_.contains(event.request_id))
     open_auction(event.request_id, sim, wall, out);
 }
