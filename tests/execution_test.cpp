@@ -368,6 +368,22 @@ TEST_F(DrivenExecutionTest, WaitsEndByTime) {
   EXPECT_TRUE(robot.complete_front(20000, 9000).size() == 1);
 }
 
+// Short of energy on arrival at a drop-off, a robot delivers there before it goes to charge: the
+// delivery costs no travel. (Before, a CL0 at ICU whose leg had used 1.3 x the energy planned
+// drove off to charge with ICU's request on board, and its battery ran flat on the way.)
+TEST_F(DrivenExecutionTest, ShortOfEnergyAtADropOffItDeliversBeforeGoingToCharge) {
+  RobotExecution robot = robot_with(request(1, a, b, 5, 0, 100));
+  robot.complete_front(5000, 9800);  // picked up at A
+  robot.use_planner(6000, planner);  // re-planned on the way: the leg to B no longer serves the drop-off
+  ASSERT_FALSE(robot.plan().front().serves);
+  const auto events = robot.complete_front(15000, 50);  // at B with 50 J: no dock within reach of the plan
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events.front().kind, Kind::delivered);
+  EXPECT_EQ(events.front().time, 15000);
+  EXPECT_EQ(events.front().location, b);
+  EXPECT_TRUE(robot.srl().empty());
+}
+
 TEST_F(DrivenExecutionTest, AWaitAtAHeldPickupDoesNotEnd) {
   RobotExecution robot = robot_with(request(1, a, b, 1, 20, 100));
   robot.complete_front(5000, 9800);  // at A at 5 s; the pickup is not before 20 s

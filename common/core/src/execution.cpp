@@ -354,7 +354,13 @@ std::vector<ExecutionEvent> RobotExecution::complete_front(Millis t, double ener
   if (const auto best = retimed(view)) {
     install(0, view, *best);
   } else {
-    charge_first(std::move(view), events);
+    // First deliver what is on board for here: it costs no travel and lightens the way to the
+    // dock (seen: a CL0 at ICU, short of energy, drove off to charge with the request for ICU
+    // on board, and its battery ran flat on the way).
+    deliver_here(events);
+    view = {{location_, time_, energy_j_}, srl_, remaining_sequence()};
+    if (const auto best = retimed(view)) install(0, view, *best);
+    else charge_first(std::move(view), events);
   }
   if (plan_.empty()) settle_when_free();
   announce_front(events);
@@ -396,6 +402,19 @@ bool RobotExecution::observe_idle_place(Millis now, LocationId nearest, double m
   ++plan_version_;
   settle_when_free();
   return true;
+}
+
+void RobotExecution::deliver_here(std::vector<ExecutionEvent>& events) {
+  std::vector<RequestId> here;
+  for (const ScheduledRequest& e : srl_)
+    if (e.picked_up && e.request.dropoff == location_) here.push_back(e.request.id);
+  for (RequestId id : here) {
+    for (Segment& s : plan_)
+      if (s.serves_request == id) s.serves.reset();
+    finish_segment({Segment::Kind::wait, location_, location_, time_, time_, energy_j_, energy_j_, load_kg(),
+                    StopKind::dropoff, id},
+                   events);
+  }
 }
 
 void RobotExecution::charge_first(PlanningView view, std::vector<ExecutionEvent>& events) {

@@ -182,6 +182,7 @@ class RobotExecution {
     return s.serves == StopKind::pickup && held_pickups_.contains(s.serves_request);
   }
   void charge_first(PlanningView view, std::vector<ExecutionEvent>& events);
+  void deliver_here(std::vector<ExecutionEvent>& events);  // the requests on board for location_
   void announce_front(std::vector<ExecutionEvent>& events);
   void finish_segment(const Segment& s, std::vector<ExecutionEvent>& events);
 
