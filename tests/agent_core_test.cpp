@@ -942,6 +942,12 @@ class HandOverTest : public AgentCoreTest {
     const Bid with_k = f.agent(c.holder).execution().bid(0, c.j);
     ASSERT_TRUE(!with_k.feasible() || with_k.marginal_penalty > 0) << "j is to cost R0_0 k's lateness";
   }
+  // Posts j and delivers messages until the taker holds k reserved, the swap not yet offered.
+  void until_reserved(Fleetlet& f, HandOverCase& c) {
+    award_k(f, c);
+    f.post(wire(c.j));
+    ASSERT_TRUE(f.settle_until([&] { return f.agent(c.taker).reserved(c.k.id); }));
+  }
   static std::set<std::string> holders(Fleetlet& f, RequestId id) {
     std::set<std::string> out;
     for (auto& a : f.agents())
@@ -1001,9 +1007,8 @@ TEST_F(HandOverTest, TheHolderHandsItsRequestToTheTakerAndTakesTheNewOne) {
 TEST_F(HandOverTest, AHolderThatPickedItsRequestUpMeanwhileKeepsItAndTheTakerLetsGo) {
   Fleetlet f(fleet, map, robots(), 3, plus(true));
   HandOverCase c = make_case(f);
-  award_k(f, c);
-  f.post(wire(c.j));
-  ASSERT_TRUE(f.settle_until([&] { return f.agent(c.taker).reserved(c.k.id); }));
+  until_reserved(f, c);
+  if (HasFatalFailure()) return;
   // R0_0 reaches Radiology and picks k up (plan time), the offer to swap still on its way.
   const Millis pickup = f.agent(c.holder).execution().plan().front().end;
   f.advance_sim(pickup);
@@ -1027,9 +1032,8 @@ TEST_F(HandOverTest, AHolderThatPickedItsRequestUpMeanwhileKeepsItAndTheTakerLet
 TEST_F(HandOverTest, AReservationNobodySettlesIsLetGoAndTheHolderKeepsItsRequest) {
   Fleetlet f(fleet, map, robots(), 3, plus(true));
   HandOverCase c = make_case(f);
-  award_k(f, c);
-  f.post(wire(c.j));
-  ASSERT_TRUE(f.settle_until([&] { return f.agent(c.taker).reserved(c.k.id); }));
+  until_reserved(f, c);
+  if (HasFatalFailure()) return;
   f.muted.insert(c.auctioneer);  // its swap offer, and all it says after, are lost
   f.settle();
   EXPECT_TRUE(f.agent(c.taker).reserved(c.k.id));

@@ -359,12 +359,8 @@ void AgentCore::on_reservation_reply(RequestId id, bool accepted, Millis sim, Wa
   const auto waiting = auctions_.find(for_request);
   const bool still_wanted =
       waiting != auctions_.end() && waiting->second.move && waiting->second.move->give_up == id;
-  const msg::Offer withdrawal{id, round, config_.self.str(), taker.str(), sim, holder.str(), true};
   if (!accepted || !still_wanted) {
-    if (accepted) {  // reserved for nothing: let it go
-      if (taker == config_.self) offer_reservation(withdrawal, sim, wall, out);
-      else out.offers.push_back(withdrawal);
-    }
+    if (accepted) withdraw(id, round, taker, holder, sim, wall, out);  // reserved for nothing: let it go
     if (still_wanted) abandon_move(for_request, taker.str() + " declined request " + std::to_string(id), sim, wall, out);
     return;
   }
@@ -389,19 +385,21 @@ void AgentCore::end_auction(RequestId id, Millis sim, WallTime wall, Outbox& out
   const auto it = auctions_.find(id);
   if (it == auctions_.end()) return;
   const std::optional<RequestId> for_request = it->second.for_request;
-  if (for_request && it->second.offered_to) {  // the taker may hold it reserved: no longer wanted
-    const msg::Offer withdrawal{id, it->second.round, config_.self.str(), it->second.offered_to->str(), sim,
-                                it->second.holder->str(), true};
-    auctions_.erase(it);
-    if (withdrawal.robot == config_.self.str()) offer_reservation(withdrawal, sim, wall, out);
-    else out.offers.push_back(withdrawal);
-  } else {
-    auctions_.erase(it);
-  }
+  const Auction ended = std::move(it->second);
+  auctions_.erase(it);
+  // The taker may hold it reserved: no longer wanted.
+  if (for_request && ended.offered_to) withdraw(id, ended.round, *ended.offered_to, *ended.holder, sim, wall, out);
   // A hand-over auction of a request settled otherwise: the move waiting on it is off.
   if (for_request && auctions_.contains(*for_request) && auctions_.at(*for_request).move &&
       auctions_.at(*for_request).move->give_up == id)
     abandon_move(*for_request, "request " + std::to_string(id) + " was settled otherwise", sim, wall, out);
+}
+
+void AgentCore::withdraw(RequestId id, unsigned round, const RobotId& taker, const RobotId& holder, Millis sim,
+                         WallTime wall, Outbox& out) {
+  const msg::Offer withdrawal{id, round, config_.self.str(), taker.str(), sim, holder.str(), true};
+  if (taker == config_.self) offer_reservation(withdrawal, sim, wall, out);
+  else out.offers.push_back(withdrawal);
 }
 
 void AgentCore::abandon_move(RequestId for_request, const std::string& why, Millis sim, WallTime wall, Outbox& out) {
@@ -589,7 +587,6 @@ void AgentCore::on_offer(const msg::Offer& offer, Millis sim, WallTime wall, Out
 }
 
 void AgentCore::on_award(const msg::Award& award, Millis sim, WallTime wall, Outbox& out) {
-  (void)wall;
   const auto it = requests_.find(award.request_id);
   if (it == requests_.end()) return;
   KnownRequest& known = it->second;
@@ -600,38 +597,7 @@ void AgentCore::on_award(const msg::Award& award, Millis sim, WallTime wall, Out
   known.seen_award = true;
   known.last_round = std::max(known.last_round, award.round);
   known.seen_round = true;
-  const std::string outcome = "request " + std::to_string(award.request_id) + " round " + std::to_string(award.round);
-  if (const auto reservation = reserved_.find(award.request_id);
-      reservation != reserved_.end() && award.round >= held_from_.at(award.request_id).round) {
-    // Its holder handed it over (or a hand-over to another robot, or a re-auction, settled it).
-    if (award.state == msg::AwardState::ASSIGNED && award.robot == config_.self.str()) {
-      held_from_[award.request_id] = {award.auctioneer, award.round};
-      execution_.hold_pickup(award.request_id, false);
-      reserved_.erase(reservation);
-      out.notes.push_back(outcome + ": handed over by " + reservation->second.holder.str());
-      resume_gated_arrival(sim, out);
-      command_body(out);
-    } else {
-      release_reservation(award.request_id, outcome + " settled elsewhere", sim, out);
-    }
-  } else if (const auto released = released_reservations_.find(award.request_id);
-             released != released_reservations_.end() && award.state == msg::AwardState::ASSIGNED &&
-             award.robot == config_.self.str() && award.round >= released->second) {
-    // Handed over after the reservation was let go: take it after all, or hand it back.
-    released_reservations_.erase(released);
-    const Bid fresh = own_bid(sim, known.request);
-    if (fresh.feasible()) {
-      execution_.assign(sim, known.request, fresh);
-      held_from_[award.request_id] = {award.auctioneer, award.round};
-      out.notes.push_back(outcome + ": handed over late, taken");
-      command_body(out);
-    } else {
-      out.notes.push_back(outcome + ": handed over late, no longer fits: dropped");
-      publish_events({{ExecutionEvent::Kind::dropped, sim, award.request_id, execution_.location(),
-                       execution_.energy_j(), execution_.load_kg(), 0}},
-                     out);
-    }
-  }
+  settle_reservation(award, known, sim, out);
   // Our own auction ends when its round (or a later one) is settled, by us or by its winner.
   const auto settles_ours = [&] {
     const auto a = auctions_.find(award.request_id);
@@ -676,6 +642,41 @@ void AgentCore::on_award(const msg::Award& award, Millis sim, WallTime wall, Out
   }
 }
 
+void AgentCore::settle_reservation(const msg::Award& award, const KnownRequest& known, Millis sim, Outbox& out) {
+  const RequestId id = award.request_id;
+  const std::string outcome = "request " + std::to_string(id) + " round " + std::to_string(award.round);
+  const bool to_us = award.state == msg::AwardState::ASSIGNED && award.robot == config_.self.str();
+  if (const auto reservation = reserved_.find(id);
+      reservation != reserved_.end() && award.round >= held_from_.at(id).round) {
+    // Its holder handed it over (or a hand-over to another robot, or a re-auction, settled it).
+    if (!to_us) {
+      release_reservation(id, outcome + " settled elsewhere", sim, out);
+      return;
+    }
+    out.notes.push_back(outcome + ": handed over by " + reservation->second.holder.str());
+    held_from_[id] = {award.auctioneer, award.round};
+    execution_.hold_pickup(id, false);
+    reserved_.erase(reservation);
+    resume_gated_arrival(sim, out);
+    command_body(out);
+    return;
+  }
+  const auto released = released_reservations_.find(id);
+  if (released == released_reservations_.end() || !to_us || award.round < released->second) return;
+  // Handed over after the reservation was let go: take it after all, or hand it back.
+  released_reservations_.erase(released);
+  const Bid fresh = own_bid(sim, known.request);
+  if (!fresh.feasible()) {
+    out.notes.push_back(outcome + ": handed over late, no longer fits: dropped");
+    publish_dropped(id, sim, out);
+    return;
+  }
+  execution_.assign(sim, known.request, fresh);
+  held_from_[id] = {award.auctioneer, award.round};
+  out.notes.push_back(outcome + ": handed over late, taken");
+  command_body(out);
+}
+
 void AgentCore::on_reply(const msg::AwardReply& reply, Millis sim, WallTime wall, Outbox& out) {
   const auto it = auctions_.find(reply.request_id);
   if (it == auctions_.end()) return;
@@ -691,10 +692,7 @@ void AgentCore::on_reply(const msg::AwardReply& reply, Millis sim, WallTime wall
     // The holder kept its request (picked up meanwhile, or the new one no longer fits): the
     // taker lets its reservation go, and the request is settled on its bids.
     const Move move = *auction.move;
-    const msg::Offer withdrawal{move.give_up, move.give_up_round, config_.self.str(), move.taker->str(), sim,
-                                move.holder.str(), true};
-    if (*move.taker == config_.self) offer_reservation(withdrawal, sim, wall, out);
-    else out.offers.push_back(withdrawal);
+    withdraw(move.give_up, move.give_up_round, *move.taker, move.holder, sim, wall, out);
     abandon_move(reply.request_id, move.holder.str() + " kept request " + std::to_string(move.give_up), sim, wall, out);
     return;
   }
@@ -725,11 +723,15 @@ void AgentCore::on_cancel(const msg::RequestCancel& cancel, Millis sim, WallTime
 bool AgentCore::drop(RequestId id, Millis sim, Outbox& out) {
   // A reservation is not yet this robot's to hand back: its holder may be handing it over.
   if (reserved_.contains(id) || !execution_.cancel(sim, id)) return false;
+  publish_dropped(id, sim, out);
+  command_body(out);
+  return true;
+}
+
+void AgentCore::publish_dropped(RequestId id, Millis sim, Outbox& out) {
   publish_events({{ExecutionEvent::Kind::dropped, sim, id, execution_.location(), execution_.energy_j(),
                    execution_.load_kg(), 0}},
                  out);
-  command_body(out);
-  return true;
 }
 
 void AgentCore::on_task_event(const msg::TaskEvent& event, Millis sim, WallTime wall, Outbox& out) {
@@ -1092,8 +1094,7 @@ void AgentCore::tick(Millis sim, WallTime wall, Outbox& out) {
     if (auction.for_request) {
       // No word from the taker: withdrawn in case it reserved it late; the move is off. (An
       // unanswered holder is not withdrawn from: it may have handed the request over.)
-      out.offers.push_back({id, auction.round, config_.self.str(), auction.offered_to->str(), sim,
-                            auction.holder->str(), true});
+      withdraw(id, auction.round, *auction.offered_to, *auction.holder, sim, wall, out);
       on_reservation_reply(id, false, sim, wall, out);
       continue;
     }

@@ -209,6 +209,12 @@ class AgentCore {
   void offer_reservation(const msg::Offer& offer, Millis sim, WallTime wall, Outbox& out);
   void offer_swap(const msg::Offer& offer, Millis sim, WallTime wall, Outbox& out);
   void release_reservation(RequestId id, const std::string& why, Millis sim, Outbox& out);
+  // The auctioneer lets `taker`'s reservation of `id` go (by message, or here).
+  void withdraw(RequestId id, unsigned round, const RobotId& taker, const RobotId& holder, Millis sim, WallTime wall,
+                Outbox& out);
+  // An award of a request reserved here, or let go late: the hand-over done, or settled elsewhere.
+  void settle_reservation(const msg::Award& award, const KnownRequest& known, Millis sim, Outbox& out);
+  void publish_dropped(RequestId id, Millis sim, Outbox& out);  // says this robot let `id` go
   // A pickup that waited for its request's hand-over may go on (or the request went elsewhere).
   void resume_gated_arrival(Millis sim, Outbox& out);
   // The body ended segment `done` at `arrived` (reported at `now`): record, complete, learn.
