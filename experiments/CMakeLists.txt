@@ -47,3 +47,9 @@ hmr_warnings(hmr_experiment)
 add_executable(hmr_report hmr_report.cpp)
 target_link_libraries(hmr_report PRIVATE hmr_study hmr_plot hmr::process)
 hmr_warnings(hmr_report)
+
+# Fits the floor model hmr_sim --floor runs on from live runs' folders (docs/model.md).
+find_package(SQLite3 REQUIRED)
+add_executable(hmr_fit_floor hmr_fit_floor.cpp)
+target_link_libraries(hmr_fit_floor PRIVATE hmr::eval hmr::process SQLite::SQLite3)
+hmr_warnings(hmr_fit_floor)

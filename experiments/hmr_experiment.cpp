@@ -20,6 +20,7 @@
 
 #include "hmr/map.hpp"
 #include "hmr/process/command_line.hpp"
+#include "hmr/waiting_places.hpp"
 #include "study/experiment_grid.hpp"
 
 namespace {
@@ -68,7 +69,7 @@ struct Options {
   std::string allocators = "all";
   std::uint64_t runs = 50;
   std::uint64_t jobs = std::max(1u, std::thread::hardware_concurrency());
-  std::string out = "results.csv";
+  std::string out = "results.csv", execution = "ideal";
   std::string config_dir = std::string(HMR_DATA_DIR) + "/config";
   std::string map = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
   bool fresh = false;
@@ -99,12 +100,33 @@ Options parse_options(int argc, char** argv) {
   cli.option("runs", "N", "Seeded runs per fleet, deadline configuration and size (1-999)", o.runs);
   cli.option("allocators", "LIST", "Allocators, comma-separated, or all", o.allocators);
   cli.option("jobs", "N", "Worker threads", o.jobs);
-  cli.option("out", "FILE", "Results CSV (docs/results.md); appended to and resumed", o.out);
+  cli.option("out", "FILE", "Results CSV (docs/results.md); appended to and resumed (with --execution floor:\n"
+             "      results-floor.csv unless given: keep the two executions' rows apart)", o.out);
+  cli.choice("execution", {"ideal", "floor"},
+             "The paper's ideal execution, or each fleet's floor model fitted from live runs\n"
+             "      (CONFIG_DIR/floor-<name>.json, hmr_fit_floor), planned as the agents plan", o.execution);
   cli.flag("fresh", "Start over: replace --out instead of resuming it", o.fresh);
   cli.option("config-dir", "DIR", "Folder of the fleet files", o.config_dir);
   cli.option("map", "FILE", "Map: our .map text format or a ROS map_server .yaml", o.map);
   cli.parse_or_exit(argc, argv);
+  const bool out_given = std::any_of(argv + 1, argv + argc, [](const char* a) { return std::string(a) == "--out"; });
+  if (o.execution == "floor" && !out_given) o.out = "results-floor.csv";
   return o;
+}
+
+// How each fleet's runs execute: ideally, or on its floor model planned as the agents plan
+// (their travel models and energy factors, free robots spread over the service places).
+std::map<std::string, hmr::SimulationOptions> execution_of(const Options& o, const std::map<std::string, hmr::Fleet>& fleets,
+                                                          const hmr::Map& map) {
+  std::map<std::string, hmr::SimulationOptions> options;
+  for (const auto& [name, fleet] : fleets) {
+    hmr::SimulationOptions& run = options[name];
+    if (o.execution != "floor") continue;
+    run.class_travel = true;
+    run.floor = hmr::FloorModel::load((std::filesystem::path(o.config_dir) / ("floor-" + name + ".json")).string(), fleet);
+    run.waiting_places = hmr::waiting_places(fleet, map);
+  }
+  return options;
 }
 
 // The grid's fleets by name, each checked against the map.
@@ -139,6 +161,7 @@ std::vector<hmr::RunKey> runs_to_do(const hmr::ExperimentGrid& grid, const std::
 // (an interrupted grid loses only the runs under way); the records in `todo`'s order. The first
 // failure stops the workers and is rethrown.
 std::vector<hmr::RunRecord> run_all(const std::vector<hmr::RunKey>& todo, const std::map<std::string, hmr::Fleet>& fleets,
+                                    const std::map<std::string, hmr::SimulationOptions>& execution,
                                     const hmr::DistanceTable& distances, std::uint64_t jobs, std::ofstream& out) {
   std::vector<std::optional<hmr::RunRecord>> results(todo.size());
   std::atomic<std::size_t> next{0};
@@ -149,7 +172,8 @@ std::vector<hmr::RunRecord> run_all(const std::vector<hmr::RunKey>& todo, const 
   auto worker = [&] {
     for (std::size_t i; !failed && (i = next++) < todo.size();) {
       try {
-        hmr::RunRecord record = hmr::run_experiment(todo[i], fleets.at(todo[i].fleet), distances);
+        hmr::RunRecord record =
+            hmr::run_experiment(todo[i], fleets.at(todo[i].fleet), distances, execution.at(todo[i].fleet));
         const std::lock_guard guard(lock);
         out << hmr::to_csv_row(record) << '\n' << std::flush;
         results[i] = std::move(record);
@@ -208,11 +232,12 @@ int main(int argc, char** argv) {
     const hmr::Map map = hmr::Map::load(o.map);
     const hmr::DistanceTable& distances = map.distances();
     const std::map<std::string, hmr::Fleet> fleets = load_fleets(grid, o.config_dir, distances);
+    const std::map<std::string, hmr::SimulationOptions> execution = execution_of(o, fleets, map);
 
     std::vector<hmr::RunRecord> kept = kept_runs(o);
     const std::vector<hmr::RunKey> todo = runs_to_do(grid, kept);
-    std::printf("%zu runs to do, %zu already in %s; %llu threads\n", todo.size(), kept.size(), o.out.c_str(),
-                static_cast<unsigned long long>(o.jobs));
+    std::printf("%zu runs to do, %zu already in %s; %llu threads; %s execution\n", todo.size(), kept.size(), o.out.c_str(),
+                static_cast<unsigned long long>(o.jobs), o.execution.c_str());
     std::fflush(stdout);
 
     std::ofstream out;
@@ -224,7 +249,7 @@ int main(int argc, char** argv) {
     }
     if (!out) throw std::runtime_error("cannot write " + o.out);
     out.flush();
-    std::vector<hmr::RunRecord> done = run_all(todo, fleets, distances, o.jobs, out);
+    std::vector<hmr::RunRecord> done = run_all(todo, fleets, execution, distances, o.jobs, out);
     out.close();
 
     kept.insert(kept.end(), std::make_move_iterator(done.begin()), std::make_move_iterator(done.end()));

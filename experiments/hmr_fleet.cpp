@@ -23,7 +23,7 @@ namespace {
 struct Options {
   hmr::launch::FleetOptions launch;
   std::string scenario, run_dir = "hmr-run", deadlines = "E-10E", travel = "learned", idle_wait = "spread", monitor = "on";
-  std::string bound_sum = "quadrature", allocator = "hmr-odta";
+  std::string bound_sum = "quadrature", allocator = "hmr-odta", floor;
   double hard_margin = -1, bound_quantile = hmr::TravelEstimator::Options{}.bound_quantile;
   std::uint64_t requests = 120, seed = 1;
   bool keep_running = false;
@@ -58,10 +58,21 @@ Options parse_options(int argc, char** argv) {
              o.bound_quantile);
   cli.choice("bound-sum", {"linear", "quadrature"}, "How the agents add leg bounds up for hard deadlines (robot_agent --bound-sum)",
              o.bound_sum);
+  cli.option("floor", "FILE",
+             "Floor model of the in-process prediction printed beside the live outcome (hmr_fit_floor);\n"
+             "      empty: floor-<name>.json beside a fleet file fleet-<name>.json, when there is one; 'none': no prediction",
+             o.floor);
   cli.option("run-dir", "DIR", "Folder for logs, the database and the trace", o.run_dir);
   cli.flag("keep-running", "After the scenario, keep the fleet up until Ctrl-C", o.keep_running);
   cli.parse_or_exit(argc, argv);
   launch.run_dir = o.run_dir;
+  if (o.floor.empty()) {
+    const fs::path fleet_file(launch.fleet_file);
+    const std::string name = fleet_file.filename().string();
+    const fs::path beside = fleet_file.parent_path() / ("floor-" + name.substr(name.rfind("fleet-", 0) == 0 ? 6 : 0));
+    if (name.rfind("fleet-", 0) == 0 && fs::exists(beside)) o.floor = beside.string();
+  }
+  if (o.floor == "none") o.floor.clear();
   launch.agent_args = {"--allocator", o.allocator, "--travel", o.travel, "--idle-wait", o.idle_wait, "--monitor", o.monitor,
                        "--hard-margin-s", std::to_string(o.hard_margin), "--bound-quantile",
                        std::to_string(o.bound_quantile), "--bound-sum", o.bound_sum};
@@ -75,6 +86,9 @@ std::vector<std::string> loader_command(const Options& o, const fs::path& bin,
                                    "http://127.0.0.1:" + std::to_string(o.launch.port), "--fleet", fleet.fleet_file(),
                                    "--map", o.launch.map_file, "--wait-robots", std::to_string(fleet.agent_count()),
                                    "--promise"};
+  if (!o.floor.empty())
+    load.insert(load.end(),
+                {"--floor", o.floor, "--allocator", o.allocator, "--idle-wait", o.idle_wait, "--bound-sum", o.bound_sum});
   if (!o.scenario.empty()) {
     load.insert(load.end(), {"--scenario", o.scenario});
   } else {

@@ -18,6 +18,7 @@
 #include "hmr/map.hpp"
 #include "hmr/process/command_line.hpp"
 #include "hmr/validation.hpp"
+#include "hmr/waiting_places.hpp"
 
 // After Eigen (through map.hpp): httplib pulls in <resolv.h>, whose `_res` macro breaks Eigen.
 #include <httplib.h>
@@ -38,6 +39,7 @@ struct Options {
   double up_timeout_s = 300;
   std::uint64_t wait_robots = 0;
   bool promise = false;
+  std::string floor, allocator = "hmr-odta", idle_wait = "spread", bound_sum = "quadrature";
 };
 
 struct Fleet {
@@ -115,6 +117,12 @@ Options parse_options(int argc, char** argv) {
   cli.flag("promise",
            "After the live run, print beside it what the in-process allocator (hmr-odta, ideal\n"
            "      execution: the paper's) does with the same requests", o.promise);
+  cli.option("floor", "FILE",
+             "After the live run, print beside it what the in-process allocator predicts for the same\n"
+             "      requests planned as the agents plan and executed on this floor model (hmr_fit_floor)", o.floor);
+  cli.choice("allocator", {"hmr-odta", "hmr-odta+"}, "With --floor: the agents' allocator", o.allocator);
+  cli.choice("idle-wait", {"stay", "spread"}, "With --floor: where the agents' free robots wait", o.idle_wait);
+  cli.choice("bound-sum", {"linear", "quadrature"}, "With --floor: how the agents add leg bounds up", o.bound_sum);
   cli.parse_or_exit(argc, argv);
   return o;
 }
@@ -232,10 +240,9 @@ Row live_row(std::size_t requests, std::size_t posted, const Outcome& o) {
           o.hard_late, o.total_penalty_s};
 }
 
-// What HMR-ODTA promises for these requests: the in-process allocator with ideal execution.
-Row promised_row(const hmr::Scenario& scenario, const hmr::Fleet& fleet, const hmr::Map& map) {
-  const hmr::SimulationResult r = hmr::simulate("hmr-odta", fleet, map.distances(), scenario.requests, {});
-  Row row{"in process", scenario.requests.size(), static_cast<int>(r.completed), static_cast<int>(r.rejected), 0, 0,
+// A row of the outcome table for an in-process run of these requests.
+Row outcome_row(const std::string& what, const hmr::Scenario& scenario, const hmr::SimulationResult& r) {
+  Row row{what, scenario.requests.size(), static_cast<int>(r.completed), static_cast<int>(r.rejected), 0, 0,
           hmr::millis_to_seconds(r.total_penalty)};
   std::map<hmr::RequestId, bool> hard;
   for (const hmr::ServiceRequest& request : scenario.requests) hard[request.id] = request.hard();
@@ -244,6 +251,25 @@ Row promised_row(const hmr::Scenario& scenario, const hmr::Fleet& fleet, const h
     row.hard_late += outcome.state == hmr::RequestOutcome::State::completed && outcome.penalty > 0 && hard[outcome.id];
   }
   return row;
+}
+
+// What HMR-ODTA promises for these requests: the in-process allocator with ideal execution.
+Row promised_row(const hmr::Scenario& scenario, const hmr::Fleet& fleet, const hmr::Map& map) {
+  return outcome_row("in process", scenario, hmr::simulate("hmr-odta", fleet, map.distances(), scenario.requests, {}));
+}
+
+// What the in-process allocator predicts for these requests on the floor the live runs were
+// fitted from: planned as the agents plan (the fleet file's travel models, their idle waits and
+// bound sum),
+// executed on `floor` (hmr/eval/floor_model.hpp), the same seed as the requests.
+Row floor_row(const Options& o, const hmr::Scenario& scenario, const hmr::Fleet& fleet, const hmr::Map& map) {
+  hmr::SimulationOptions options;
+  options.class_travel = true;
+  options.planning.bound_sum = o.bound_sum == "linear" ? hmr::BoundSum::linear : hmr::BoundSum::quadrature;
+  options.floor = hmr::FloorModel::load(o.floor, fleet);
+  options.seed = o.seed;
+  if (o.idle_wait == "spread") options.waiting_places = hmr::waiting_places(fleet, map);
+  return outcome_row("floor model", scenario, hmr::simulate(o.allocator, fleet, map.distances(), scenario.requests, options));
 }
 
 // The server's trace of these requests (and every robot's charging), checked for what must
@@ -296,6 +322,7 @@ int main(int argc, char** argv) {
     std::printf("\n");
     std::vector<Row> rows{live_row(requests.size(), ids.size(), outcome)};
     if (o.promise) rows.push_back(promised_row(scenario, fleet, map));
+    if (!o.floor.empty()) rows.push_back(floor_row(o, scenario, fleet, map));
     print_rows(rows);
     // What the machine's load did to the floor: the fleet's clock against the factor asked.
     std::printf("  fleet clock: %.1f s in %.1f s of wall time, x%.1f of the x%.0f asked\n", end.time_s - start.time_s,

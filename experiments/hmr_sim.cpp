@@ -20,7 +20,7 @@ namespace {
 struct Options {
   std::string fleet = std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json";
   std::string map = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
-  std::string scenario, save_scenario, trace;
+  std::string scenario, save_scenario, trace, floor;
   std::uint64_t requests = 120;
   std::uint64_t seed = 1;
   std::string deadlines = "E-10E";
@@ -30,10 +30,16 @@ struct Options {
   std::string travel = "nominal", idle_wait = "stay", bound_sum = "quadrature";
 };
 
-void print_summary(const hmr::Fleet& fleet, const hmr::SimulationResult& r, std::size_t requests) {
-  std::printf("\n  %-9s %10s %9s %14s %13s\n", "requests", "completed", "rejected", "total penalty", "mean penalty");
-  std::printf("  %-9zu %10zu %9zu %12.1f s %11.2f s\n", requests, r.completed, r.rejected,
-              hmr::millis_to_seconds(r.total_penalty), r.mean_penalty_s());
+void print_summary(const hmr::Fleet& fleet, const hmr::SimulationResult& r, const std::vector<hmr::ServiceRequest>& requests) {
+  std::map<hmr::RequestId, bool> hard;
+  for (const hmr::ServiceRequest& request : requests) hard[request.id] = request.hard();
+  int hard_late = 0;
+  for (const auto& o : r.outcomes)
+    hard_late += o.state == hmr::RequestOutcome::State::completed && o.penalty > 0 && hard[o.id];
+  std::printf("\n  %-9s %10s %9s %14s %13s %10s\n", "requests", "completed", "rejected", "total penalty", "mean penalty",
+              "hard late");
+  std::printf("  %-9zu %10zu %9zu %12.1f s %11.2f s %10d\n", requests.size(), r.completed, r.rejected,
+              hmr::millis_to_seconds(r.total_penalty), r.mean_penalty_s(), hard_late);
 
   struct ClassRow {
     int won = 0, late = 0, charges = 0;
@@ -64,6 +70,7 @@ void print_summary(const hmr::Fleet& fleet, const hmr::SimulationResult& r, std:
     std::printf("\n");
   }
   std::printf("  last delivery at %.1f s\n", hmr::millis_to_seconds(r.makespan));
+  if (r.reauctions) std::printf("  requests dropped or released and auctioned again: %zu\n", r.reauctions);
 }
 
 // The options, or exit 0 on --help and 2 on misuse.
@@ -89,7 +96,10 @@ Options parse_options(int argc, char** argv) {
   cli.choice("travel", {"nominal", "fleet"},
              "Leg times planned: the paper's d/v, or each class's travel model from the fleet file\n"
              "      (what the agents start from, with a charge's wait for a slot in hard deadlines' bound);\n"
-             "      execution is ideal either way", o.travel);
+             "      execution is ideal unless --floor", o.travel);
+  cli.option("floor", "FILE",
+             "Execute on this floor model fitted from live runs (hmr_fit_floor; deploy/config/floor-*.json)\n"
+             "      instead of ideally, planning as the agents do (implies --travel fleet)", o.floor);
   cli.choice("bound-sum", {"linear", "quadrature"},
              "With --travel fleet: how leg bounds add up for hard deadlines (robot_agent --bound-sum)", o.bound_sum);
   cli.choice("idle-wait", {"stay", "spread"},
@@ -127,7 +137,8 @@ int main(int argc, char** argv) {
     options.planning.capacity = o.capacity == "on-board" ? hmr::CapacityRule::on_board : hmr::CapacityRule::whole_list;
     options.winner.penalty = o.penalty == "marginal" ? hmr::PenaltyBasis::marginal : hmr::PenaltyBasis::total;
     options.bid_method = o.bids == "stn" ? hmr::BidMethod::stn_reference : hmr::BidMethod::fast;
-    options.class_travel = o.travel == "fleet";
+    options.class_travel = o.travel == "fleet" || !o.floor.empty();
+    if (!o.floor.empty()) options.floor = hmr::FloorModel::load(o.floor, fleet);
     options.planning.bound_sum = o.bound_sum == "linear" ? hmr::BoundSum::linear : hmr::BoundSum::quadrature;
     if (o.idle_wait == "spread") options.waiting_places = hmr::waiting_places(fleet, map);
 
@@ -139,15 +150,15 @@ int main(int argc, char** argv) {
     std::printf("scenario %s: %zu requests (%zu hard) arriving over %.1f s\n", scenario.name.c_str(),
                 scenario.requests.size(), hard,
                 scenario.requests.empty() ? 0.0 : hmr::millis_to_seconds(scenario.requests.back().arrival));
-    std::printf("allocator %s: penalty %s, capacity %s, bids %s\n", o.allocator.c_str(), o.penalty.c_str(),
-                o.capacity.c_str(), o.bids.c_str());
+    std::printf("allocator %s: penalty %s, capacity %s, bids %s; execution %s\n", o.allocator.c_str(), o.penalty.c_str(),
+                o.capacity.c_str(), o.bids.c_str(), o.floor.empty() ? "ideal" : ("on the floor model " + o.floor).c_str());
 
     const auto started = std::chrono::steady_clock::now();
     options.seed = o.seed;
     const hmr::SimulationResult result = hmr::simulate(o.allocator, fleet, distances, scenario.requests, options);
     const double wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
 
-    print_summary(fleet, result, scenario.requests.size());
+    print_summary(fleet, result, scenario.requests);
     std::printf("  allocated and simulated in %.0f ms of wall time\n", wall_ms);
     if (!o.trace.empty()) {
       std::ofstream out(o.trace);

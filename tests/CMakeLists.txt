@@ -75,6 +75,7 @@ hmr_add_test(test_execution execution_test.cpp LINK hmr::core LABEL unit)
 hmr_add_test(test_scenario scenario_test.cpp LINK hmr::eval LABEL unit)
 hmr_add_test(test_trace_check trace_check_test.cpp LINK hmr::eval LABEL unit)
 hmr_add_test(test_fleet_simulator fleet_simulator_test.cpp LINK hmr::eval LABEL unit)
+hmr_add_test(test_floor_model floor_model_test.cpp LINK hmr::eval LABEL unit)
 hmr_add_test(test_allocators allocators_test.cpp LINK hmr::eval LABEL unit)
 hmr_add_test(test_offline offline_allocator_test.cpp LINK hmr::eval LABEL unit)
 
@@ -117,10 +118,26 @@ hmr_add_test(test_command_line command_line_test.cpp LINK hmr::process LABEL uni
 # The executables themselves, as a user runs them.
 add_test(NAME hmr_sim.prints_outcome COMMAND hmr_sim --requests 40 --seed 3)
 set_tests_properties(hmr_sim.prints_outcome PROPERTIES LABELS integration
-  PASS_REGULAR_EXPRESSION "requests +completed +rejected +total penalty +mean penalty\n +40 +[0-9]+ +[0-9]+ ")
+  PASS_REGULAR_EXPRESSION "requests +completed +rejected +total penalty +mean penalty +hard late\n +40 +[0-9]+ +[0-9]+ ")
+add_test(NAME hmr_sim.runs_on_the_floor_model COMMAND hmr_sim --requests 40 --seed 3 --floor ${HMR_DATA_DIR}/config/floor-er-ua.json)
+set_tests_properties(hmr_sim.runs_on_the_floor_model PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "execution on the floor model .*floor-er-ua.json.*\n +40 +[0-9]+ +[0-9]+ ")
+# A fleet file is no floor model: the error names the field.
+add_test(NAME hmr_sim.refuses_a_bad_floor_model COMMAND hmr_sim --floor ${HMR_DATA_DIR}/config/fleet-er-ua.json)
+set_tests_properties(hmr_sim.refuses_a_bad_floor_model PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "hmr_sim: .*fleet-er-ua.json: award_delay_s: a number of seconds >= 0 is required")
+# Agents' leg lines as robot_agent logs them (tests/data/floor-run: six legs of a live run, two
+# out of a dock), by kind.
+add_test(NAME hmr_fit_floor.fits_the_agents_legs
+         COMMAND hmr_fit_floor ${CMAKE_CURRENT_SOURCE_DIR}/data/floor-run --out ${CMAKE_CURRENT_BINARY_DIR}/floor-run.json)
+set_tests_properties(hmr_fit_floor.fits_the_agents_legs PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "floor-run: 6 legs, 0 awards.*CL0 +3 +1.06/1.31 +1.09/1.22 +1 +1.55/1.55 .*CL3 +1 .* 1 +0.71/0.71 .*written to")
+add_test(NAME hmr_fit_floor.refuses_a_folder_without_runs COMMAND hmr_fit_floor ${CMAKE_CURRENT_SOURCE_DIR} --out x.json)
+set_tests_properties(hmr_fit_floor.refuses_a_folder_without_runs PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "holds no run folder")
 add_test(NAME hmr_sim.runs_a_baseline COMMAND hmr_sim --requests 40 --seed 3 --allocator ga-mr)
 set_tests_properties(hmr_sim.runs_a_baseline PROPERTIES LABELS integration
-  PASS_REGULAR_EXPRESSION "allocator ga-mr:.*requests +completed +rejected +total penalty +mean penalty\n +40 +[0-9]+ +[0-9]+ ")
+  PASS_REGULAR_EXPRESSION "allocator ga-mr:.*requests +completed +rejected +total penalty +mean penalty +hard late\n +40 +[0-9]+ +[0-9]+ ")
 add_test(NAME hmr_sim.refuses_bad_options COMMAND hmr_sim --deadlines 3E)
 set_tests_properties(hmr_sim.refuses_bad_options PROPERTIES LABELS integration WILL_FAIL TRUE)
 add_test(NAME hmr_sim.reports_a_bad_fleet COMMAND hmr_sim --fleet ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.map)

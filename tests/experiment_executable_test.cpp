@@ -66,6 +66,29 @@ TEST_F(ExperimentTool, TinyGridWritesOneRowPerRunAndAllocatorDeterministically) 
   EXPECT_EQ(without_wall_times(read_results_csv(dir / "b.csv")), without_wall_times(a));
 }
 
+TEST_F(ExperimentTool, OnTheFloorModelTheGridServesNoMoreThanIdeallyAndKeepsItsRowsApart) {
+  std::vector<std::string> floor = tiny_grid(dir / "floor.csv");
+  floor.insert(floor.end(), {"--allocators", "hmr-odta", "--execution", "floor"});
+  const Outcome on_floor = run("hmr_experiment", floor, dir / "floor.log");
+  ASSERT_EQ(on_floor.exit_code, 0) << on_floor.output;
+  EXPECT_NE(on_floor.output.find("floor execution"), std::string::npos) << on_floor.output;
+  std::vector<std::string> ideal = tiny_grid(dir / "ideal.csv");
+  ideal.insert(ideal.end(), {"--allocators", "hmr-odta"});
+  ASSERT_EQ(run("hmr_experiment", ideal, dir / "ideal.log").exit_code, 0);
+  const std::vector<RunRecord> a = read_results_csv(dir / "floor.csv"), b = read_results_csv(dir / "ideal.csv");
+  ASSERT_EQ(a.size(), 2u);
+  ASSERT_EQ(b.size(), 2u);
+  // Tight deadlines (E), legs slower than their plans: the floor serves no more, later.
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].key, b[i].key);
+    EXPECT_LE(a[i].completed, b[i].completed);
+    EXPECT_GT(a[i].total_penalty_s + a[i].rejected, b[i].total_penalty_s + b[i].rejected);
+  }
+  // Without --out, floor rows go to their own file, not the ideal grid's results.csv.
+  const Outcome help = run("hmr_experiment", {"--help"}, dir / "help.log");
+  EXPECT_NE(help.output.find("results-floor.csv"), std::string::npos) << help.output;
+}
+
 TEST_F(ExperimentTool, ResumesKeepingTheRowsItHas) {
   ASSERT_EQ(run("hmr_experiment", tiny_grid(dir / "full.csv"), dir / "full.log").exit_code, 0);
   const std::vector<RunRecord> full = read_results_csv(dir / "full.csv");

@@ -22,11 +22,14 @@ inline std::vector<ServiceRequest> generated_requests(const Fleet& fleet, const 
   return generate_scenario(p, fleet, map).requests;
 }
 
-// Each request once, by a capable robot, within capacity, no hard deadline missed, no robot run
-// flat, and the penalties add up. `requests` have ids 1..n in order, as generated ones do. The
-// load on board is checked under either capacity rule (the whole-list rule bounds more).
+// Each request once, by a capable robot, within capacity, no hard deadline missed (unless
+// execution is not ideal: on a floor model a slow leg makes a hard request late, as on the
+// floor), no robot run flat, and the penalties add up. `requests` have ids 1..n in order, as
+// generated ones do. The load on board is checked under either capacity rule (the whole-list
+// rule bounds more).
+enum class HardDeadlines { kept, may_be_late };
 inline void check_invariants(const Fleet& fleet, const std::vector<ServiceRequest>& requests,
-                             const SimulationResult& r) {
+                             const SimulationResult& r, HardDeadlines hard = HardDeadlines::kept) {
   ASSERT_EQ(r.outcomes.size(), requests.size());
   EXPECT_EQ(r.completed + r.rejected, requests.size());
   std::map<RequestId, int> deliveries, pickups;
@@ -45,7 +48,7 @@ inline void check_invariants(const Fleet& fleet, const std::vector<ServiceReques
       ++deliveries[e.event.request];
       const ServiceRequest& req = requests[static_cast<std::size_t>(e.event.request - 1)];
       load[e.robot] -= req.demand_kg;
-      if (req.hard()) {
+      if (req.hard() && hard == HardDeadlines::kept) {
         EXPECT_LE(e.event.time, req.deadline) << "hard request " << req.id << " late";
       }
       total += e.event.penalty;

@@ -5,6 +5,7 @@
 add_library(hmr_eval STATIC
   src/scenario.cpp
   src/fleet_simulator.cpp
+  src/floor_model.cpp
   src/allocation_policies.cpp
   src/allocators.cpp
   src/offline_allocator.cpp

@@ -95,11 +95,12 @@ ScenarioParams scenario_params(const RunKey& key) {
   return p;
 }
 
-RunRecord run_experiment(const RunKey& key, const Fleet& fleet, const DistanceTable& map) {
+RunRecord run_experiment(const RunKey& key, const Fleet& fleet, const DistanceTable& map, SimulationOptions options) {
   const ScenarioParams params = scenario_params(key);
   const Scenario scenario = generate_scenario(params, fleet, map);
+  options.seed = params.seed;
   const auto started = std::chrono::steady_clock::now();
-  const SimulationResult result = simulate(key.allocator, fleet, map, scenario.requests);
+  const SimulationResult result = simulate(key.allocator, fleet, map, scenario.requests, options);
   const auto elapsed = std::chrono::steady_clock::now() - started;
   RunRecord r;
   r.key = key;

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "hmr/distance_table.hpp"
+#include "hmr/eval/fleet_simulator.hpp"
 #include "hmr/eval/scenario.hpp"
 #include "hmr/fleet.hpp"
 #include "results_csv.hpp"
@@ -44,6 +45,8 @@ inline constexpr std::uint64_t max_runs = 999;
 ScenarioParams scenario_params(const RunKey& key);
 
 // Generates the run's requests and simulates them under its allocator; wall_ms times simulate().
-RunRecord run_experiment(const RunKey& key, const Fleet& fleet, const DistanceTable& map);
+// `options` as given (ideal execution by default), with the run's scenario seed.
+RunRecord run_experiment(const RunKey& key, const Fleet& fleet, const DistanceTable& map,
+                         SimulationOptions options = {});
 
 }  // namespace hmr

@@ -2,8 +2,9 @@
 # hmr_promise_benchmark: does the live fleet keep the allocator's promise? Runs README command 1's
 # scenario (hmr_fleet: 80 agents, 120 requests) for each fleet and seed, one fleet at a time, and
 # prints a table of the live fleet against the in-process allocator (hmr-odta, ideal execution)
-# on the same requests, with the world's effective real-time factor and the trace check of each
-# run (docs/performance.md, "The allocator's promise").
+# on the same requests and against the in-process prediction on the fitted floor model (when the
+# fleet has one: deploy/config/floor-<fleet>.json), with the world's effective real-time factor
+# and the trace check of each run (docs/performance.md, "The allocator's promise").
 set -euo pipefail
 
 bin=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
@@ -15,7 +16,9 @@ Usage: hmr_promise_benchmark [options]
 Plays README command 1's scenario on the live fleet for each fleet and seed, one fleet at a time,
 and prints the live outcome beside the in-process allocator's (ideal execution) on the same
 requests: completed, rejected, total penalty, hard requests delivered late, the world's
-effective real-time factor and the trace check. A run takes 2-4 minutes on 2 cores.
+effective real-time factor and the trace check; and, for a fleet with a floor model
+(deploy/config/floor-<fleet>.json, hmr_fit_floor), the in-process prediction on it. A run
+takes 2-4 minutes on 2 cores.
 
 Options:
   --fleets "A B"      fleet files deploy/config/fleet-<name>.json (default: "$fleets")
@@ -49,10 +52,13 @@ done
 data=$("$bin/hmr_fleet" --help | grep -o 'default: [^)]*/config/fleet-er-ua.json' | head -1 | sed 's/^default: //; s#/config/fleet-er-ua.json$##')
 mkdir -p "$out"
 table="$out/promise-$allocator-$deadlines-x$rtf.md"
-header="| fleet | seed | run | live completed / rejected | live total penalty | live hard late | in process completed / rejected | in process total penalty | gap | world x | trace |"
+header="| fleet | seed | run | live completed / rejected | live total penalty | live hard late | in process completed / rejected | in process total penalty | gap | floor model completed / rejected | floor model total penalty | live - floor model | world x | trace |"
 echo "$header" | tee "$table"
-echo "|---|---|---|---|---|---|---|---|---|---|---|" | tee -a "$table"
+echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|" | tee -a "$table"
 failed=0
+# Item 5 of issue 13: the floor model's prediction within 3 requests of each run, its total
+# penalty over the runs within 25 %.
+predicted=0 within=0 live_penalty=0 floor_penalty=0
 for fleet in $fleets; do
   fleet_file="$data/config/fleet-$fleet.json"
   [[ -f "$fleet_file" ]] || { echo "hmr_promise_benchmark: no fleet file $fleet_file" >&2; exit 2; }
@@ -69,15 +75,30 @@ for fleet in $fleets; do
       # The outcome table's rows: what completed rejected unresolved total "s" mean "s" hard_late.
       live=$(awk '$1 == "live" && $2 == "fleet" {print $4, $5, $7, $11}' "$dir.out")
       ideal=$(awk '$1 == "in" && $2 == "process" {print $4, $5, $7}' "$dir.out")
+      floor=$(awk '$1 == "floor" && $2 == "model" {print $4, $5, $7}' "$dir.out")
       clock=$(sed -n 's/.*fleet clock: .*, x\([0-9.]*\) of the x.*/\1/p' "$dir.out")
       trace=$(sed -n 's/.*trace: [0-9]* records checked, \([0-9]*\) violations.*/\1 violations/p' "$dir.out")
       read -r lc lr lp lh <<< "${live:-- - - -}"
       read -r ic ir ip <<< "${ideal:-- - -}"
-      gap="-"
+      read -r fc fr fp <<< "${floor:-- - -}"
+      gap="-" floor_gap="-"
       [[ "$lc" =~ ^[0-9]+$ && "$ic" =~ ^[0-9]+$ ]] && gap=$((lc - ic))
-      echo "| $fleet | $seed | $run | $lc / $lr | $lp s | $lh | $ic / $ir | $ip s | $gap | ${clock:--} | ${trace:-not checked} |" | tee -a "$table"
+      if [[ "$lc" =~ ^[0-9]+$ && "$fc" =~ ^[0-9]+$ ]]; then
+        floor_gap=$((lc - fc))
+        predicted=$((predicted + 1))
+        (( floor_gap >= -3 && floor_gap <= 3 )) && within=$((within + 1))
+        live_penalty=$(awk -v a="$live_penalty" -v b="$lp" 'BEGIN {print a + b}')
+        floor_penalty=$(awk -v a="$floor_penalty" -v b="$fp" 'BEGIN {print a + b}')
+      fi
+      echo "| $fleet | $seed | $run | $lc / $lr | $lp s | $lh | $ic / $ir | $ip s | $gap | $fc / $fr | $fp s | $floor_gap | ${clock:--} | ${trace:-not checked} |" | tee -a "$table"
     done
   done
 done
+if (( predicted > 0 )); then
+  summary=$(awk -v n="$predicted" -v w="$within" -v l="$live_penalty" -v f="$floor_penalty" 'BEGIN {
+    printf "floor model: completed within 3 of the live fleet in %d of %d runs; total penalty %.1f s predicted, %.1f s live (%+.0f %%)", w, n, f, l, l > 0 ? 100 * (f - l) / l : 0 }')
+  echo | tee -a "$table"
+  echo "$summary" | tee -a "$table"
+fi
 echo "table: $table" >&2
 exit $((failed > 0))

@@ -1,12 +1,77 @@
 #include "hmr/eval/fleet_simulator.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <map>
+#include <random>
 #include <stdexcept>
 
 #include "hmr/eval/allocation_policies.hpp"
 
 namespace hmr {
+
+namespace {
+
+// Asks `policy` who gets `request` at `now` and makes it so: its transfers first (hmr-odta+),
+// then the award, recorded in the request's outcome (which must exist).
+void apply_allocation(Millis now, const ServiceRequest& request, const AllocationPolicy& policy,
+                      std::vector<RobotExecution>& robots, const std::map<RequestId, std::size_t>& outcome_of,
+                      SimulationResult& result) {
+  RequestOutcome& outcome = result.outcomes[outcome_of.at(request.id)];
+  const Allocation allocation = policy.allocate(now, request, robots);
+  for (const Transfer& t : allocation.transfers) {
+    RobotExecution& from = robots.at(t.from);
+    const auto it = std::find_if(from.srl().begin(), from.srl().end(),
+                                 [&](const ScheduledRequest& e) { return e.request.id == t.request; });
+    if (it == from.srl().end() || it->picked_up || t.from == t.to)
+      throw std::logic_error("transfer of request " + std::to_string(t.request) + " from a robot that cannot give it");
+    const ServiceRequest moved = it->request;
+    from.cancel(now, t.request);
+    robots.at(t.to).assign(now, moved, t.bid);
+    result.outcomes[outcome_of.at(t.request)].robot = robots.at(t.to).id();
+    ++result.transfers;
+  }
+  if (allocation.robot) {
+    RobotExecution& winner = robots.at(*allocation.robot);
+    winner.assign(now, request, allocation.bid);
+    outcome.robot = winner.id();
+    outcome.awarded = now;
+    outcome.state = RequestOutcome::State::in_progress;
+    outcome.reason = Infeasibility::none;
+  } else {
+    outcome.state = RequestOutcome::State::rejected;
+    outcome.reason = allocation.reason;
+  }
+}
+
+void record(const RobotId& robot, const ExecutionEvent& e, const std::map<RequestId, std::size_t>& outcome_of,
+            SimulationResult& result) {
+  result.events.push_back({robot, e});
+  if (e.request < 0) return;
+  RequestOutcome& o = result.outcomes[outcome_of.at(e.request)];
+  if (e.kind == ExecutionEvent::Kind::picked_up) o.picked_up = e.time;
+  if (e.kind == ExecutionEvent::Kind::delivered) {
+    o.delivered = e.time;
+    o.penalty = e.penalty;
+    o.state = RequestOutcome::State::completed;
+  }
+}
+
+// One robot's body on a fitted floor: the segment under way, as planned when it set off, and
+// when and with what battery it really ends.
+struct FloorBody {
+  bool under_way = false;
+  Segment leg;
+  Millis actual_end = 0;
+  double energy_end_j = 0;
+  bool delay_known = false;  // its robot has re-timed the plan for the late end
+};
+
+bool same_leg(const Segment& a, const Segment& b) {
+  return a.kind == b.kind && a.from == b.from && a.to == b.to && a.begin == b.begin;
+}
+
+}  // namespace
 
 FleetSimulator::FleetSimulator(const Fleet& fleet, const DistanceTable& map, SimulationOptions options)
     : fleet_(fleet), map_(map), options_(options), energy_(fleet.energy) {
@@ -14,13 +79,15 @@ FleetSimulator::FleetSimulator(const Fleet& fleet, const DistanceTable& map, Sim
   if (!options.waiting_places.empty() && options.waiting_places.size() != fleet.robot_count())
     throw std::invalid_argument("simulation: one waiting place per robot, or none");
   planners_.reserve(fleet.classes.size());
+  class_energy_.reserve(fleet.classes.size());  // never reallocated: the planners refer to it
   for (std::size_t c = 0; c < fleet.classes.size(); ++c) {
+    class_energy_.emplace_back(fleet.energy, options.class_travel ? fleet.classes[c].energy_factor : 1.0);
     PlanningOptions planning = options.planning;
     if (options.class_travel) {  // as the agents plan (robot_agent)
       planning.travel = fleet.classes[c].travel;
       planning.charge_wait_bound = seconds_to_millis(fleet.energy.charging_time_s);
     }
-    planners_.emplace_back(fleet.classes[c], fleet.efficiency(static_cast<int>(c)), map, energy_, planning);
+    planners_.emplace_back(fleet.classes[c], fleet.efficiency(static_cast<int>(c)), map, class_energy_[c], planning);
   }
 }
 
@@ -43,23 +110,13 @@ SimulationResult FleetSimulator::run(const std::vector<ServiceRequest>& requests
 
 SimulationResult FleetSimulator::run(const std::vector<ServiceRequest>& requests,
                                      const AllocationPolicy& policy) const {
+  if (options_.floor) return run_on_floor(requests, policy);
   std::vector<RobotExecution> robots = starting_robots();
   SimulationResult result;
   std::map<RequestId, std::size_t> outcome_of;
   auto advance_all = [&](Millis t) {
-    for (auto& robot : robots) {
-      for (const ExecutionEvent& e : robot.advance_to(t)) {
-        result.events.push_back({robot.id(), e});
-        if (e.request < 0) continue;
-        RequestOutcome& o = result.outcomes[outcome_of.at(e.request)];
-        if (e.kind == ExecutionEvent::Kind::picked_up) o.picked_up = e.time;
-        if (e.kind == ExecutionEvent::Kind::delivered) {
-          o.delivered = e.time;
-          o.penalty = e.penalty;
-          o.state = RequestOutcome::State::completed;
-        }
-      }
-    }
+    for (auto& robot : robots)
+      for (const ExecutionEvent& e : robot.advance_to(t)) record(robot.id(), e, outcome_of, result);
   };
 
   Millis previous_arrival = 0;
@@ -68,36 +125,160 @@ SimulationResult FleetSimulator::run(const std::vector<ServiceRequest>& requests
     previous_arrival = request.arrival;
     advance_all(request.arrival);
     outcome_of[request.id] = result.outcomes.size();
-    RequestOutcome& outcome = result.outcomes.emplace_back();
-    outcome.id = request.id;
-    const Allocation allocation = policy.allocate(request.arrival, request, robots);
-    for (const Transfer& t : allocation.transfers) {
-      RobotExecution& from = robots.at(t.from);
-      const auto it = std::find_if(from.srl().begin(), from.srl().end(),
-                                   [&](const ScheduledRequest& e) { return e.request.id == t.request; });
-      if (it == from.srl().end() || it->picked_up || t.from == t.to)
-        throw std::logic_error("transfer of request " + std::to_string(t.request) + " from a robot that cannot give it");
-      const ServiceRequest moved = it->request;
-      from.cancel(request.arrival, t.request);
-      robots.at(t.to).assign(request.arrival, moved, t.bid);
-      result.outcomes[outcome_of.at(t.request)].robot = robots.at(t.to).id();
-      ++result.transfers;
-    }
-    if (allocation.robot) {
-      RobotExecution& winner = robots.at(*allocation.robot);
-      winner.assign(request.arrival, request, allocation.bid);
-      outcome.robot = winner.id();
-      outcome.awarded = request.arrival;
-      outcome.state = RequestOutcome::State::in_progress;
-    } else {
-      outcome.reason = allocation.reason;
-    }
+    result.outcomes.emplace_back().id = request.id;
+    apply_allocation(request.arrival, request, policy, robots, outcome_of, result);
   }
   Millis end = previous_arrival;
   for (const auto& robot : robots) end = std::max(end, robot.plan_end());
   advance_all(end);
   advance_all(end + energy_.charging_time() * 2 + seconds_to_millis(3600));  // let idle robots finish charging
 
+  count_outcomes(result);
+  return result;
+}
+
+SimulationResult FleetSimulator::run_on_floor(const std::vector<ServiceRequest>& requests,
+                                              const AllocationPolicy& policy) const {
+  const FloorModel& floor = *options_.floor;
+  if (floor.classes.size() != fleet_.classes.size())
+    throw std::invalid_argument("simulation: the floor model has " + std::to_string(floor.classes.size()) +
+                                " classes, the fleet " + std::to_string(fleet_.classes.size()));
+  std::vector<RobotExecution> robots = starting_robots();
+  std::vector<FloorBody> bodies(robots.size());
+  std::vector<std::mt19937_64> draws;
+  for (std::size_t k = 0; k < robots.size(); ++k) draws.emplace_back(options_.seed * 1000003ULL + k);
+  SimulationResult result;
+  std::map<RequestId, std::size_t> outcome_of;
+  std::map<RequestId, ServiceRequest> request_of;
+  std::vector<std::pair<Millis, RequestId>> to_auction;  // dropped or released, in time order
+
+  // When the body of robot k next changes anything: a wait's end, a late leg's planned end (its
+  // robot learns it is late), the true end of a leg or charge. Sets off a body on a new segment.
+  auto next_event = [&](std::size_t k) -> std::optional<Millis> {
+    const auto& plan = robots[k].plan();
+    if (plan.empty()) return std::nullopt;
+    const Segment& front = plan.front();
+    if (front.kind == Segment::Kind::wait) return front.end;
+    FloorBody& body = bodies[k];
+    if (!body.under_way || !same_leg(body.leg, front)) {
+      body = {true, front, front.end, front.energy_end_j, false};
+      if (front.kind == Segment::Kind::travel) {
+        const FloorClass& cls = floor.classes[static_cast<std::size_t>(robots[k].id().cls)];
+        const auto planned = static_cast<double>(front.end - front.begin);
+        double driven = 0, energy_ratio = 1;
+        if (map_.is_dock(front.to)) {  // its queue's seconds, at least a quarter of its plan driven
+          driven = std::max(0.25 * planned, planned + 1000.0 * draw_quantile(cls.to_dock.time, draws[k]));
+          energy_ratio = draw_quantile(cls.to_dock.energy_ratio, draws[k]);
+        } else {
+          const FloorDraws& kind = map_.is_dock(front.from) ? cls.from_dock : cls.between_places;
+          driven = planned * draw_quantile(kind.time, draws[k]);
+          energy_ratio = draw_quantile(kind.energy_ratio, draws[k]);
+        }
+        body.actual_end = front.begin + static_cast<Millis>(std::llround(driven));
+        const double eq3 = energy_.travel_energy(robots[k].planner().robot_class(), map_.meters(front.from, front.to),
+                                                 front.load_kg);
+        body.energy_end_j = std::max(0.0, front.energy_begin_j - eq3 * energy_ratio);
+      }
+    }
+    if (!body.delay_known && body.actual_end > front.end) return std::max(front.end, front.begin);
+    return body.actual_end;
+  };
+
+  auto reauction = [&](Millis now) {
+    while (!to_auction.empty() && to_auction.front().first <= now) {
+      const auto [at, id] = to_auction.front();
+      to_auction.erase(to_auction.begin());
+      for (auto& robot : robots)
+        for (const ExecutionEvent& e : robot.finish_waits(at)) record(robot.id(), e, outcome_of, result);
+      ++result.reauctions;
+      apply_allocation(at, request_of.at(id), policy, robots, outcome_of, result);
+    }
+  };
+
+  // The robot has learned that the leg under way ends late: it re-times its plan and lets go of
+  // the hard requests that plan makes late while a robot at their pickup could still make them.
+  const double fastest_mps = std::max_element(fleet_.classes.begin(), fleet_.classes.end(), [](const auto& a, const auto& b) {
+                               return a.speed_mps < b.speed_mps;
+                             })->speed_mps;
+  auto learn_delay = [&](std::size_t k, Millis now) {
+    RobotExecution& robot = robots[k];
+    bodies[k].delay_known = true;
+    if (!robot.delay_front(now, bodies[k].actual_end)) return;
+    const Millis margin = robot.planner().options().hard_deadline_margin;
+    for (RequestId id : robot.late_hard_requests(now)) {
+      const ServiceRequest& r = request_of.at(id);
+      if (now + seconds_to_millis(map_.meters(r.pickup, r.dropoff) / fastest_mps) > r.deadline - margin) continue;
+      if (robot.cancel(now, id)) to_auction.emplace_back(now, id);
+    }
+  };
+
+  auto handle = [&](std::size_t k, const std::vector<ExecutionEvent>& events) {
+    for (const ExecutionEvent& e : events) {
+      record(robots[k].id(), e, outcome_of, result);
+      if (e.kind == ExecutionEvent::Kind::dropped) to_auction.emplace_back(e.time, e.request);
+    }
+  };
+
+  // Every body event up to and including `t`, in time order over the fleet (ties: robot order),
+  // each re-auction as soon as its request is let go.
+  auto advance_all = [&](Millis t) {
+    while (true) {
+      std::optional<std::size_t> first;
+      Millis when = 0;
+      for (std::size_t k = 0; k < robots.size(); ++k) {
+        const auto next = next_event(k);
+        if (next && *next <= t && (!first || *next < when)) {
+          first = k;
+          when = *next;
+        }
+      }
+      if (!to_auction.empty() && to_auction.front().first <= t && (!first || to_auction.front().first <= when)) {
+        reauction(to_auction.front().first);
+        continue;
+      }
+      if (!first) break;
+      RobotExecution& robot = robots[*first];
+      FloorBody& body = bodies[*first];
+      const Segment& front = robot.plan().front();
+      if (front.kind == Segment::Kind::wait) {
+        handle(*first, robot.finish_waits(when));
+      } else if (!body.delay_known && body.actual_end > front.end && when < body.actual_end) {
+        learn_delay(*first, when);
+      } else {
+        body.under_way = false;
+        handle(*first, robot.complete_front(body.actual_end, body.energy_end_j));
+      }
+    }
+    for (auto& robot : robots)
+      for (const ExecutionEvent& e : robot.finish_waits(t)) record(robot.id(), e, outcome_of, result);
+  };
+
+  Millis previous_arrival = 0;
+  for (const ServiceRequest& request : requests) {
+    if (request.arrival < previous_arrival) throw std::invalid_argument("requests must be sorted by arrival");
+    previous_arrival = request.arrival;
+    const Millis now = request.arrival + floor.award_delay;
+    advance_all(now);
+    outcome_of[request.id] = result.outcomes.size();
+    request_of[request.id] = request;
+    result.outcomes.emplace_back().id = request.id;
+    apply_allocation(now, request, policy, robots, outcome_of, result);
+  }
+  // Until every accepted request is delivered, then long enough for idle robots to charge.
+  const auto busy = [&] {
+    return !to_auction.empty() ||
+           std::any_of(robots.begin(), robots.end(), [](const RobotExecution& r) { return !r.srl().empty(); });
+  };
+  Millis end = previous_arrival + floor.award_delay;
+  const Millis step = seconds_to_millis(60);
+  const Millis give_up = end + seconds_to_millis(4 * 3600);
+  while (busy() && end < give_up) advance_all(end += step);
+  advance_all(end + energy_.charging_time() * 2 + seconds_to_millis(3600));
+  count_outcomes(result);
+  return result;
+}
+
+void FleetSimulator::count_outcomes(SimulationResult& result) {
   std::stable_sort(result.events.begin(), result.events.end(),
                    [](const RobotEvent& a, const RobotEvent& b) { return a.event.time < b.event.time; });
   for (const RequestOutcome& o : result.outcomes) {
@@ -111,7 +292,6 @@ SimulationResult FleetSimulator::run(const std::vector<ServiceRequest>& requests
       throw std::logic_error("request " + std::to_string(o.id) + " was awarded but never delivered");
     }
   }
-  return result;
 }
 
 }  // namespace hmr

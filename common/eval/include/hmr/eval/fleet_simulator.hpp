@@ -4,12 +4,14 @@
 // RobotExecution. Deterministic; no clock or threads.
 #pragma once
 
+#include <optional>
 #include <vector>
 
 #include "hmr/auction.hpp"
 #include "hmr/distance_table.hpp"
 #include "hmr/energy.hpp"
 #include "hmr/eval/allocator.hpp"
+#include "hmr/eval/floor_model.hpp"
 #include "hmr/execution.hpp"
 #include "hmr/fleet.hpp"
 #include "hmr/planner.hpp"
@@ -18,8 +20,8 @@ namespace hmr {
 
 struct SimulationOptions {
   PlanningOptions planning;
-  // Each class plans with its fleet file's travel model (what `robot_agent --travel fleet`
-  // does) instead of planning.travel.
+  // Each class plans with its fleet file's travel model and energy factor (what `robot_agent
+  // --travel fleet` does) instead of planning.travel and eq. 3 as it stands.
   bool class_travel = false;
   // Where each robot (in Fleet::robots() order) waits when free, as `robot_agent --idle-wait
   // spread` does (hmr/waiting_places.hpp); empty: where it is, as the paper's.
@@ -28,6 +30,13 @@ struct SimulationOptions {
   ExecutionOptions execution;
   BidMethod bid_method = BidMethod::fast;
   std::uint64_t seed = 1;  // of the stochastic allocators (ga-mr), mixed with each request id
+  // Execution on a floor fitted from live runs instead of the paper's ideal one: each leg takes
+  // its planned time times a draw of the class's ratios (seeded by `seed` and the robot), draws
+  // eq. 3 times a draw of its energy ratios, a robot learns of a late leg at its planned end
+  // (re-timing its plan and releasing hard requests it would deliver late while a robot at the
+  // pickup could still make them, as robot_agent --monitor on does), requests a robot drops are
+  // auctioned again, and every award comes the model's delay after its request.
+  std::optional<FloorModel> floor;
 };
 
 struct RequestOutcome {
@@ -52,6 +61,7 @@ struct SimulationResult {
   Millis total_penalty = 0;              // eq. 10 over completed requests
   Millis makespan = 0;                   // last delivery
   std::size_t transfers = 0;             // awarded requests moved to another robot (hmr-odta+)
+  std::size_t reauctions = 0;            // on a floor model: requests dropped or released, auctioned again
   double mean_penalty_s() const {
     return completed ? millis_to_seconds(total_penalty) / static_cast<double>(completed) : 0.0;
   }
@@ -60,7 +70,7 @@ struct SimulationResult {
 class FleetSimulator {
  public:
   FleetSimulator(const Fleet& fleet, const DistanceTable& map, SimulationOptions options = {});
-  FleetSimulator(const FleetSimulator&) = delete;  // the planners refer to energy_
+  FleetSimulator(const FleetSimulator&) = delete;  // the planners refer to class_energy_
   FleetSimulator& operator=(const FleetSimulator&) = delete;
   // `requests` sorted by arrival. Runs until every accepted request is delivered.
   SimulationResult run(const std::vector<ServiceRequest>& requests, const AllocationPolicy& policy) const;
@@ -70,12 +80,15 @@ class FleetSimulator {
  private:
   // Every robot at its class's dock at t = 0 with a full battery.
   std::vector<RobotExecution> starting_robots() const;
+  SimulationResult run_on_floor(const std::vector<ServiceRequest>& requests, const AllocationPolicy& policy) const;
+  static void count_outcomes(SimulationResult& result);
 
   const Fleet& fleet_;
   const DistanceTable& map_;
   SimulationOptions options_;
-  EnergyModel energy_;
-  std::vector<RobotPlanner> planners_;  // one per class
+  EnergyModel energy_;                    // eq. 3 as the paper has it: what ideal bodies draw
+  std::vector<EnergyModel> class_energy_;  // what each class plans with
+  std::vector<RobotPlanner> planners_;     // one per class
 };
 
 }  // namespace hmr
