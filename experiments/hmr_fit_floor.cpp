@@ -1,6 +1,6 @@
 // hmr_fit_floor: fits the floor model the in-process simulator drives its robots through
-// (hmr/eval/floor_model.hpp) from live runs: every leg the agents logged (planned and driven
-// time, energy drawn and eq. 3's) and every award the request server recorded.
+// (hmr/eval/floor_model.hpp) from live runs: every leg the agents logged (length, driven time,
+// energy drawn and eq. 3's) and every award the request server recorded.
 #include <sqlite3.h>
 
 #include <algorithm>
@@ -53,7 +53,7 @@ std::vector<fs::path> run_folders(const fs::path& root) {
 // The agents' leg lines (robot_agent's AgentCore::record_leg), in R<class>_<n>.log.
 std::vector<hmr::FloorLeg> legs_of(const fs::path& run_dir, const hmr::Fleet& fleet, const hmr::DistanceTable& map) {
   static const std::regex line(
-      R"(leg (\S+) -> (\S+) [0-9.]+ m: planned ([0-9.]+) s, drove ([0-9.]+) s \(d/v [0-9.]+ s\); (-?[0-9.]+) J \(eq\. 3: ([0-9.]+) J\))");
+      R"(leg (\S+) -> (\S+) ([0-9.]+) m: planned [0-9.]+ s, drove (-?[0-9.]+) s \(d/v [0-9.]+ s\); (-?[0-9.]+) J \(eq\. 3: ([0-9.]+) J\))");
   std::vector<hmr::FloorLeg> legs;
   for (const auto& entry : fs::directory_iterator(run_dir)) {
     std::smatch m;
@@ -97,8 +97,9 @@ int main(int argc, char** argv) {
   Options o;
   hmr::CommandLine cli("hmr_fit_floor",
                        "Fits the floor model hmr_sim --floor drives its robots through from live runs' folders\n"
-                       "(hmr_fleet --run-dir): each class's leg time against the plan's, energy against eq. 3's,\n"
-                       "and the delay from a request's arrival to its award.");
+                       "(hmr_fleet --run-dir): each class's leg times, by kind of leg, against the fleet file's\n"
+                       "expected ones (its travel cold start), energy against eq. 3's, and the delay from a\n"
+                       "request's arrival to its award.");
   cli.option("fleet", "FILE", "Fleet file the runs used", o.fleet);
   cli.option("map", "FILE", "Map file the runs used", o.map);
   cli.option("out", "FILE", "Floor model to write (JSON)", o.out);
@@ -136,7 +137,7 @@ int main(int argc, char** argv) {
                     at(d->energy_ratio, 0.5), at(d->energy_ratio, 0.9));
       std::printf("\n");
     }
-    std::printf("  (t: time over the plan, p50/p90; +s: seconds past it; E: energy over eq. 3)\n");
+    std::printf("  (t: time over the expected, p50/p90; +s: seconds past it; E: energy over eq. 3)\n");
     std::printf("  award %.2f s after arrival (median of %zu)\n  written to %s\n", hmr::millis_to_seconds(model.award_delay),
                 delays.size(), o.out.c_str());
   } catch (const std::exception& e) {

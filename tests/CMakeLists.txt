@@ -131,7 +131,7 @@ set_tests_properties(hmr_sim.refuses_a_bad_floor_model PROPERTIES LABELS integra
 add_test(NAME hmr_fit_floor.fits_the_agents_legs
          COMMAND hmr_fit_floor ${CMAKE_CURRENT_SOURCE_DIR}/data/floor-run --out ${CMAKE_CURRENT_BINARY_DIR}/floor-run.json)
 set_tests_properties(hmr_fit_floor.fits_the_agents_legs PROPERTIES LABELS integration
-  PASS_REGULAR_EXPRESSION "floor-run: 6 legs, 0 awards.*CL0 +3 +1.06/1.31 +1.09/1.22 +1 +1.55/1.55 .*CL3 +1 .* 1 +0.71/0.71 .*written to")
+  PASS_REGULAR_EXPRESSION "floor-run: 6 legs, 0 awards.*CL0 +3 +1.16/1.41 +1.09/1.22 +1 +1.55/1.55 .*CL3 +1 .* 1 +0.71/0.71 .*written to")
 add_test(NAME hmr_fit_floor.refuses_a_folder_without_runs COMMAND hmr_fit_floor ${CMAKE_CURRENT_SOURCE_DIR} --out x.json)
 set_tests_properties(hmr_fit_floor.refuses_a_folder_without_runs PROPERTIES LABELS integration
   PASS_REGULAR_EXPRESSION "holds no run folder")

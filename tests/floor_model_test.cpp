@@ -40,10 +40,11 @@ class FloorModelTest : public ::testing::Test {
   DistanceTable map = test::hospital_corridor();
   std::vector<ServiceRequest> requests = test::generated_requests(fleet, map, 120, DeadlineConfig::mixed, 4);
 
-  SimulationResult run(std::optional<FloorModel> floor, std::uint64_t seed = 1) const {
+  SimulationResult run(std::optional<FloorModel> floor, std::uint64_t seed = 1, bool learning = true) const {
     SimulationOptions options;
     options.class_travel = true;
     options.floor = std::move(floor);
+    options.floor_learning = learning;
     options.seed = seed;
     return FleetSimulator(fleet, map, options).run(requests);
   }
@@ -63,23 +64,27 @@ TEST_F(FloorModelTest, QuantilesAreTakenAtTheMidpointsAndDrawnBetweenThem) {
   EXPECT_EQ(draw_quantile({}, rng), 1.0);
 }
 
-TEST_F(FloorModelTest, TheFitSplitsLegsByKindAndKeepsTheMedianAward) {
+TEST_F(FloorModelTest, TheFitSplitsLegsByKindAgainstTheColdStartAndKeepsTheMedianAward) {
+  const RobotClass& cl0 = fleet.classes[0];
+  const auto expected = [&](double meters, bool from_dock) {
+    return millis_to_seconds(cl0.travel.expected.at(meters, cl0.speed_mps, from_dock));
+  };
   std::vector<FloorLeg> legs;
   for (int i = 0; i < 50; ++i) {
-    legs.push_back({0, false, false, 10.0, 12.0, 130.0, 100.0});  // 1.2 x planned, 1.3 x eq. 3
-    legs.push_back({0, false, true, 10.0, 30.0, 100.0, 100.0});   // 20 s in a queue for a slot
-    legs.push_back({0, true, false, 20.0, 16.0, 150.0, 100.0});   // out of a dock: quicker than planned
+    legs.push_back({0, false, false, 10.0, 1.2 * expected(10.0, false), 130.0, 100.0});  // 1.3 x eq. 3
+    legs.push_back({0, false, true, 10.0, expected(10.0, false) + 20.0, 100.0, 100.0});  // 20 s queueing for a slot
+    legs.push_back({0, true, false, 20.0, 0.8 * expected(20.0, true), 150.0, 100.0});    // out of a dock
   }
   const FloorModel model = fit_floor(fleet, legs, {1.0, 2.0, 9.0}, 3, 10);
   ASSERT_EQ(model.classes.size(), fleet.classes.size());
-  const FloorClass& cl0 = model.classes[0];
-  EXPECT_EQ(cl0.legs(), 150u);
-  EXPECT_DOUBLE_EQ(cl0.between_places.time[5], 1.2);
-  EXPECT_DOUBLE_EQ(cl0.between_places.energy_ratio[5], 1.3);
-  EXPECT_DOUBLE_EQ(cl0.to_dock.time[5], 20.0);
-  EXPECT_DOUBLE_EQ(cl0.from_dock.time[5], 0.8);
-  EXPECT_DOUBLE_EQ(cl0.from_dock.energy_ratio[5], 1.5);
-  EXPECT_EQ(model.classes[1].between_places.time, std::vector<double>{1.0});  // no legs: as planned
+  const FloorClass& fitted = model.classes[0];
+  EXPECT_EQ(fitted.legs(), 150u);
+  EXPECT_NEAR(fitted.between_places.time[5], 1.2, 1e-3);
+  EXPECT_DOUBLE_EQ(fitted.between_places.energy_ratio[5], 1.3);
+  EXPECT_NEAR(fitted.to_dock.time[5], 20.0, 1e-3);
+  EXPECT_NEAR(fitted.from_dock.time[5], 0.8, 1e-3);
+  EXPECT_DOUBLE_EQ(fitted.from_dock.energy_ratio[5], 1.5);
+  EXPECT_EQ(model.classes[1].between_places.time, std::vector<double>{1.0});  // no legs: as expected
   EXPECT_EQ(model.classes[1].to_dock.time, std::vector<double>{0.0});
   EXPECT_EQ(model.award_delay, 2000);
 }
@@ -110,7 +115,8 @@ TEST_F(FloorModelTest, AModelSavedLoadsBackAndABadOneIsRefusedNamingTheField) {
 
 TEST_F(FloorModelTest, OnAFloorThatDrivesAsPlannedTheFleetServesAsIdeally) {
   const SimulationResult ideal = run(std::nullopt);
-  const SimulationResult floor = run(exact_floor(fleet));
+  // Not learning: legs exactly as expected would teach a bound bolder than the cold start's.
+  const SimulationResult floor = run(exact_floor(fleet), 1, false);
   test::check_invariants(fleet, requests, floor);
   EXPECT_EQ(floor.completed, ideal.completed);
   EXPECT_EQ(floor.rejected, ideal.rejected);

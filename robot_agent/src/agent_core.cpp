@@ -754,12 +754,21 @@ void AgentCore::on_task_event(const msg::TaskEvent& event, Millis sim, WallTime 
 
 void AgentCore::on_peer(RobotId robot, bool alive, Millis sim, WallTime wall, Outbox& out) {
   if (robot == config_.self || !fleet_.contains(robot)) return;
+  // The view's changes after start-up are logged: a fleet whose robots do not all see each other
+  // holds README command 1 at its start (seen once: 48 of 80 robots seeing all for 300 s).
+  const auto view = [&] { return std::to_string(alive_.size()) + " of " + std::to_string(fleet_.robot_count()); };
   if (alive) {
-    if (alive_.insert(robot).second) view_grew_wall_ = wall;
-    if (!discovered_ && alive_.size() == fleet_.robot_count()) discovered_ = true;
+    if (alive_.insert(robot).second) {
+      view_grew_wall_ = wall;
+      if (discovered_) out.notes.push_back("peer " + robot.str() + " back: sees " + view());
+    }
+    if (!discovered_ && alive_.size() == fleet_.robot_count()) {
+      discovered_ = true;
+      out.notes.push_back("sees the whole fleet: " + view());
+    }
     return;
   }
-  alive_.erase(robot);
+  if (alive_.erase(robot)) out.notes.push_back("peer " + robot.str() + " gone: sees " + view());
   // What it held and had not picked up goes back to the fleet (the responsible auctioneer among
   // the living opens it below, in a new round); what it had on board is lost with it.
   for (auto& [id, known] : requests_) {
@@ -998,24 +1007,6 @@ void AgentCore::on_leg(const msg::LegRecord& leg, Millis sim, Outbox& out) {
   if (map_.distances().is_dock(to)) return;  // as in on_body
   learn({leg.meters / leg.speed_mps, millis_to_seconds(leg.actual_ms), map_.distances().is_dock(from)}, sim, out);
 }
-
-namespace {
-
-// Two travel models plan alike when a 10 m leg's expected time and bound, from a dock or not,
-// differ by under 2 %.
-bool plans_alike(const TravelModel& a, const TravelModel& b, double speed_mps) {
-  const auto close = [&](const LegTime& x, const LegTime& y) {
-    for (const bool from_dock : {false, true}) {
-      const auto tx = static_cast<double>(x.at(10.0, speed_mps, from_dock));
-      const auto ty = static_cast<double>(y.at(10.0, speed_mps, from_dock));
-      if (std::abs(tx - ty) > 0.02 * ty) return false;
-    }
-    return true;
-  };
-  return close(a.expected, b.expected) && close(a.bound, b.bound);
-}
-
-}  // namespace
 
 void AgentCore::learn(const LegObservation& leg, Millis sim, Outbox& out) {
   if (!config_.learn_travel || !travel_.add(leg)) return;

@@ -11,6 +11,18 @@
 
 namespace hmr {
 
+bool plans_alike(const TravelModel& a, const TravelModel& b, double speed_mps) {
+  const auto close = [&](const LegTime& x, const LegTime& y) {
+    for (const bool from_dock : {false, true}) {
+      const auto tx = static_cast<double>(x.at(10.0, speed_mps, from_dock));
+      const auto ty = static_cast<double>(y.at(10.0, speed_mps, from_dock));
+      if (std::abs(tx - ty) > 0.02 * ty) return false;
+    }
+    return true;
+  };
+  return close(a.expected, b.expected) && close(a.bound, b.bound);
+}
+
 TravelEstimator::TravelEstimator(TravelModel cold_start, Options options)
     : cold_start_(cold_start), options_(options), model_(cold_start) {
   if (!cold_start.valid()) throw std::invalid_argument("travel model: fixed part must be >= 0 and pace in (0, 1]");

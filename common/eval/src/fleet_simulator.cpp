@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
 #include <map>
 #include <random>
 #include <stdexcept>
+#include <tuple>
 
 #include "hmr/eval/allocation_policies.hpp"
 
@@ -65,7 +67,12 @@ struct FloorBody {
   Millis actual_end = 0;
   double energy_end_j = 0;
   bool delay_known = false;  // its robot has re-timed the plan for the late end
+  Millis next_report = 0;    // when the body next reports its progress to its robot
 };
+
+// What happens next to a body: a wait ends, it reports (its robot checks its hard requests), its
+// robot learns the leg is late (at the leg's planned end), or it arrives.
+enum class BodyEvent { wait_end, report, late, arrival };
 
 bool same_leg(const Segment& a, const Segment& b) {
   return a.kind == b.kind && a.from == b.from && a.to == b.to && a.begin == b.begin;
@@ -152,36 +159,68 @@ SimulationResult FleetSimulator::run_on_floor(const std::vector<ServiceRequest>&
   std::map<RequestId, ServiceRequest> request_of;
   std::vector<std::pair<Millis, RequestId>> to_auction;  // dropped or released, in time order
 
+  // Each class learns its travel times from the legs its robots drive, as the agents do from
+  // their own and their class's legs (hmr/travel_model.hpp), and re-plans when what it learned
+  // no longer plans alike; deque: the robots refer to their planners.
+  std::vector<TravelEstimator> learners;
+  std::deque<RobotPlanner> learned_planners;
+  for (const RobotClass& cls : fleet_.classes) learners.emplace_back(cls.travel);
+  auto learn = [&](std::size_t k, const Segment& leg, Millis arrived) {
+    const auto c = static_cast<std::size_t>(robots[k].id().cls);
+    const RobotClass& cls = fleet_.classes[c];
+    // A leg to a dock ends when a charging slot is free: its wait is the dock's, not travel.
+    if (map_.is_dock(leg.to) || !learners[c].add({map_.meters(leg.from, leg.to) / cls.speed_mps,
+                                                   millis_to_seconds(arrived - leg.begin), map_.is_dock(leg.from)}))
+      return;
+    const RobotPlanner& current = robots[k].planner();
+    if (plans_alike(learners[c].model(), current.options().travel, cls.speed_mps)) return;
+    PlanningOptions options = current.options();
+    options.travel = learners[c].model();
+    const RobotPlanner& next =
+        learned_planners.emplace_back(cls, fleet_.efficiency(static_cast<int>(c)), map_, class_energy_[c], options);
+    for (RobotExecution& robot : robots)
+      if (static_cast<std::size_t>(robot.id().cls) == c) robot.use_planner(arrived, next);
+  };
+
   // When the body of robot k next changes anything: a wait's end, a late leg's planned end (its
   // robot learns it is late), the true end of a leg or charge. Sets off a body on a new segment.
-  auto next_event = [&](std::size_t k) -> std::optional<Millis> {
+  auto next_event = [&](std::size_t k) -> std::optional<std::pair<Millis, BodyEvent>> {
     const auto& plan = robots[k].plan();
     if (plan.empty()) return std::nullopt;
     const Segment& front = plan.front();
-    if (front.kind == Segment::Kind::wait) return front.end;
+    if (front.kind == Segment::Kind::wait) return std::pair{front.end, BodyEvent::wait_end};
     FloorBody& body = bodies[k];
     if (!body.under_way || !same_leg(body.leg, front)) {
-      body = {true, front, front.end, front.energy_end_j, false};
+      body = {true, front, front.end, front.energy_end_j, false, front.begin + floor.report_interval};
       if (front.kind == Segment::Kind::travel) {
+        const RobotClass& robot_class = robots[k].planner().robot_class();
         const FloorClass& cls = floor.classes[static_cast<std::size_t>(robots[k].id().cls)];
-        const auto planned = static_cast<double>(front.end - front.begin);
+        const double meters = map_.meters(front.from, front.to);
+        const auto expected = static_cast<double>(
+            robot_class.travel.expected.at(meters, robot_class.speed_mps, map_.is_dock(front.from)));
         double driven = 0, energy_ratio = 1;
-        if (map_.is_dock(front.to)) {  // its queue's seconds, at least a quarter of its plan driven
-          driven = std::max(0.25 * planned, planned + 1000.0 * draw_quantile(cls.to_dock.time, draws[k]));
+        if (map_.is_dock(front.to)) {  // its queue's seconds, at least a quarter of the expected driven
+          driven = std::max(0.25 * expected, expected + 1000.0 * draw_quantile(cls.to_dock.time, draws[k]));
           energy_ratio = draw_quantile(cls.to_dock.energy_ratio, draws[k]);
         } else {
           const FloorDraws& kind = map_.is_dock(front.from) ? cls.from_dock : cls.between_places;
-          driven = planned * draw_quantile(kind.time, draws[k]);
+          driven = expected * draw_quantile(kind.time, draws[k]);
           energy_ratio = draw_quantile(kind.energy_ratio, draws[k]);
         }
         body.actual_end = front.begin + static_cast<Millis>(std::llround(driven));
-        const double eq3 = energy_.travel_energy(robots[k].planner().robot_class(), map_.meters(front.from, front.to),
-                                                 front.load_kg);
+        const double eq3 = energy_.travel_energy(robot_class, meters, front.load_kg);
         body.energy_end_j = std::max(0.0, front.energy_begin_j - eq3 * energy_ratio);
       }
     }
-    if (!body.delay_known && body.actual_end > front.end) return std::max(front.end, front.begin);
-    return body.actual_end;
+    std::pair next{body.actual_end, BodyEvent::arrival};
+    if (!body.delay_known && body.actual_end > front.end) next = {std::max(front.end, front.begin), BodyEvent::late};
+    const auto& srl = robots[k].srl();
+    const bool hard_to_watch = std::any_of(srl.begin(), srl.end(), [](const ScheduledRequest& e) {
+      return e.request.hard() && !e.picked_up;
+    });
+    if (hard_to_watch && floor.report_interval > 0 && body.next_report < next.first)
+      next = {body.next_report, BodyEvent::report};
+    return next;
   };
 
   auto reauction = [&](Millis now) {
@@ -212,6 +251,21 @@ SimulationResult FleetSimulator::run_on_floor(const std::vector<ServiceRequest>&
     }
   };
 
+  // A body's report: as the agents' monitoring does at the last report that can, the robot lets
+  // go of a hard request its plan delivers late at the bound, while one at the pickup could
+  // still make it.
+  auto report = [&](std::size_t k, Millis now) {
+    RobotExecution& robot = robots[k];
+    bodies[k].next_report = now + floor.report_interval;
+    const Millis margin = robot.planner().options().hard_deadline_margin;
+    for (RequestId id : robot.late_hard_requests(now, true)) {
+      const ServiceRequest& r = request_of.at(id);
+      const Millis quickest = seconds_to_millis(map_.meters(r.pickup, r.dropoff) / fastest_mps);
+      const bool last_chance = now + floor.report_interval + quickest > r.deadline - margin;
+      if (last_chance && now + quickest <= r.deadline - margin && robot.cancel(now, id)) to_auction.emplace_back(now, id);
+    }
+  };
+
   auto handle = [&](std::size_t k, const std::vector<ExecutionEvent>& events) {
     for (const ExecutionEvent& e : events) {
       record(robots[k].id(), e, outcome_of, result);
@@ -225,11 +279,12 @@ SimulationResult FleetSimulator::run_on_floor(const std::vector<ServiceRequest>&
     while (true) {
       std::optional<std::size_t> first;
       Millis when = 0;
+      BodyEvent what = BodyEvent::arrival;
       for (std::size_t k = 0; k < robots.size(); ++k) {
         const auto next = next_event(k);
-        if (next && *next <= t && (!first || *next < when)) {
+        if (next && next->first <= t && (!first || next->first < when)) {
           first = k;
-          when = *next;
+          std::tie(when, what) = *next;
         }
       }
       if (!to_auction.empty() && to_auction.front().first <= t && (!first || to_auction.front().first <= when)) {
@@ -239,14 +294,17 @@ SimulationResult FleetSimulator::run_on_floor(const std::vector<ServiceRequest>&
       if (!first) break;
       RobotExecution& robot = robots[*first];
       FloorBody& body = bodies[*first];
-      const Segment& front = robot.plan().front();
-      if (front.kind == Segment::Kind::wait) {
-        handle(*first, robot.finish_waits(when));
-      } else if (!body.delay_known && body.actual_end > front.end && when < body.actual_end) {
-        learn_delay(*first, when);
-      } else {
-        body.under_way = false;
-        handle(*first, robot.complete_front(body.actual_end, body.energy_end_j));
+      switch (what) {
+        case BodyEvent::wait_end: handle(*first, robot.finish_waits(when)); break;
+        case BodyEvent::report: report(*first, when); break;
+        case BodyEvent::late: learn_delay(*first, when); break;
+        case BodyEvent::arrival: {
+          body.under_way = false;
+          const Segment leg = body.leg;
+          handle(*first, robot.complete_front(body.actual_end, body.energy_end_j));
+          if (leg.kind == Segment::Kind::travel && options_.floor_learning) learn(*first, leg, body.actual_end);
+          break;
+        }
       }
     }
     for (auto& robot : robots)

@@ -71,11 +71,13 @@ FloorModel fit_floor(const Fleet& fleet, const std::vector<FloorLeg>& legs, cons
     return d;
   };
   for (std::size_t c = 0; c < fleet.classes.size(); ++c) {
+    const RobotClass& cls = fleet.classes[c];
     Samples between, from, to;
     for (const FloorLeg& leg : legs) {
-      if (leg.cls != static_cast<int>(c) || !(leg.planned_s > 0.0) || !(leg.actual_s > 0.0)) continue;
+      if (leg.cls != static_cast<int>(c) || !(leg.meters > 0.0) || !(leg.actual_s > 0.0)) continue;
+      const double expected = millis_to_seconds(cls.travel.expected.at(leg.meters, cls.speed_mps, leg.from_dock));
       Samples& kind = leg.to_dock ? to : leg.from_dock ? from : between;
-      kind.time.push_back(leg.to_dock ? leg.actual_s - leg.planned_s : leg.actual_s / leg.planned_s);
+      kind.time.push_back(leg.to_dock ? leg.actual_s - expected : leg.actual_s / expected);
       if (leg.eq3_j > 0.0 && leg.used_j > 0.0) kind.energy.push_back(leg.used_j / leg.eq3_j);
     }
     model.classes.push_back({fleet.classes[c].name, draws(between, 1.0), draws(from, 1.0), draws(to, 0.0)});
@@ -99,6 +101,11 @@ FloorModel FloorModel::load(const std::string& path, const Fleet& fleet) {
   if (!j.contains("award_delay_s") || !j["award_delay_s"].is_number() || j["award_delay_s"].get<double>() < 0)
     throw std::runtime_error(path + ": award_delay_s: a number of seconds >= 0 is required");
   model.award_delay = seconds_to_millis(j["award_delay_s"].get<double>());
+  if (j.contains("report_interval_s")) {
+    if (!j["report_interval_s"].is_number() || !(j["report_interval_s"].get<double>() > 0))
+      throw std::runtime_error(path + ": report_interval_s: a number of seconds > 0 is required");
+    model.report_interval = seconds_to_millis(j["report_interval_s"].get<double>());
+  }
   const json& classes = j.value("classes", json::array());
   if (classes.size() != fleet.classes.size())
     throw std::runtime_error(path + ": classes: " + std::to_string(fleet.classes.size()) + " entries (fleet " +
@@ -136,7 +143,7 @@ void FloorModel::save(const std::string& path) const {
   };
   out << "{\n  \"fleet\": " << json(fleet).dump() << ",\n  \"runs\": " << runs
       << ",\n  \"award_delay_s\": " << json(std::round(millis_to_seconds(award_delay) * 1000.0) / 1000.0).dump()
-      << ",\n  \"classes\": [\n";
+      << ",\n  \"report_interval_s\": " << json(millis_to_seconds(report_interval)).dump() << ",\n  \"classes\": [\n";
   for (std::size_t c = 0; c < classes.size(); ++c) {
     const FloorClass& fc = classes[c];
     out << "    {\"name\": " << json(fc.name).dump() << ",\n     \"between_places\": " << kind(fc.between_places)

@@ -34,6 +34,10 @@ struct TravelModel {
   bool operator==(const TravelModel&) const = default;
 };
 
+// Two travel models plan alike when a 10 m leg's expected time and bound, from a dock or not,
+// differ by under 2 %: a learner re-plans only when its model no longer does.
+bool plans_alike(const TravelModel& a, const TravelModel& b, double speed_mps);
+
 // One leg a robot drove: its length over the class speed (d / v), how long it took, and
 // whether it left a dock.
 struct LegObservation {

@@ -31,12 +31,15 @@ struct SimulationOptions {
   BidMethod bid_method = BidMethod::fast;
   std::uint64_t seed = 1;  // of the stochastic allocators (ga-mr), mixed with each request id
   // Execution on a floor fitted from live runs instead of the paper's ideal one: each leg takes
-  // its planned time times a draw of the class's ratios (seeded by `seed` and the robot), draws
-  // eq. 3 times a draw of its energy ratios, a robot learns of a late leg at its planned end
+  // and draws what the class's draws for its kind of leg say (seeded by `seed` and the robot;
+  // hmr/eval/floor_model.hpp), a robot learns of a late leg at its planned end
   // (re-timing its plan and releasing hard requests it would deliver late while a robot at the
   // pickup could still make them, as robot_agent --monitor on does), requests a robot drops are
   // auctioned again, and every award comes the model's delay after its request.
   std::optional<FloorModel> floor;
+  // On a floor model, each class learns its travel times from its legs and re-plans with them,
+  // as the agents do (robot_agent --travel learned, their default).
+  bool floor_learning = true;
 };
 
 struct RequestOutcome {

@@ -17,8 +17,10 @@
 namespace hmr {
 
 // Draws for one kind of leg, each a list of quantiles at the midpoints (i + 0.5) / n of its
-// samples: how long it takes (a ratio to its planned time, or seconds past it) and how much
-// energy it draws over eq. 3's.
+// samples: how long it takes against the fleet file's expected time for it (the class's travel
+// cold start: a ratio, or seconds past it) and how much energy it draws over eq. 3's. Against
+// the cold start, not the live plan, so that the simulated robots may learn their travel times
+// from the legs drawn, as the agents do, without the draws following what they learn.
 struct FloorDraws {
   std::vector<double> time;
   std::vector<double> energy_ratio;
@@ -31,9 +33,9 @@ struct FloorDraws {
 // wait, which does not grow with the leg as driving does: its time is seconds past the plan).
 struct FloorClass {
   std::string name;         // the fleet class it was fitted for ("CL0")
-  FloorDraws between_places;  // time: actual / planned
-  FloorDraws from_dock;       // time: actual / planned
-  FloorDraws to_dock;         // time: seconds past the plan
+  FloorDraws between_places;  // time: actual / expected
+  FloorDraws from_dock;       // time: actual / expected
+  FloorDraws to_dock;         // time: seconds past the expected
   std::size_t legs() const { return between_places.legs + from_dock.legs + to_dock.legs; }
 };
 
@@ -41,6 +43,9 @@ struct FloorModel {
   std::string fleet;                   // the fleet's name
   std::vector<FloorClass> classes;     // in the fleet file's class order
   Millis award_delay = 0;              // median, a request's arrival to its award
+  // How often a driving body reports to its robot (sim_world: every second of wall time, 20 s
+  // of floor time at x20): the agents' monitoring acts at reports (docs/model.md).
+  Millis report_interval = 20000;
   std::size_t runs = 0;
 
   // Throws std::runtime_error naming the file and the field when it is not a floor model of
@@ -55,11 +60,11 @@ std::vector<double> midpoint_quantiles(std::vector<double> samples, std::size_t 
 // A draw from the distribution the quantiles describe (uniform between neighbouring ones).
 double draw_quantile(const std::vector<double>& quantiles, std::mt19937_64& rng);
 
-// One leg as a live agent logged it ("leg A -> B ...: planned P s, drove D s ...; U J (eq. 3: M J)").
+// One leg as a live agent logged it ("leg A -> B D m: ..., drove T s ...; U J (eq. 3: M J)").
 struct FloorLeg {
   int cls = 0;
   bool from_dock = false, to_dock = false;
-  double planned_s = 0, actual_s = 0;
+  double meters = 0, actual_s = 0;
   double used_j = 0, eq3_j = 0;
 };
 
