@@ -876,11 +876,7 @@ void AgentCore::monitor(const msg::WorldRobot& body, Millis sim, Outbox& out) {
   const Millis delay = predicted - front.end;
   const bool retimed = delay >= config_.retime_step_ms && execution_.delay_front(sim, predicted);
   const Millis margin = planner_->options().hard_deadline_margin;
-  double fastest_mps = 0.0;
-  for (const RobotClass& c : fleet_.classes) fastest_mps = std::max(fastest_mps, c.speed_mps);
-  const auto quickest = [&](const ServiceRequest& r) {  // from its pickup, for the fastest class
-    return seconds_to_millis(map_.distances().meters(r.pickup, r.dropoff) / fastest_mps);
-  };
+  const auto quickest = [&](const ServiceRequest& r) { return quickest_delivery(fleet_, map_.distances(), r); };
   // Late at the expected times once re-timed; and late at the bound, when the next report would
   // come too late to release it (at x20 a body reports every 15-20 simulated seconds: a leg
   // that fell behind between two reports was found late only once no robot could make it).

@@ -81,6 +81,12 @@ bool RobotExecution::delay_front(Millis now, Millis end) {
   return true;
 }
 
+Millis quickest_delivery(const Fleet& fleet, const DistanceTable& map, const ServiceRequest& request) {
+  double fastest_mps = 0.0;
+  for (const RobotClass& c : fleet.classes) fastest_mps = std::max(fastest_mps, c.speed_mps);
+  return seconds_to_millis(map.meters(request.pickup, request.dropoff) / fastest_mps);
+}
+
 std::vector<RequestId> RobotExecution::late_hard_requests(Millis now, bool at_bound) const {
   std::vector<RequestId> late;
   const PlanningView view = planning_view(now);

@@ -78,6 +78,29 @@ bool same_leg(const Segment& a, const Segment& b) {
   return a.kind == b.kind && a.from == b.from && a.to == b.to && a.begin == b.begin;
 }
 
+// A body setting off on `front`: a leg's time and energy drawn for its kind (the queue's seconds
+// for a leg to a dock, at least a quarter of the expected time driven); a charge as planned.
+FloorBody set_off(const Segment& front, const RobotClass& robot_class, const FloorClass& floor, Millis report_interval,
+                  const DistanceTable& map, const EnergyModel& eq3, std::mt19937_64& draws) {
+  FloorBody body{true, front, front.end, front.energy_end_j, false, front.begin + report_interval};
+  if (front.kind != Segment::Kind::travel) return body;
+  const double meters = map.meters(front.from, front.to);
+  const auto expected =
+      static_cast<double>(robot_class.travel.expected.at(meters, robot_class.speed_mps, map.is_dock(front.from)));
+  double driven = 0, energy_ratio = 1;
+  if (map.is_dock(front.to)) {
+    driven = std::max(0.25 * expected, expected + 1000.0 * draw_quantile(floor.to_dock.time, draws));
+    energy_ratio = draw_quantile(floor.to_dock.energy_ratio, draws);
+  } else {
+    const FloorDraws& kind = map.is_dock(front.from) ? floor.from_dock : floor.between_places;
+    driven = expected * draw_quantile(kind.time, draws);
+    energy_ratio = draw_quantile(kind.energy_ratio, draws);
+  }
+  body.actual_end = front.begin + static_cast<Millis>(std::llround(driven));
+  body.energy_end_j = std::max(0.0, front.energy_begin_j - eq3.travel_energy(robot_class, meters, front.load_kg) * energy_ratio);
+  return body;
+}
+
 }  // namespace
 
 FleetSimulator::FleetSimulator(const Fleet& fleet, const DistanceTable& map, SimulationOptions options)
@@ -190,28 +213,9 @@ SimulationResult FleetSimulator::run_on_floor(const std::vector<ServiceRequest>&
     const Segment& front = plan.front();
     if (front.kind == Segment::Kind::wait) return std::pair{front.end, BodyEvent::wait_end};
     FloorBody& body = bodies[k];
-    if (!body.under_way || !same_leg(body.leg, front)) {
-      body = {true, front, front.end, front.energy_end_j, false, front.begin + floor.report_interval};
-      if (front.kind == Segment::Kind::travel) {
-        const RobotClass& robot_class = robots[k].planner().robot_class();
-        const FloorClass& cls = floor.classes[static_cast<std::size_t>(robots[k].id().cls)];
-        const double meters = map_.meters(front.from, front.to);
-        const auto expected = static_cast<double>(
-            robot_class.travel.expected.at(meters, robot_class.speed_mps, map_.is_dock(front.from)));
-        double driven = 0, energy_ratio = 1;
-        if (map_.is_dock(front.to)) {  // its queue's seconds, at least a quarter of the expected driven
-          driven = std::max(0.25 * expected, expected + 1000.0 * draw_quantile(cls.to_dock.time, draws[k]));
-          energy_ratio = draw_quantile(cls.to_dock.energy_ratio, draws[k]);
-        } else {
-          const FloorDraws& kind = map_.is_dock(front.from) ? cls.from_dock : cls.between_places;
-          driven = expected * draw_quantile(kind.time, draws[k]);
-          energy_ratio = draw_quantile(kind.energy_ratio, draws[k]);
-        }
-        body.actual_end = front.begin + static_cast<Millis>(std::llround(driven));
-        const double eq3 = energy_.travel_energy(robot_class, meters, front.load_kg);
-        body.energy_end_j = std::max(0.0, front.energy_begin_j - eq3 * energy_ratio);
-      }
-    }
+    if (!body.under_way || !same_leg(body.leg, front))
+      body = set_off(front, robots[k].planner().robot_class(), floor.classes[static_cast<std::size_t>(robots[k].id().cls)],
+                     floor.report_interval, map_, energy_, draws[k]);
     std::pair next{body.actual_end, BodyEvent::arrival};
     if (!body.delay_known && body.actual_end > front.end) next = {std::max(front.end, front.begin), BodyEvent::late};
     const auto& srl = robots[k].srl();
@@ -223,47 +227,44 @@ SimulationResult FleetSimulator::run_on_floor(const std::vector<ServiceRequest>&
     return next;
   };
 
+  auto finish_all_waits = [&](Millis now) {
+    for (auto& robot : robots)
+      for (const ExecutionEvent& e : robot.finish_waits(now)) record(robot.id(), e, outcome_of, result);
+  };
   auto reauction = [&](Millis now) {
     while (!to_auction.empty() && to_auction.front().first <= now) {
       const auto [at, id] = to_auction.front();
       to_auction.erase(to_auction.begin());
-      for (auto& robot : robots)
-        for (const ExecutionEvent& e : robot.finish_waits(at)) record(robot.id(), e, outcome_of, result);
+      finish_all_waits(at);
       ++result.reauctions;
       apply_allocation(at, request_of.at(id), policy, robots, outcome_of, result);
     }
   };
 
-  // The robot has learned that the leg under way ends late: it re-times its plan and lets go of
-  // the hard requests that plan makes late while a robot at their pickup could still make them.
-  const double fastest_mps = std::max_element(fleet_.classes.begin(), fleet_.classes.end(), [](const auto& a, const auto& b) {
-                               return a.speed_mps < b.speed_mps;
-                             })->speed_mps;
-  auto learn_delay = [&](std::size_t k, Millis now) {
+  // Robot k lets go of these hard requests, as the agents' monitoring does: each while a robot at
+  // its pickup could still make it and, when `last_chance`, only if the next report would come
+  // too late for that.
+  auto release = [&](std::size_t k, Millis now, const std::vector<RequestId>& late, bool last_chance) {
     RobotExecution& robot = robots[k];
-    bodies[k].delay_known = true;
-    if (!robot.delay_front(now, bodies[k].actual_end)) return;
     const Millis margin = robot.planner().options().hard_deadline_margin;
-    for (RequestId id : robot.late_hard_requests(now)) {
+    for (RequestId id : late) {
       const ServiceRequest& r = request_of.at(id);
-      if (now + seconds_to_millis(map_.meters(r.pickup, r.dropoff) / fastest_mps) > r.deadline - margin) continue;
-      if (robot.cancel(now, id)) to_auction.emplace_back(now, id);
+      const Millis quickest = quickest_delivery(fleet_, map_, r);
+      if (last_chance && now + floor.report_interval + quickest <= r.deadline - margin) continue;
+      if (now + quickest <= r.deadline - margin && robot.cancel(now, id)) to_auction.emplace_back(now, id);
     }
   };
-
-  // A body's report: as the agents' monitoring does at the last report that can, the robot lets
-  // go of a hard request its plan delivers late at the bound, while one at the pickup could
-  // still make it.
+  // The robot has learned that the leg under way ends late: it re-times its plan and lets go of
+  // the hard requests that plan makes late at the expected times.
+  auto learn_delay = [&](std::size_t k, Millis now) {
+    bodies[k].delay_known = true;
+    if (robots[k].delay_front(now, bodies[k].actual_end)) release(k, now, robots[k].late_hard_requests(now), false);
+  };
+  // A body's report: at the last report that can, the robot lets go of a hard request its plan
+  // delivers late at the bound.
   auto report = [&](std::size_t k, Millis now) {
-    RobotExecution& robot = robots[k];
     bodies[k].next_report = now + floor.report_interval;
-    const Millis margin = robot.planner().options().hard_deadline_margin;
-    for (RequestId id : robot.late_hard_requests(now, true)) {
-      const ServiceRequest& r = request_of.at(id);
-      const Millis quickest = seconds_to_millis(map_.meters(r.pickup, r.dropoff) / fastest_mps);
-      const bool last_chance = now + floor.report_interval + quickest > r.deadline - margin;
-      if (last_chance && now + quickest <= r.deadline - margin && robot.cancel(now, id)) to_auction.emplace_back(now, id);
-    }
+    release(k, now, robots[k].late_hard_requests(now, true), true);
   };
 
   auto handle = [&](std::size_t k, const std::vector<ExecutionEvent>& events) {
@@ -307,8 +308,7 @@ SimulationResult FleetSimulator::run_on_floor(const std::vector<ServiceRequest>&
         }
       }
     }
-    for (auto& robot : robots)
-      for (const ExecutionEvent& e : robot.finish_waits(t)) record(robot.id(), e, outcome_of, result);
+    finish_all_waits(t);
   };
 
   Millis previous_arrival = 0;

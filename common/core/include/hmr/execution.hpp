@@ -59,6 +59,10 @@ struct ExecutionOptions {
 };
 
 
+// Execution monitoring lets go of a late hard request only while a robot standing at its pickup
+// now could still deliver it in time: this long, from pickup to drop-off at the fleet's top speed.
+Millis quickest_delivery(const Fleet& fleet, const DistanceTable& map, const ServiceRequest& request);
+
 class RobotExecution {
  public:
   RobotExecution(RobotId id, const RobotPlanner& planner, LocationId location, Millis now, double energy_j,
