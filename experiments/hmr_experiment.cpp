@@ -20,7 +20,6 @@
 
 #include "hmr/map.hpp"
 #include "hmr/process/command_line.hpp"
-#include "hmr/waiting_places.hpp"
 #include "study/experiment_grid.hpp"
 
 namespace {
@@ -69,7 +68,7 @@ struct Options {
   std::string allocators = "all";
   std::uint64_t runs = 50;
   std::uint64_t jobs = std::max(1u, std::thread::hardware_concurrency());
-  std::string out = "results.csv", execution = "ideal";
+  std::string out, execution = "ideal";  // out: results.csv, or results-floor.csv on the floor
   std::string config_dir = std::string(HMR_DATA_DIR) + "/config";
   std::string map = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
   bool fresh = false;
@@ -100,8 +99,8 @@ Options parse_options(int argc, char** argv) {
   cli.option("runs", "N", "Seeded runs per fleet, deadline configuration and size (1-999)", o.runs);
   cli.option("allocators", "LIST", "Allocators, comma-separated, or all", o.allocators);
   cli.option("jobs", "N", "Worker threads", o.jobs);
-  cli.option("out", "FILE", "Results CSV (docs/results.md); appended to and resumed (with --execution floor:\n"
-             "      results-floor.csv unless given: keep the two executions' rows apart)", o.out);
+  cli.option("out", "FILE", "Results CSV (docs/results.md); appended to and resumed. Unless given:\n"
+             "      results.csv, or results-floor.csv with --execution floor (keep the two executions' rows apart)", o.out);
   cli.choice("execution", {"ideal", "floor"},
              "The paper's ideal execution, or each fleet's floor model fitted from live runs\n"
              "      (CONFIG_DIR/floor-<name>.json, hmr_fit_floor), planned as the agents plan", o.execution);
@@ -109,22 +108,20 @@ Options parse_options(int argc, char** argv) {
   cli.option("config-dir", "DIR", "Folder of the fleet files", o.config_dir);
   cli.option("map", "FILE", "Map: our .map text format or a ROS map_server .yaml", o.map);
   cli.parse_or_exit(argc, argv);
-  const bool out_given = std::any_of(argv + 1, argv + argc, [](const char* a) { return std::string(a) == "--out"; });
-  if (o.execution == "floor" && !out_given) o.out = "results-floor.csv";
+  if (o.out.empty()) o.out = o.execution == "floor" ? "results-floor.csv" : "results.csv";
   return o;
 }
 
-// How each fleet's runs execute: ideally, or on its floor model planned as the agents plan
-// (their travel models and energy factors, free robots spread over the service places).
+// How each fleet's runs execute: ideally, or on its floor model planned as the agents plan.
 std::map<std::string, hmr::SimulationOptions> execution_of(const Options& o, const std::map<std::string, hmr::Fleet>& fleets,
                                                           const hmr::Map& map) {
   std::map<std::string, hmr::SimulationOptions> options;
   for (const auto& [name, fleet] : fleets) {
     hmr::SimulationOptions& run = options[name];
-    if (o.execution != "floor") continue;
-    run.class_travel = true;
-    run.floor = hmr::FloorModel::load((std::filesystem::path(o.config_dir) / ("floor-" + name + ".json")).string(), fleet);
-    run.waiting_places = hmr::waiting_places(fleet, map);
+    if (o.execution == "floor")
+      run = hmr::as_the_agents_on(
+          hmr::FloorModel::load((std::filesystem::path(o.config_dir) / ("floor-" + name + ".json")).string(), fleet),
+          fleet, map);
   }
   return options;
 }

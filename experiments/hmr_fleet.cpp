@@ -66,11 +66,9 @@ Options parse_options(int argc, char** argv) {
   cli.flag("keep-running", "After the scenario, keep the fleet up until Ctrl-C", o.keep_running);
   cli.parse_or_exit(argc, argv);
   launch.run_dir = o.run_dir;
-  if (o.floor.empty()) {
-    const fs::path fleet_file(launch.fleet_file);
-    const std::string name = fleet_file.filename().string();
-    const fs::path beside = fleet_file.parent_path() / ("floor-" + name.substr(name.rfind("fleet-", 0) == 0 ? 6 : 0));
-    if (name.rfind("fleet-", 0) == 0 && fs::exists(beside)) o.floor = beside.string();
+  if (const fs::path fleet_file(launch.fleet_file); o.floor.empty() && fleet_file.filename().string().starts_with("fleet-")) {
+    const fs::path beside = fleet_file.parent_path() / ("floor-" + fleet_file.filename().string().substr(6));
+    if (fs::exists(beside)) o.floor = beside.string();
   }
   if (o.floor == "none") o.floor.clear();
   launch.agent_args = {"--allocator", o.allocator, "--travel", o.travel, "--idle-wait", o.idle_wait, "--monitor", o.monitor,

@@ -18,7 +18,6 @@
 #include "hmr/map.hpp"
 #include "hmr/process/command_line.hpp"
 #include "hmr/validation.hpp"
-#include "hmr/waiting_places.hpp"
 
 // After Eigen (through map.hpp): httplib pulls in <resolv.h>, whose `_res` macro breaks Eigen.
 #include <httplib.h>
@@ -263,12 +262,10 @@ Row promised_row(const hmr::Scenario& scenario, const hmr::Fleet& fleet, const h
 // bound sum),
 // executed on `floor` (hmr/eval/floor_model.hpp), the same seed as the requests.
 Row floor_row(const Options& o, const hmr::Scenario& scenario, const hmr::Fleet& fleet, const hmr::Map& map) {
-  hmr::SimulationOptions options;
-  options.class_travel = true;
-  options.planning.bound_sum = o.bound_sum == "linear" ? hmr::BoundSum::linear : hmr::BoundSum::quadrature;
-  options.floor = hmr::FloorModel::load(o.floor, fleet);
+  hmr::SimulationOptions options = hmr::as_the_agents_on(hmr::FloorModel::load(o.floor, fleet), fleet, map);
+  if (o.bound_sum == "linear") options.planning.bound_sum = hmr::BoundSum::linear;
+  if (o.idle_wait == "stay") options.waiting_places.clear();
   options.seed = o.seed;
-  if (o.idle_wait == "spread") options.waiting_places = hmr::waiting_places(fleet, map);
   return outcome_row("floor model", scenario, hmr::simulate(o.allocator, fleet, map.distances(), scenario.requests, options));
 }
 

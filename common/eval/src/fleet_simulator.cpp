@@ -9,6 +9,7 @@
 #include <tuple>
 
 #include "hmr/eval/allocation_policies.hpp"
+#include "hmr/waiting_places.hpp"
 
 namespace hmr {
 
@@ -102,6 +103,15 @@ FloorBody set_off(const Segment& front, const RobotClass& robot_class, const Flo
 }
 
 }  // namespace
+
+SimulationOptions as_the_agents_on(FloorModel floor, const Fleet& fleet, const Map& map) {
+  SimulationOptions options;
+  options.class_travel = true;
+  options.planning.bound_sum = BoundSum::quadrature;
+  options.waiting_places = waiting_places(fleet, map);
+  options.floor = std::move(floor);
+  return options;
+}
 
 FleetSimulator::FleetSimulator(const Fleet& fleet, const DistanceTable& map, SimulationOptions options)
     : fleet_(fleet), map_(map), options_(options), energy_(fleet.energy) {

@@ -14,6 +14,7 @@
 #include "hmr/eval/floor_model.hpp"
 #include "hmr/execution.hpp"
 #include "hmr/fleet.hpp"
+#include "hmr/map.hpp"
 #include "hmr/planner.hpp"
 
 namespace hmr {
@@ -41,6 +42,11 @@ struct SimulationOptions {
   // as the agents do (robot_agent --travel learned, their default).
   bool floor_learning = true;
 };
+
+// A run planned as the agents plan by default (robot_agent: the fleet file's travel models and
+// energy factors, leg bounds in quadrature, free robots spread over the service places) and
+// executed on `floor`: the in-process prediction of the live fleet.
+SimulationOptions as_the_agents_on(FloorModel floor, const Fleet& fleet, const Map& map);
 
 struct RequestOutcome {
   enum class State { in_progress, completed, rejected };
