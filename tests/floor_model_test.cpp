@@ -153,5 +153,42 @@ TEST_F(FloorModelTest, ARunIsDeterministicForItsSeed) {
   EXPECT_NE(a.total_penalty, c.total_penalty);  // another seed, other draws
 }
 
+
+// Legs 1.3-2 x the cold start's expected time, deadlines E (the tightest), seeds 1-3: sums.
+class SlowFloorTest : public FloorModelTest {
+ protected:
+  struct Sums {
+    std::size_t rejected = 0, hard_late = 0, reauctions = 0;
+  };
+  Sums over_seeds(const FloorModel& floor, bool learning) {
+    requests = test::generated_requests(fleet, map, 120, DeadlineConfig::e, 4);
+    Sums sums;
+    for (std::uint64_t seed : {1, 2, 3}) {
+      const SimulationResult r = run(floor, seed, learning);
+      sums.rejected += r.rejected;
+      sums.reauctions += r.reauctions;
+      for (const RequestOutcome& o : r.outcomes)
+        sums.hard_late += o.state == RequestOutcome::State::completed && o.penalty > 0 &&
+                          requests[static_cast<std::size_t>(o.id - 1)].hard();
+    }
+    return sums;
+  }
+  FloorModel slow = slow_floor(fleet, {1.3, 1.6, 2.0});
+};
+
+TEST_F(SlowFloorTest, AClassThatLearnsItsLegsAreSlowAcceptsFewerHardRequestsAndDeliversFewerLate) {
+  const Sums learning = over_seeds(slow, true), fixed = over_seeds(slow, false);
+  EXPECT_GT(learning.rejected, fixed.rejected);
+  EXPECT_LT(learning.hard_late, fixed.hard_late);
+}
+
+TEST_F(SlowFloorTest, AtTheLastReportThatCanARobotReleasesAHardRequestLateAtTheBound) {
+  FloorModel no_reports = slow;
+  no_reports.report_interval = 0;  // bodies never report: only a leg's planned end tells
+  const Sums reporting = over_seeds(slow, true), silent = over_seeds(no_reports, true);
+  EXPECT_GT(reporting.reauctions, silent.reauctions);
+  EXPECT_LT(reporting.hard_late, silent.hard_late);
+}
+
 }  // namespace
 }  // namespace hmr

@@ -44,7 +44,7 @@ struct FloorModel {
   std::vector<FloorClass> classes;     // in the fleet file's class order
   Millis award_delay = 0;              // median, a request's arrival to its award
   // How often a driving body reports to its robot (sim_world: every second of wall time, 20 s
-  // of floor time at x20): the agents' monitoring acts at reports (docs/model.md).
+  // of floor time at x20): the agents' monitoring acts at reports (docs/model.md). 0: never.
   Millis report_interval = 20000;
   std::size_t runs = 0;
 
