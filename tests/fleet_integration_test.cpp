@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "hmr/fleet.hpp"
+#include "hmr/map.hpp"
 #include "fleet_harness.hpp"  // last: it includes httplib
 
 namespace hmr {
@@ -48,8 +49,14 @@ TEST(FleetIntegration, ASmallFleetServesScriptedRequestsEndToEnd) {
     ASSERT_EQ(r->status, 201) << r->body;
     ids.push_back(json::parse(r->body)["id"]);
   }
+  // Due a second sooner than the fastest class could drive pickup to drop-off from the moment it
+  // arrives: nobody can make it, and the server, whose clock ran on meanwhile, still takes it
+  // (a deadline 2 s ahead of a time read before six POSTs had passed by then at x20).
+  const Map map = Map::load(std::string(HMR_DATA_DIR) + "/maps/hospital.map");
+  const double fastest_s = map.distances().meters(map.find("Emergency"), map.find("GeneralWard3")) / 1.5;
+  ASSERT_GT(fastest_s, 10.0);
   json impossible = {{"pickup", "Emergency"}, {"dropoff", "GeneralWard3"}, {"type", "T1"}, {"demand_kg", 1},
-                     {"deadline", now + 2}, {"constraint", "hard"}};
+                     {"deadline", fleet.get("/healthz").value("time_s", 0.0) + fastest_s - 1.0}, {"constraint", "hard"}};
   const auto r = http.Post("/api/v1/requests", impossible.dump(), "application/json");
   ASSERT_TRUE(r && r->status == 201);
   const std::int64_t rejected_id = json::parse(r->body)["id"];
