@@ -23,6 +23,7 @@ namespace {
 struct Options {
   hmr::launch::FleetOptions launch;
   std::string scenario, run_dir = "hmr-run", deadlines = "E-10E", travel = "learned", idle_wait = "spread", monitor = "on";
+  std::string urgent_legs = "on";
   std::string bound_sum = "quadrature", allocator = "hmr-odta", floor;
   double hard_margin = -1, bound_quantile = hmr::TravelEstimator::Options{}.bound_quantile;
   std::uint64_t requests = 120, seed = 1;
@@ -52,6 +53,8 @@ Options parse_options(int argc, char** argv) {
   cli.choice("travel", {"learned", "fleet", "nominal"}, "The agents' leg times (robot_agent --travel)", o.travel);
   cli.choice("idle-wait", {"stay", "spread"}, "Where free robots wait (robot_agent --idle-wait)", o.idle_wait);
   cli.choice("monitor", {"on", "off"}, "The agents' execution monitoring (robot_agent --monitor)", o.monitor);
+  cli.choice("urgent-legs", {"on", "off"}, "Right of way for legs whose hard deadline is at risk (robot_agent --urgent-legs)",
+             o.urgent_legs);
   cli.option("hard-margin-s", "S", "The agents' hard deadline margin; negative: the fleet file's (robot_agent --hard-margin-s)",
              o.hard_margin);
   cli.option("bound-quantile", "Q", "The agents' quantile of leg times hard deadlines hold for (robot_agent --bound-quantile)",
@@ -72,6 +75,7 @@ Options parse_options(int argc, char** argv) {
   }
   if (o.floor == "none") o.floor.clear();
   launch.agent_args = {"--allocator", o.allocator, "--travel", o.travel, "--idle-wait", o.idle_wait, "--monitor", o.monitor,
+                       "--urgent-legs", o.urgent_legs,
                        "--hard-margin-s", std::to_string(o.hard_margin), "--bound-quantile",
                        std::to_string(o.bound_quantile), "--bound-sum", o.bound_sum};
   return o;

@@ -22,7 +22,7 @@ struct Options {
   std::string robot, fleet_file = std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json";
   std::string map_file = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
   std::string capacity = "whole-list", penalty = "total", travel = "learned", idle_wait = "spread";
-  std::string monitor = "on", bound_sum = "quadrature", allocator = "hmr-odta";
+  std::string monitor = "on", urgent_legs = "on", bound_sum = "quadrature", allocator = "hmr-odta";
   std::uint64_t domain = 0, bid_window = 500, reply_window = 1500, grace = 3000, state_period = 1000;
   bool no_world = false;
   double rtf = 1.0, energy_reserve = 0.1, hard_margin = -1, blocked_after = 120;
@@ -64,6 +64,9 @@ Options parse_options(int argc, char** argv) {
   cli.choice("monitor", {"on", "off"},
              "Execution monitoring: re-time the plan as the body falls behind, and release for re-auction a\n"
              "      hard request it would deliver late while another robot can still make it", o.monitor);
+  cli.choice("urgent-legs", {"on", "off"},
+             "While a hard deadline of the plan is at risk (late at the bound), drive with the right of way\n"
+             "      in traffic (MotionCommand.urgent; docs/model.md, \"Urgent legs\")", o.urgent_legs);
   cli.option("blocked-after-s", "S",
              "A body that gets under 1 m further in S simulated seconds of driving is blocked: the robot\n"
              "      hands back what it has not picked up and bids on nothing until it moves", o.blocked_after);
@@ -115,6 +118,7 @@ hmr::agent::NodeConfig node_config(const Options& o, hmr::RobotId id, const hmr:
   if (o.blocked_after <= 0) throw std::runtime_error("--blocked-after-s must be positive");
   config.blocked_after_ms = static_cast<hmr::Millis>(1000.0 * o.blocked_after);
   config.monitor_execution = o.monitor == "on";
+  config.urgent_legs = o.urgent_legs == "on";
   config.hmr_odta_plus = o.allocator == "hmr-odta+";
   config.planning.hard_deadline_margin =
       static_cast<hmr::Millis>(1000.0 * (o.hard_margin >= 0 ? o.hard_margin : fleet.hard_deadline_margin_s));

@@ -682,6 +682,55 @@ TEST_F(AgentCoreTest, AHardRequestLateAtTheBoundIsReleasedAtTheLastReportThatCan
   EXPECT_TRUE(holder.execution().srl().empty());
 }
 
+// A leg that falls behind until a hard deadline of the plan is late at the bound goes on urgent,
+// with the right of way in traffic (MotionCommand.urgent): told again, once, while the robot
+// keeps the request (it is not its last chance to release it).
+TEST_F(AgentCoreTest, ALegGoesOnUrgentOnceAHardDeadlineIsAtRisk) {
+  Monitored m = monitored(TimeConstraint::hard, 1000.0, {{0.0, 1.0}, {0.0, 0.5}});
+  AgentCore& holder = m.fleetlet.agent(m.holder);
+  ASSERT_EQ(m.command.goal, msg::MotionGoal::FOLLOW);
+  EXPECT_FALSE(m.command.urgent) << "on time at the bound when it set off";
+  Millis urgent_at = -1;
+  msg::MotionCommand urgent;
+  for (Millis t = 0; t <= seconds_to_millis(1000.0) && urgent_at < 0; t += 5000) {
+    Outbox out;
+    holder.on_body(m.stalled(t), t, out);
+    if (!out.motion) continue;
+    ASSERT_TRUE(out.motion->urgent) << "told again at t=" << t << ", not urgent";
+    urgent_at = t;
+    urgent = *out.motion;
+    EXPECT_TRUE(out.events.empty()) << "kept, not released";
+  }
+  ASSERT_GE(urgent_at, 0) << "never went urgent";
+  EXPECT_TRUE(holder.execution().hard_deadline_at_risk(urgent_at));
+  EXPECT_EQ(urgent.goal, msg::MotionGoal::FOLLOW);
+  EXPECT_EQ(urgent.path.back(), m.command.path.back()) << "the same leg";
+  EXPECT_GT(urgent.command_id, m.command.command_id);
+  ASSERT_EQ(holder.execution().srl().size(), 1u);
+  Outbox later;
+  holder.on_body(m.stalled(urgent_at + 5000), urgent_at + 5000, later);
+  EXPECT_FALSE(later.motion) << "told once";
+
+  // With urgent legs off, never.
+  AgentConfig off;
+  off.driven_by_body = true;
+  off.blocked_after_ms = 3600000;
+  off.planning.travel = {{0.0, 1.0}, {0.0, 0.5}};
+  off.urgent_legs = false;
+  Fleetlet f(fleet, map, eight(), 6, off);
+  f.post(wire(m.request));
+  f.settle();
+  const RobotId robot = *RobotId::parse(f.awards.back().robot);
+  const msg::MotionCommand first = f.motions.at(robot);
+  for (Millis t = 0; t <= urgent_at; t += 5000) {
+    Outbox out;
+    f.agent(robot).on_body({robot.str(), t, first.path.front().x, first.path.front().y, 0.0, 0.0, 1000.0, false,
+                            first.command_id, false},
+                           t, out);
+    EXPECT_FALSE(out.motion) << "told again at t=" << t;
+  }
+}
+
 // A soft request is kept however late: it is delivered with its penalty.
 TEST_F(AgentCoreTest, ARobotFallingBehindKeepsItsSoftRequests) {
   Monitored m = monitored(TimeConstraint::soft, 100.0);

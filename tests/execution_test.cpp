@@ -292,6 +292,26 @@ TEST_F(DrivenExecutionTest, AHardRequestCanBeLateAtTheBoundBeforeItIsAtTheExpect
   EXPECT_EQ(robot.late_hard_requests(2000, true), std::vector<RequestId>{1});
 }
 
+// A hard deadline is at risk once the plan would miss it at the bound, on board too: what the
+// agent drives urgent legs for (AgentCore::command_body).
+TEST_F(DrivenExecutionTest, AHardDeadlineIsAtRiskOnceItIsLateAtTheBoundOnBoardToo) {
+  const RobotPlanner bounded(cls, 1.0, map, energy, {.travel = {{0.0, 1.0}, {0.0, 0.5}}});
+  RobotExecution robot({0, 0}, bounded, dock1, 0, 10000);
+  win(robot, 0, request(1, a, b, 1, 0, 30, TimeConstraint::hard));  // 10 s to A, 20 s on at the bound
+  EXPECT_FALSE(robot.hard_deadline_at_risk(0));
+  EXPECT_FALSE(robot.hard_deadline_at_risk(2000));
+  robot.complete_front(11000, 9800);  // at A at 11 s, picked up: 20 s on at the bound misses 30 s
+  EXPECT_TRUE(robot.late_hard_requests(11000, true).empty()) << "on board: not for release";
+  EXPECT_TRUE(robot.hard_deadline_at_risk(11000));
+}
+
+// Soft requests put nothing at risk, however late.
+TEST_F(DrivenExecutionTest, ALateSoftRequestIsNoHardDeadlineAtRisk) {
+  RobotExecution robot = robot_with(request(1, a, b, 1, 0, 16));
+  ASSERT_TRUE(robot.delay_front(2000, 30000));
+  EXPECT_FALSE(robot.hard_deadline_at_risk(2000));
+}
+
 // A body that has not reported its arrival is still on the leg, past its planned end too: a bid
 // then plans from the leg's end, no sooner than now, never from the place the robot left.
 TEST_F(DrivenExecutionTest, AnOverdueLegIsStillUnderWay) {

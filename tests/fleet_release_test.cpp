@@ -5,6 +5,7 @@
 // releases the hard request it would now deliver late, and the fleet settles it with another
 // robot, or rejects it. Hand-over (hmr-odta+): a robot gives a request it holds to another to
 // take a new one only it can serve. Either way never held by two robots, never lost.
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -82,7 +83,10 @@ class ScriptedWorld {
     const auto it = bodies_.find(c.robot);
     if (it == bodies_.end()) return;
     Body& body = it->second;
+    const bool driving_there = !body.done && c.goal == msg::MotionGoal::FOLLOW && !c.path.empty() &&
+                               body.goal == Eigen::Vector2d(c.path.back().x, c.path.back().y);
     body.command_id = c.command_id;
+    if (driving_there) return;  // told again (urgent, say): a body drives on, as the world's do
     body.done = c.goal == msg::MotionGoal::HOLD;
     if (body.done || c.path.empty()) return;
     body.goal = {c.path.back().x, c.path.back().y};
@@ -182,6 +186,13 @@ TEST(FleetHandOver, ARobotHandsARequestItHoldsToAnotherToTakeOneOnlyItServes) {
                                {"earliest_time", t0 + 80}, {"deadline", t0 + 99}, {"constraint", "soft"}});
   ASSERT_TRUE(test::eventually([&] { return status(k) == "in_progress"; }, 30s, 100ms)) << status(k) << fleet.logs();
   ASSERT_EQ(fleet.get("/api/v1/requests/" + std::to_string(k)).value("robot", ""), "R0_0") << fleet.logs();
+  // Only once R0_0 plans with it: a request auctioned while the award of k is still on its way
+  // to R0_0 is bid for as if R0_0 were free, and taken beside k without the move (seen 1 in 10).
+  const auto plans_k = [&] {
+    const json srl = fleet.get("/api/v1/robots")["R0_0"].value("srl", json::array());
+    return std::find(srl.begin(), srl.end(), json(k)) != srl.end();
+  };
+  ASSERT_TRUE(test::eventually(plans_k, 30s, 100ms)) << fleet.logs();
   const std::int64_t j = post({{"pickup", "Emergency"}, {"dropoff", "GeneralWard1"}, {"type", "T2"}, {"demand_kg", 5},
                                {"deadline", t0 + 130}, {"constraint", "hard"}});
   for (const std::int64_t id : {k, j})

@@ -31,6 +31,10 @@ TEST(WorldNode, AFollowBecomesAFollowAtTheWorldsTime) {
   EXPECT_EQ(c->max_speed_mps, 0.75);
   EXPECT_EQ(c->load_kg, 30.0);
   EXPECT_FALSE(c->charge_ms);
+  EXPECT_FALSE(c->urgent);
+  msg::MotionCommand urgent = command("R2_3", msg::MotionGoal::FOLLOW);
+  urgent.urgent = true;
+  EXPECT_TRUE(from_motion_command(urgent, 4250, er_ua())->urgent) << "the right of way reaches the world";
 }
 
 TEST(WorldNode, AHoldKeepsItsPathToTellIdleFromWaiting) {

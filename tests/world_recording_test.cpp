@@ -20,7 +20,7 @@ std::vector<RecordedCommand> errands() {
   return {
       {0, a, CommandKind::hold, 1, {}, 1.5, 0.0, std::nullopt},
       {1000, b, CommandKind::follow, 2, test::path("Dock2", "Lab"), 1.0, 12.5,
-       std::nullopt},
+       std::nullopt, true},
       {2000, a, CommandKind::follow, 3, test::path("Dock2", "Washroom1"), 1.5, 0.0,
        std::nullopt},
       {30000, b, CommandKind::charge, 4, {place("Dock2")}, 1.0, 0.0, 60000},
@@ -59,6 +59,7 @@ TEST(WorldRecording, ALogReadsBackAsWritten) {
     EXPECT_EQ(got.max_speed_mps, want.max_speed_mps);
     EXPECT_EQ(got.load_kg, want.load_kg);
     EXPECT_EQ(got.charge_ms, want.charge_ms);
+    EXPECT_EQ(got.urgent, want.urgent);
   }
 }
 

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "hmr/occupancy_grid.hpp"
+#include "hmr/world/deadlocks.hpp"
 #include "hmr/world/traffic.hpp"
 #include "world_test_support.hpp"
 
@@ -33,6 +34,22 @@ Robot robot_at(int index, const Eigen::Vector2d& p, double yaw, double speed, co
 const Walls& open_floor() {  // 20 m x 20 m round the origin, no walls
   static const Walls walls(OccupancyGrid(40, 40, 0.5, Eigen::Vector2d(-10.0, -10.0)));
   return walls;
+}
+
+TEST(WorldTrafficRules, AnUrgentRobotOutranksTheOthersDrivingAndOnlyThem) {
+  Robot older = robot_at(0, {0.0, 0.0}, 0.0, 1.0, {1.0, 0.0});
+  Robot urgent = robot_at(1, {2.0, 0.0}, 0.0, 1.0, {1.0, 0.0});
+  older.leg_start = 1000;
+  urgent.leg_start = 9000;
+  EXPECT_TRUE(outranks(older, urgent)) << "first come, first served";
+  urgent.urgent = true;
+  EXPECT_TRUE(outranks(urgent, older));
+  EXPECT_FALSE(outranks(older, urgent));
+  older.urgent = true;  // both urgent: first come, first served again
+  EXPECT_TRUE(outranks(older, urgent));
+  urgent.driving = false;  // an urgent command does not put a robot at rest before those driving
+  older.urgent = false;
+  EXPECT_TRUE(outranks(older, urgent));
 }
 
 TEST(WorldTrafficRules, FollowingASlowerRobotTakesItsSpeedTowardsTheGap) {

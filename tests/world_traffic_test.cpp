@@ -215,6 +215,52 @@ TEST(WorldTraffic, FourRobotsSwapThroughACrossing) {
   swap_through(map, {{n, s}, {s, n}, {w, e}, {e, w}}, "crossing 2 m, 4 robots");
 }
 
+// Two rooms 5 m x 5 m joined by a door 1.5 m wide and 1 m deep: two robots cannot pass in it
+// without one holding back. Two CL1 robots 4.5 m from the door on either side drive through it at
+// once, one way each, robot `urgent` (0 or 1; else neither) urgent; the time each takes.
+std::vector<double> door_times(int urgent) {
+  std::vector<std::string> rows(12, std::string(24, '#'));
+  for (std::size_t y = 1; y <= 10; ++y)
+    for (std::size_t x = 1; x <= 22; ++x)
+      if (x <= 10 || x >= 13 || (y >= 5 && y <= 7)) rows[y][x] = '.';
+  std::string text = "hmr-map 1\nname door\nresolution 0.5\norigin 0 0\ngrid 24 12\n";
+  for (auto it = rows.rbegin(); it != rows.rend(); ++it) text += *it + "\n";
+  text += "end\ndock West 1 3\n";
+  const Map map = Map::from_text(text, "door");
+  const Eigen::Vector2d west(1.5, 3.0), east(10.5, 3.0);
+  const std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> trips{{west, east}, {east, west}};
+  World world(map, er_ua().energy);
+  for (std::size_t i = 0; i < trips.size(); ++i) {
+    const auto& [from, to] = trips[i];
+    const RobotId id{1, static_cast<int>(i)};
+    world.add_robot(id, er_ua().classes[1], at(from, i == 0 ? 0.0 : std::numbers::pi));
+    world.follow(id, *map.plan(from, to), 2.0, 1, static_cast<int>(i) == urgent);
+  }
+  std::vector<double> times(trips.size(), -1.0);
+  Safety safety;
+  while (world.time() < seconds_to_millis(120.0) && std::count(times.begin(), times.end(), -1.0) > 0) {
+    world.step();
+    safety.check(world);
+    if (::testing::Test::HasFatalFailure()) return times;
+    for (std::size_t i = 0; i < trips.size(); ++i)
+      if (times[i] < 0.0 && world.states()[i].done) times[i] = millis_to_seconds(world.time());
+  }
+  return times;
+}
+
+TEST(WorldTraffic, AnUrgentRobotGoesThroughADoorFirst) {
+  for (const int urgent : {-1, 0, 1}) {
+    const std::vector<double> t = door_times(urgent);
+    ASSERT_FALSE(HasFatalFailure());
+    ASSERT_GT(t[0], 0.0) << "the eastbound robot never got through";
+    ASSERT_GT(t[1], 0.0) << "the westbound robot never got through";
+    std::printf("[door 1.5 m, 2 x CL1, urgent %d] eastbound %.1f s, westbound %.1f s\n", urgent, t[0], t[1]);
+    if (urgent < 0) continue;
+    const std::size_t u = static_cast<std::size_t>(urgent);
+    EXPECT_LT(t[u], t[1 - u]) << "the urgent robot " << u << " did not go through first";
+  }
+}
+
 TEST(WorldTraffic, FourRobotsSwapThroughTheHospitalJunction) {
   // The centre connector meets the north corridor and the operating theatre's door.
   const Map& map = hospital();

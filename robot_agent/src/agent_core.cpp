@@ -447,7 +447,7 @@ void AgentCore::offer_reservation(const msg::Offer& offer, Millis sim, WallTime 
   held_from_[id] = {offer.auctioneer, offer.round};
   reserved_[id] = {*holder, wall};
   out.notes.push_back(what + ": reserved");
-  command_body(out);
+  command_body(sim, out);
   reply(true);
 }
 
@@ -487,7 +487,7 @@ void AgentCore::offer_swap(const msg::Offer& offer, Millis sim, WallTime wall, O
   moved.last_round = std::max(moved.last_round, offer.give_up_round);
   known->second.resolution = Resolution::assigned;
   known->second.robot = config_.self.str();
-  command_body(out);
+  command_body(sim, out);
   reply(true);
 }
 
@@ -500,7 +500,7 @@ void AgentCore::release_reservation(RequestId id, const std::string& why, Millis
   execution_.cancel(sim, id);  // never picked up: its pickup waits for the hand-over
   out.notes.push_back("reservation of request " + std::to_string(id) + " let go: " + why);
   resume_gated_arrival(sim, out);
-  command_body(out);
+  command_body(sim, out);
 }
 
 void AgentCore::resume_gated_arrival(Millis sim, Outbox& out) {
@@ -518,7 +518,7 @@ bool AgentCore::take_offer(const KnownRequest& known, const std::string& auction
   if (!fresh.feasible()) return false;
   execution_.assign(sim, known.request, fresh);
   held_from_[known.request.id] = {auctioneer, known.last_round};
-  command_body(out);
+  command_body(sim, out);
   return true;
 }
 
@@ -619,7 +619,7 @@ void AgentCore::on_award(const msg::Award& award, Millis sim, WallTime wall, Out
         held_from_.erase(held);
         out.notes.push_back("request " + std::to_string(award.request_id) + " went to " + award.robot + " in round " +
                             std::to_string(award.round) + ": let go");
-        command_body(out);
+        command_body(sim, out);
       }
       if (known.resolution != Resolution::delivered) known.resolution = Resolution::assigned;  // not a stale award
       known.robot = award.robot;
@@ -633,7 +633,7 @@ void AgentCore::on_award(const msg::Award& award, Millis sim, WallTime wall, Out
         held_from_.erase(held);
         out.notes.push_back("request " + std::to_string(award.request_id) + " rejected in round " +
                             std::to_string(award.round) + ": let go");
-        command_body(out);
+        command_body(sim, out);
       }
       known.resolution = Resolution::rejected;
       settles_ours();
@@ -658,7 +658,7 @@ void AgentCore::settle_reservation(const msg::Award& award, const KnownRequest& 
     execution_.hold_pickup(id, false);
     reserved_.erase(reservation);
     resume_gated_arrival(sim, out);
-    command_body(out);
+    command_body(sim, out);
     return;
   }
   const auto released = released_reservations_.find(id);
@@ -674,7 +674,7 @@ void AgentCore::settle_reservation(const msg::Award& award, const KnownRequest& 
   execution_.assign(sim, known.request, fresh);
   held_from_[id] = {award.auctioneer, award.round};
   out.notes.push_back(outcome + ": handed over late, taken");
-  command_body(out);
+  command_body(sim, out);
 }
 
 void AgentCore::on_reply(const msg::AwardReply& reply, Millis sim, WallTime wall, Outbox& out) {
@@ -716,7 +716,7 @@ void AgentCore::on_cancel(const msg::RequestCancel& cancel, Millis sim, WallTime
   released_reservations_.erase(cancel.id);
   if (execution_.cancel(sim, cancel.id)) {
     resume_gated_arrival(sim, out);
-    command_body(out);
+    command_body(sim, out);
   }
 }
 
@@ -724,7 +724,7 @@ bool AgentCore::drop(RequestId id, Millis sim, Outbox& out) {
   // A reservation is not yet this robot's to hand back: its holder may be handing it over.
   if (reserved_.contains(id) || !execution_.cancel(sim, id)) return false;
   publish_dropped(id, sim, out);
-  command_body(out);
+  command_body(sim, out);
   return true;
 }
 
@@ -908,6 +908,13 @@ void AgentCore::monitor(const msg::WorldRobot& body, Millis sim, Outbox& out) {
     out.notes.push_back(line);
     drop(id, sim, out);
   }
+  // A leg fallen behind puts a hard deadline of the plan at risk: it goes on with the right of way.
+  const auto& now_plan = execution_.plan();
+  if (config_.urgent_legs && !commanded_urgent_ && front.kind == Segment::Kind::travel && commanded_ &&
+      !now_plan.empty() && same_segment(now_plan.front(), *commanded_) && execution_.hard_deadline_at_risk(sim)) {
+    out.notes.push_back("a hard deadline at risk: the leg to " + map_.distances().name(front.to) + " goes on urgent");
+    command_body(sim, out, true);
+  }
 }
 
 void AgentCore::on_body(const msg::WorldRobot& body, Millis sim, Outbox& out) {
@@ -918,7 +925,7 @@ void AgentCore::on_body(const msg::WorldRobot& body, Millis sim, Outbox& out) {
   if (config_.driven_by_body && config_.monitor_execution) monitor(body, sim, out);
   if (config_.driven_by_body && body.command_id == command_id_ && body.command_done && !body.charging &&
       execution_.observe_idle_battery(sim, body.energy_j)) {
-    command_body(out);  // gone below the idle threshold: to the dock
+    command_body(sim, out);  // gone below the idle threshold: to the dock
     return;
   }
   if (config_.driven_by_body && body.command_id == command_id_ && body.command_done && !body.charging &&
@@ -939,7 +946,7 @@ void AgentCore::on_body(const msg::WorldRobot& body, Millis sim, Outbox& out) {
                       map_.distances().name(was).c_str(), map_.distances().name(nearest->id).c_str(),
                       nearest->meters);
         out.notes.push_back(line);
-        command_body(out);
+        command_body(sim, out);
         return;
       }
     }
@@ -958,7 +965,7 @@ void AgentCore::on_body(const msg::WorldRobot& body, Millis sim, Outbox& out) {
     return;
   }
   arrive(done, body.time_ms, body.energy_j, body.time_ms, out);
-  command_body(out);
+  command_body(sim, out);
 }
 
 void AgentCore::arrive(const Segment& done, Millis arrived, double energy_j, Millis now, Outbox& out) {
@@ -1037,7 +1044,7 @@ void AgentCore::replan_with(PlanningOptions options, Millis sim, Outbox& out) {
                                              options);
   execution_.use_planner(sim, *next);  // before the old planner goes
   planner_ = std::move(next);
-  command_body(out);
+  command_body(sim, out);
 }
 
 void AgentCore::tick(Millis sim, WallTime wall, Outbox& out) {
@@ -1048,7 +1055,7 @@ void AgentCore::tick(Millis sim, WallTime wall, Outbox& out) {
     take_over_orphans(sim, wall, out);
   }
   publish_events(config_.driven_by_body ? execution_.finish_waits(sim) : execution_.advance_to(sim), out);
-  command_body(out);
+  command_body(sim, out);
 
   std::vector<RequestId> due_close, due_reoffer;
   for (const auto& [id, auction] : auctions_) {
@@ -1132,10 +1139,10 @@ void AgentCore::publish_events(const std::vector<ExecutionEvent>& events, Outbox
   }
 }
 
-void AgentCore::command_body(Outbox& out) {
+void AgentCore::command_body(Millis sim, Outbox& out, bool renew) {
   if (!config_.driven_by_body || gated_) return;  // held at a pickup: it stays where it arrived
   const auto& plan = execution_.plan();
-  if (!plan.empty() && commanded_ && same_segment(plan.front(), *commanded_)) return;
+  if (!renew && !plan.empty() && commanded_ && same_segment(plan.front(), *commanded_)) return;
   if (plan.empty() && !commanded_ && command_id_ > 0 && holding_) return;
   msg::MotionCommand command;
   command.robot = config_.self.str();
@@ -1144,6 +1151,7 @@ void AgentCore::command_body(Outbox& out) {
   command.charge_ms = 0;
   command.load_kg = execution_.load_kg();
   holding_ = plan.empty();
+  commanded_urgent_ = false;
   if (plan.empty()) {
     command.goal = msg::MotionGoal::HOLD;
     commanded_.reset();
@@ -1159,6 +1167,7 @@ void AgentCore::command_body(Outbox& out) {
     if (front.kind == Segment::Kind::travel) {
       command.goal = msg::MotionGoal::FOLLOW;
       for (const Eigen::Vector2d& p : map_.path(front.from, front.to)) command.path.push_back({p.x(), p.y()});
+      command.urgent = commanded_urgent_ = config_.urgent_legs && execution_.hard_deadline_at_risk(sim);
     } else if (front.kind == Segment::Kind::charge) {
       // Charging where it stands still names the dock: the body may be parked off its centre,
       // where the world would not know which dock is meant.

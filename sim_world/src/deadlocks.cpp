@@ -152,6 +152,7 @@ class Resolution {
 
 bool outranks(const Robot& a, const Robot& b) {
   if (a.driving != b.driving) return a.driving;
+  if (a.driving && a.urgent != b.urgent) return a.urgent;
   return a.leg_start != b.leg_start ? a.leg_start < b.leg_start : a.id < b.id;
 }
 

@@ -9,7 +9,10 @@ std::optional<RecordedCommand> from_motion_command(const msg::MotionCommand& c, 
   for (const auto& w : c.path) command.path.emplace_back(w.x, w.y);
   switch (c.goal) {
     case msg::MotionGoal::HOLD: break;
-    case msg::MotionGoal::FOLLOW: command.kind = CommandKind::follow; break;
+    case msg::MotionGoal::FOLLOW:
+      command.kind = CommandKind::follow;
+      command.urgent = c.urgent;
+      break;
     case msg::MotionGoal::CHARGE:
       command.kind = CommandKind::charge;
       if (c.charge_ms > 0) command.charge_ms = c.charge_ms;

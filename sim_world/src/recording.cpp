@@ -32,7 +32,7 @@ void apply(World& world, const RecordedCommand& c) {
   world.set_load(c.robot, c.load_kg);
   switch (c.kind) {
     case CommandKind::hold: world.hold(c.robot, c.command_id, c.path.empty()); break;
-    case CommandKind::follow: world.follow(c.robot, c.path, c.max_speed_mps, c.command_id); break;
+    case CommandKind::follow: world.follow(c.robot, c.path, c.max_speed_mps, c.command_id, c.urgent); break;
     case CommandKind::charge: world.charge(c.robot, c.path, c.command_id, c.charge_ms); break;
   }
 }
@@ -50,6 +50,7 @@ std::string to_json_line(const RecordedCommand& c) {
   nlohmann::json j{{"t_ms", c.time}, {"robot", c.robot.str()}, {"kind", to_string(c.kind)}, {"id", c.command_id},
                    {"path", path}, {"max_speed_mps", c.max_speed_mps}, {"load_kg", c.load_kg}};
   if (c.charge_ms) j["charge_ms"] = *c.charge_ms;
+  if (c.urgent) j["urgent"] = true;
   return j.dump();
 }
 
@@ -81,6 +82,7 @@ Recording read_recording(std::istream& in) {
       c.max_speed_mps = j.at("max_speed_mps").get<double>();
       c.load_kg = j.at("load_kg").get<double>();
       if (j.contains("charge_ms")) c.charge_ms = j.at("charge_ms").get<Millis>();
+      c.urgent = j.value("urgent", false);
       rec.commands.push_back(std::move(c));
     } catch (const std::exception& e) {
       throw std::runtime_error("world recording line " + std::to_string(number) + ": " + e.what());

@@ -115,6 +115,7 @@ void World::hold(RobotId id, std::uint64_t command_id, bool idle) {
   Floor f = floor();
   leave_dock(f, r);
   r.kind = CommandKind::hold;
+  r.urgent = false;
   r.command_id = command_id;
   r.driving = false;
   r.done = true;
@@ -124,11 +125,13 @@ void World::hold(RobotId id, std::uint64_t command_id, bool idle) {
   report(r, states_[index_[id]]);
 }
 
-void World::follow(RobotId id, std::vector<Eigen::Vector2d> path, double max_speed_mps, std::uint64_t command_id) {
+void World::follow(RobotId id, std::vector<Eigen::Vector2d> path, double max_speed_mps, std::uint64_t command_id,
+                   bool urgent) {
   Robot& r = robot(id);
   Floor f = floor();
   leave_dock(f, r);
   r.kind = CommandKind::follow;
+  r.urgent = urgent;
   r.command_id = command_id;
   const LocationId dock = path.empty() ? kNoLocation : dock_near(f, path.back());
   if (path.empty()) {
@@ -155,6 +158,7 @@ void World::charge(RobotId id, const std::vector<Eigen::Vector2d>& path, std::ui
   if (dock == kNoLocation) throw std::invalid_argument("world: the charge path of " + id.str() + " ends at no dock");
   leave_dock(f, r);
   r.kind = CommandKind::charge;
+  r.urgent = false;
   r.command_id = command_id;
   r.charge_duration = duration.value_or(energy_.charging_time());
   r.charged = 0;
@@ -312,6 +316,8 @@ Eigen::Vector2d World::avoid(std::size_t i) {
     const std::size_t j = neighbours_[n].second;
     const Robot& o = robots_[j];
     double share = 0.5;
+    if (r.driving && o.driving && r.urgent != o.urgent)
+      share = r.urgent ? params_.urgent_responsibility : 1.0 - params_.urgent_responsibility;
     if (r.yield_to == static_cast<int>(j) || o.still) share = params_.yield_responsibility;
     // A robot making way for this one does all the avoiding: this one presses on as if it were
     // not there, and the final check keeps their bodies apart.

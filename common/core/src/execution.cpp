@@ -88,15 +88,27 @@ Millis quickest_delivery(const Fleet& fleet, const DistanceTable& map, const Ser
 }
 
 std::vector<RequestId> RobotExecution::late_hard_requests(Millis now, bool at_bound) const {
+  return late_hard(planning_view(now), at_bound, false);
+}
+
+bool RobotExecution::hard_deadline_at_risk(Millis now) const {
+  if (!late_hard(planning_view(now), true, true).empty()) return true;
+  // From the start of the leg under way, that leg's own bound counted too (the view from its end
+  // counts its expected time only).
+  if (plan_.empty() || plan_.front().kind != Segment::Kind::travel) return false;
+  PlanningView from_leg_start{{location_, std::max(time_, plan_.front().begin), energy_j_}, srl_, remaining_sequence()};
+  return !late_hard(from_leg_start, true, true).empty();
+}
+
+std::vector<RequestId> RobotExecution::late_hard(const PlanningView& view, bool at_bound, bool on_board_too) const {
   std::vector<RequestId> late;
-  const PlanningView view = planning_view(now);
   RobotPlanner::Cursor c = planner_->start(view.state, view.srl);
   const Millis margin = planner_->options().hard_deadline_margin;
   for (const Stop& stop : view.sequence) {
     const ScheduledRequest& entry = view.srl[stop.request];
     planner_->advance(c, entry, stop.kind);
     if (c.failure != Infeasibility::none) break;
-    if (stop.kind == StopKind::dropoff && entry.request.hard() && !entry.picked_up &&
+    if (stop.kind == StopKind::dropoff && entry.request.hard() && (on_board_too || !entry.picked_up) &&
         (at_bound ? c.bound_time : c.time) > entry.request.deadline - margin)
       late.push_back(entry.request.id);
   }

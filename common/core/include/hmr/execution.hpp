@@ -139,6 +139,10 @@ class RobotExecution {
   // at the bound hard deadlines are accepted at: the ones to release while another robot may
   // still make them.
   std::vector<RequestId> late_hard_requests(Millis now, bool at_bound = false) const;
+  // A hard request in the plan, on board or not, is delivered later than its deadline (less the
+  // hard margin) at the bound: the promise it was accepted on no longer holds. Its legs are then
+  // driven urgent, with the right of way (docs/model.md, "Urgent legs").
+  bool hard_deadline_at_risk(Millis now) const;
   // Free and at rest, the body's battery is the truth: parked off a way or nudged aside by
   // traffic, a body spends energy no plan counted. Adopts it (and goes charging below the idle
   // threshold); ignored while anything is planned. True when the plan changed.
@@ -170,6 +174,7 @@ class RobotExecution {
 
  private:
   void plan_without_reserve();  // without_reserve_ from planner_
+  std::vector<RequestId> late_hard(const PlanningView& view, bool at_bound, bool on_board_too) const;
   // The plan for `view` with the energy reserve kept or spent, whichever is less late; none
   // when neither fits. Hard deadlines may be missed: a robot keeps its commitments.
   std::optional<Timeline> retimed(const PlanningView& view) const;

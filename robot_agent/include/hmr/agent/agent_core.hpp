@@ -59,6 +59,10 @@ struct AgentConfig {
   // requests not picked up that it would then deliver late, while one could still make it.
   bool monitor_execution = true;
   Millis retime_step_ms = 1000;
+  // Legs are driven urgent, with the right of way in traffic, while a hard deadline of the plan
+  // is at risk (RobotExecution::hard_deadline_at_risk): at leg start, and from the report that
+  // finds it so (the leg is commanded again, urgent).
+  bool urgent_legs = true;
   WinnerRule winner;
   PlanningOptions planning;  // planning.travel: the travel model to start with
   // Learn the class's travel model from its legs (this robot's and, over hmr/legs, its class
@@ -225,7 +229,9 @@ class AgentCore {
   void end_assigned(RequestId id, const RobotId& robot);  // our auction of `id` ended with `robot` holding it
   void take_over_orphans(Millis sim, WallTime wall, Outbox& out);
   void publish_events(const std::vector<ExecutionEvent>& events, Outbox& out);
-  void command_body(Outbox& out);
+  // Tells the body to drive the plan's front segment, once per segment; `renew` tells it again
+  // (the leg turned urgent).
+  void command_body(Millis sim, Outbox& out, bool renew = false);
   void publish_state(Millis sim, WallTime wall, Outbox& out);
   LegObservation record_leg(const Segment& leg, Millis arrived, double energy_j, Outbox& out);
   // Feeds the estimator; plans with its model once it differs from the planner's enough to matter.
@@ -278,6 +284,7 @@ class AgentCore {
   std::uint64_t event_sequence_ = 0;
   std::uint32_t command_id_ = 0;
   std::optional<Segment> commanded_;       // the segment the body was last told to drive
+  bool commanded_urgent_ = false;           // and whether urgent
   bool holding_ = false;                   // the last command was HOLD with nothing planned
   std::optional<WallTime> last_state_wall_;  // none: no state published yet
   std::uint64_t published_version_ = ~std::uint64_t{0};

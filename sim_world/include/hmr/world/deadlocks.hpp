@@ -13,8 +13,10 @@
 
 namespace hmr::world {
 
-// Priority in jams: driving robots before the others, then first come first served (the
-// earliest path given), then RobotId. Old paths outrank new ones, so nobody waits forever.
+// Priority in jams: driving robots before the others, urgent ones (World::follow) before those
+// that are not, then first come first served (the earliest path given), then RobotId. Old paths
+// outrank new ones, so nobody waits forever; an agent marks a leg urgent only while a hard
+// deadline is at risk.
 bool outranks(const Robot& a, const Robot& b);
 
 class DeadlockResolver {

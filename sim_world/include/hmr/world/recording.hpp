@@ -35,6 +35,7 @@ struct RecordedCommand {
   double max_speed_mps = 0.0;
   double load_kg = 0.0;
   std::optional<Millis> charge_ms;  // charge: how long, else the fleet's charging time
+  bool urgent = false;              // follow: right of way (recordings from before it have none)
 };
 
 const char* to_string(CommandKind kind);  // "hold", "follow", "charge"

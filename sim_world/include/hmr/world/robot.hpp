@@ -39,6 +39,7 @@ struct Robot {
   PathFollower::Guidance guidance;
   Eigen::Vector2d station = Eigen::Vector2d::Zero();  // where it stays when not driving
   Millis leg_start = 0;  // when its path was given: the priority in jams
+  bool urgent = false;   // its follow command is urgent (a hard deadline at risk): right of way
   std::uint64_t route_version = 0;  // Docks::slots_version() when its way was last checked
   Millis last_replan = 0;
   bool replanned = false;

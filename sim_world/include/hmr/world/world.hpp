@@ -78,7 +78,11 @@ class World {
   // at the class speed), then stay at the goal. An empty path is done at once. A path ending at a
   // dock (within one cell of its point) takes a parking slot there as charge() does, or waits for
   // one; it ends on the dock point while nobody else is at the dock, else on the slot.
-  void follow(RobotId id, std::vector<Eigen::Vector2d> path, double max_speed_mps, std::uint64_t command_id);
+  // An `urgent` path (its agent's hard deadline at risk) has the right of way over robots whose
+  // paths are not: they leave it the avoidance and the lead in jams (WorldParams::
+  // urgent_responsibility, outranks()).
+  void follow(RobotId id, std::vector<Eigen::Vector2d> path, double max_speed_mps, std::uint64_t command_id,
+              bool urgent = false);
   // Drive to the dock that `path` ends at (the nearest dock to its last point, or to the robot
   // when it is empty) and charge there for `duration` (default: the charging time). The world
   // parks the robot on the dock's first free slot (its own, if it holds one there already), on

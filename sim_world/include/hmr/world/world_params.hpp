@@ -69,6 +69,10 @@ struct WorldParams {
   double yield_s = 4.0;
   double yield_speed_mps = 0.5;
   double yield_responsibility = 1.0;
+  // An urgent robot (World::follow's `urgent`: its agent's hard deadline is at risk) has the
+  // right of way over robots that are not: it leads their jams, and takes only this share of
+  // the avoidance between them (they take the rest), as an ambulance does in traffic.
+  double urgent_responsibility = 0.1;
   // A leader still stuck after leading for `lead_timeout_s` stands back for `stand_back_s`: it
   // leads nobody, and any leader may make it give way.
   double lead_timeout_s = 20.0;

@@ -220,10 +220,11 @@ struct MotionCommand {
   double max_speed_mps = 0;
   double load_kg = 0;
   std::int64_t charge_ms = 0;
+  bool urgent = false;
 
   bool operator==(const MotionCommand&) const = default;
 };
-HMR_MESSAGE_FIELDS(MotionCommand, robot, command_id, goal, path, max_speed_mps, load_kg, charge_ms);
+HMR_MESSAGE_FIELDS(MotionCommand, robot, command_id, goal, path, max_speed_mps, load_kg, charge_ms, urgent);
 
 // Written once by each agent; its instance state tells peers whether the robot is alive.
 struct RobotPresence {
