@@ -174,14 +174,34 @@ void wait_for_fleet(httplib::Client& http, const Options& o) {
   }
 }
 
+// POSTs `body` under `key` as a handheld does: a POST that gets no answer (a timeout, a dropped
+// connection) or a 503 is sent again, the same body under the same key, so that one the server
+// did commit comes back instead of a second request (docs/http_api.md, "Idempotent submission").
+httplib::Result post_with_retries(httplib::Client& http, const json& body, const std::string& key) {
+  constexpr int kAttempts = 5;
+  const std::string text = body.dump();
+  for (int attempt = 1;; ++attempt) {
+    auto res = http.Post("/api/v1/requests", {{"Idempotency-Key", key}}, text, "application/json");
+    if ((res && res->status != 503) || attempt == kAttempts) return res;
+    std::fprintf(stderr, "\nPOST %s %s; sending it again (attempt %d of %d)\n", key.c_str(),
+                 res ? "answered 503" : ("failed: " + httplib::to_string(res.error())).c_str(), attempt + 1, kAttempts);
+    std::this_thread::sleep_for(std::chrono::milliseconds(500 * attempt));
+  }
+}
+
 // POSTs each request when the fleet's clock reaches its arrival time; returns the ids the
 // server gave the accepted ones, and the windows they were sent with.
 std::vector<std::int64_t> play(httplib::Client& http, const json& requests, const Fleet& start,
                                Clock::time_point wall_start, std::map<hmr::RequestId, hmr::RequestWindow>& windows) {
+  // Keys unique to this run: a second run against the same server makes new requests.
+  const std::string run_key = "hmr_load-" + std::to_string(::getpid()) + "-" +
+                              std::to_string(std::chrono::system_clock::now().time_since_epoch().count());
   // The scenario's times are relative to its start; the fleet's clock is already running.
   std::vector<std::int64_t> ids;
   auto last_poll = Clock::now();
+  std::size_t index = 0;
   for (json body : requests) {
+    ++index;
     const double arrival = body["arrival_time"].get<double>();
     body.erase("arrival_time");
     // Paced by the fleet's clock, not the wall: a world that runs slower than its factor gets
@@ -196,7 +216,7 @@ std::vector<std::int64_t> play(httplib::Client& http, const json& requests, cons
     // loader that falls behind the fleet's clock sends late requests, not impossible ones.
     body["earliest_time"] = sent + (body["earliest_time"].get<double>() - arrival);
     body["deadline"] = sent + (body["deadline"].get<double>() - arrival);
-    const auto res = http.Post("/api/v1/requests", body.dump(), "application/json");
+    const auto res = post_with_retries(http, body, run_key + "-" + std::to_string(index));
     if (!res) throw std::runtime_error("POST failed: " + httplib::to_string(res.error()));
     if (res->status != 201) {
       std::fprintf(stderr, "\nrequest refused (%d): %s\n", res->status, res->body.c_str());
@@ -306,6 +326,7 @@ int main(int argc, char** argv) {
     http.set_keep_alive(true);
     http.set_tcp_nodelay(true);
     http.set_connection_timeout(5);
+    http.set_read_timeout(10);  // a POST unanswered by then is sent again (post_with_retries)
     wait_for_fleet(http, o);
     const Fleet start = fleet_clock(http);
     std::printf("playing %s: %zu requests against %s (fleet clock %.1f s, x%.0f)\n", scenario.name.c_str(),

@@ -89,6 +89,49 @@ TEST_F(ServerHttp, PostAnswers201WithIdAndLocationThenGetShowsIt) {
   EXPECT_EQ(body_of(post(*client, test::good_request()))["id"], 3);
 }
 
+// A handheld retrying a POST after a timeout sends the same Idempotency-Key: the request it made
+// comes back (201, the same id, marked replayed), with no second row and no second auction;
+// the key with another body is refused, naming the request; a malformed key is a 400.
+TEST_F(ServerHttp, ARetryUnderItsIdempotencyKeyReturnsTheOriginalRequest) {
+  const auto post_keyed = [&](const json& body, const std::string& key) {
+    return client->Post("/api/v1/requests", {{"Idempotency-Key", key}}, body.dump(), "application/json");
+  };
+  link.time = 1000;
+  const auto first = post_keyed(test::good_request(), "ward3-handheld-0001");
+  ASSERT_TRUE(first);
+  EXPECT_EQ(first->status, 201);
+  EXPECT_FALSE(first->has_header("Idempotent-Replayed"));
+  link.time = 4000;
+  const auto retry = post_keyed(test::good_request(), "ward3-handheld-0001");
+  ASSERT_TRUE(retry);
+  EXPECT_EQ(retry->status, 201);
+  EXPECT_EQ(retry->get_header_value("Idempotent-Replayed"), "true");
+  EXPECT_EQ(retry->get_header_value("Location"), "/api/v1/requests/1");
+  EXPECT_EQ(body_of(retry)["id"], 1);
+  EXPECT_EQ(body_of(retry)["arrival_time"], 1.0) << "the original's arrival, not the retry's";
+  EXPECT_EQ(link.published_ids(), std::vector<RequestId>{1}) << "auctioned once";
+
+  json other = test::good_request();
+  other["pickup"] = "Lab";
+  const auto conflict = post_keyed(other, "ward3-handheld-0001");
+  expect_json_error(conflict, 422);
+  EXPECT_EQ(fields_of(conflict), std::vector<std::string>{"Idempotency-Key"});
+  EXPECT_EQ(body_of(conflict)["request"], 1);
+
+  for (const std::string& bad : {std::string(256, 'k'), std::string("two words"), std::string("caf\xc3\xa9")}) {
+    const auto r = post_keyed(test::good_request(), bad);
+    expect_json_error(r, 400);
+    EXPECT_EQ(fields_of(r), std::vector<std::string>{"Idempotency-Key"}) << "key '" << bad << "'";
+  }
+  // A new key is a new request; an invalid body under a new key commits nothing.
+  EXPECT_EQ(body_of(post_keyed(test::good_request(), "ward3-handheld-0002"))["id"], 2);
+  json invalid = test::good_request();
+  invalid["pickup"] = "Nowhere";
+  expect_json_error(post_keyed(invalid, "ward3-handheld-0003"), 400);
+  EXPECT_EQ(body_of(post_keyed(test::good_request(), "ward3-handheld-0003"))["id"], 3);
+  EXPECT_EQ(link.published_ids(), (std::vector<RequestId>{1, 2, 3}));
+}
+
 TEST_F(ServerHttp, GetShowsWhatTheFleetReported) {
   post(*client, test::good_request());
   stack->service.on_awarded(1, RobotId{1, 2}, 3000);

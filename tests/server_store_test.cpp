@@ -56,10 +56,10 @@ TEST(ServerStore, CreatesAWalDatabaseWithTheSchema) {
   TempDir dir;
   { auto store = open_store(dir / "q.db"); }
   EXPECT_EQ(sql(dir / "q.db", "PRAGMA journal_mode"), "wal\n");
-  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "3\n");
+  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "4\n");
   EXPECT_EQ(sql(dir / "q.db", "SELECT name FROM sqlite_schema WHERE type = 'table' AND name NOT LIKE 'sqlite%' "
                               "ORDER BY name"),
-            "events\nrequests\n");
+            "events\nidempotency_keys\nrequests\n");
 }
 
 // Schema 1 (the server before awards were ordered by auction round) gains the round and rank
@@ -72,14 +72,14 @@ TEST(ServerStore, MigratesASchema1DatabaseKeepingItsRequests) {
   }
   sql(dir / "q.db",
       "ALTER TABLE requests DROP COLUMN auction_round; ALTER TABLE requests DROP COLUMN award_rank; "
-      "PRAGMA user_version = 1");
+      "DROP TABLE idempotency_keys; PRAGMA user_version = 1");
   {
     auto store = open_store(dir / "q.db");
     ASSERT_TRUE(store.get(1));
     EXPECT_EQ(store.get(1)->state.round, 0u);
     EXPECT_EQ(store.add(request_at(20)).request.request.id, 2);
   }
-  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "3\n");
+  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "4\n");
   EXPECT_EQ(sql(dir / "q.db", "SELECT id, auction_round, IFNULL(award_rank, '-') FROM requests ORDER BY id"),
             "1|0|-\n2|0|-\n");
 }
@@ -91,13 +91,59 @@ TEST(ServerStore, MigratesASchema2DatabaseKeepingItsRequests) {
     auto store = open_store(dir / "q.db");
     store.add(request_at(10));
   }
-  sql(dir / "q.db", "ALTER TABLE requests DROP COLUMN award_rank; PRAGMA user_version = 2");
+  sql(dir / "q.db", "ALTER TABLE requests DROP COLUMN award_rank; DROP TABLE idempotency_keys; PRAGMA user_version = 2");
   {
     auto store = open_store(dir / "q.db");
     ASSERT_TRUE(store.get(1));
     EXPECT_FALSE(store.get(1)->state.award_rank);
   }
-  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "3\n");
+  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "4\n");
+}
+
+// Schema 3 (before idempotency keys) gains their table; its requests keep no key.
+TEST(ServerStore, MigratesASchema3DatabaseAddingIdempotencyKeys) {
+  TempDir dir;
+  {
+    auto store = open_store(dir / "q.db");
+    store.add(request_at(10));
+  }
+  sql(dir / "q.db", "DROP TABLE idempotency_keys; PRAGMA user_version = 3");
+  {
+    auto store = open_store(dir / "q.db");
+    EXPECT_EQ(store.add(request_at(20), RequestStore::IdempotencyKey{"k", "{}"}).request.request.id, 2);
+  }
+  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "4\n");
+  EXPECT_EQ(sql(dir / "q.db", "SELECT key, request FROM idempotency_keys"), "k|2\n");
+}
+
+// An idempotency key is committed with its request: reopened (as after a crash between the commit
+// and the 201), the same key and body find that request and add nothing; another body under it
+// is refused, naming the request.
+TEST(ServerStore, AKeyIsCommittedWithItsRequestAndFoundAfterARestart) {
+  TempDir dir;
+  const RequestStore::IdempotencyKey key{"ward3-handheld-0001", R"({"pickup":"Pharmacy"})"};
+  {
+    auto store = open_store(dir / "q.db");
+    const auto added = store.add(request_at(10), key);
+    EXPECT_FALSE(added.replayed);
+    EXPECT_EQ(added.request.request.id, 1);
+  }
+  auto store = open_store(dir / "q.db");
+  const auto again = store.add(request_at(30), key);
+  EXPECT_TRUE(again.replayed);
+  EXPECT_EQ(again.request.request.id, 1);
+  EXPECT_EQ(again.request.request.arrival, 10) << "the original request, not the retry's";
+  try {
+    store.add(request_at(40), RequestStore::IdempotencyKey{key.key, R"({"pickup":"Lab"})"});
+    FAIL() << "another body under a used key was taken";
+  } catch (const IdempotencyConflict& e) {
+    EXPECT_EQ(e.request, 1);
+    EXPECT_NE(std::string(e.what()).find("request 1"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(store.add(request_at(50), RequestStore::IdempotencyKey{"another", key.body}).request.request.id, 2);
+  EXPECT_EQ(store.add(request_at(60)).request.request.id, 3) << "without a key, as before";
+  EXPECT_EQ(sql(dir / "q.db", "SELECT COUNT(*) FROM requests"), "3\n");
+  EXPECT_EQ(sql(dir / "q.db", "SELECT COUNT(*) FROM events WHERE event = 'received'"), "3\n");
 }
 
 TEST(ServerStore, IdsAreMonotonicAcrossARestart) {

@@ -3,6 +3,7 @@
 #include <httplib.h>
 #include <sys/socket.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cctype>
 #include <cerrno>
@@ -52,6 +53,7 @@ const char* status_text(int status) {
     case 414: return "request URI too long";
     case 415: return "unsupported media type";
     case 416: return "range not satisfiable";
+    case 422: return "unprocessable content";
     case 500: return "internal error";
     default: return status >= 500 ? "server error" : "error";
   }
@@ -211,14 +213,29 @@ void submit_request(RequestService& svc, const httplib::Request& req, httplib::R
     if (const auto cut = what.find("] "); cut != std::string::npos) what.erase(0, cut + 2);
     return bad_request(res, "invalid JSON", {{"(body)", "is not valid JSON: " + what}});
   }
-  StoredRequest stored;
+  // A client retrying after a timeout sends the same key: the request it may already have made
+  // comes back instead of a second one.
+  std::optional<std::string> key;
+  if (req.has_header("Idempotency-Key")) {
+    key = req.get_header_value("Idempotency-Key");
+    const bool visible = std::all_of(key->begin(), key->end(), [](char c) { return c > ' ' && c < 127; });
+    if (key->empty() || key->size() > 255 || !visible)
+      return bad_request(res, "invalid header", {{"Idempotency-Key", "must be 1 to 255 visible ASCII characters"}});
+  }
+  RequestService::Submission submission;
   try {
-    stored = svc.submit(body);
+    submission = svc.submit(body, key);
   } catch (const ValidationError& e) {
     return bad_request(res, "invalid request", e.errors());
+  } catch (const IdempotencyConflict& e) {
+    return reply(res, 422, {{"error", "idempotency key reused"},
+                            {"request", e.request},
+                            {"fields", field_errors({{"Idempotency-Key", e.what()}})}});
   }
+  const StoredRequest& stored = submission.request;
   const std::string link = request_link(stored.request.id);
   res.set_header("Location", link);
+  if (submission.replayed) res.set_header("Idempotent-Replayed", "true");
   reply(res, 201,
         {{"id", stored.request.id},
          {"status", to_string(stored.state.status)},

@@ -62,14 +62,17 @@ std::size_t RequestService::republish_unresolved() {
   return requests.size();
 }
 
-StoredRequest RequestService::submit(const json& body) {
+RequestService::Submission RequestService::submit(const json& body, const std::optional<std::string>& idempotency_key) {
   const std::lock_guard lock(change_mutex_);
   // The clock is read under the lock, so ids (given at commit) follow arrival times.
   const ServiceRequest request = parse_request(body, 0, link_.now(), fleet_, map_.distances());
-  RequestStore::Added added = store_.add(request);
+  std::optional<RequestStore::IdempotencyKey> key;
+  if (idempotency_key) key = RequestStore::IdempotencyKey{*idempotency_key, body.dump()};  // keys sorted: canonical
+  RequestStore::Added added = store_.add(request, key);
+  if (added.replayed) return {std::move(added.request), true};
   append_trace(added.received);
   link_.announce_request(added.request.request);
-  return std::move(added.request);
+  return {std::move(added.request), false};
 }
 
 std::optional<StoredRequest> RequestService::find(RequestId id) const { return store_.get(id); }

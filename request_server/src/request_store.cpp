@@ -18,9 +18,19 @@ std::size_t StatusCounts::total() const {
 
 namespace {
 
-constexpr int kSchemaVersion = 3;
+constexpr int kSchemaVersion = 4;
 
-// Schema 3 (1 had no auction_round, 2 no award_rank; migrate() adds them). Times are simulation milliseconds, as everywhere in the code; the API converts.
+// Idempotency keys (schema 4): each names the request it was first used for and the body it came
+// with, so that a retry of that body returns the request and another body is refused.
+constexpr const char* kIdempotencyKeys = R"sql(
+CREATE TABLE idempotency_keys (
+  key     TEXT    PRIMARY KEY,
+  request INTEGER NOT NULL REFERENCES requests (id),
+  body    TEXT    NOT NULL
+);
+)sql";
+
+// Schema 4 (1 had no auction_round, 2 no award_rank, 3 no idempotency keys; migrate() adds them). Times are simulation milliseconds, as everywhere in the code; the API converts.
 constexpr const char* kSchema = R"sql(
 CREATE TABLE requests (
   id              INTEGER PRIMARY KEY AUTOINCREMENT,
@@ -161,11 +171,14 @@ struct RequestStore::Statements {
         select_events(db, std::string("SELECT ") + kEventColumns + " FROM events WHERE seq > ? ORDER BY seq LIMIT ?",
                       f),
         last_seq(db, "SELECT IFNULL(MAX(seq), 0) FROM events", f),
-        last_time(db, "SELECT IFNULL(MAX(t_ms), 0) FROM events", f) {}
+        last_time(db, "SELECT IFNULL(MAX(t_ms), 0) FROM events", f),
+        select_key(db, "SELECT request, body FROM idempotency_keys WHERE key = ?", f),
+        insert_key(db, "INSERT INTO idempotency_keys (key, request, body) VALUES (?, ?, ?)", f) {}
 
   Statement begin, commit;
   Statement insert_request, select_request, list_all, list_status, list_unresolved, update_state, count_by_status;
   Statement insert_event, select_events, last_seq, last_time;
+  Statement select_key, insert_key;
 };
 
 namespace {
@@ -285,14 +298,16 @@ void RequestStore::migrate() {
   if (sqlite3_step(s) == SQLITE_ROW) version = sqlite3_column_int(s, 0);
   sqlite3_finalize(s);
   if (version == kSchemaVersion) return;
-  if (version == 1 || version == 2) {  // before awards were ordered by round (1), by auctioneer (2)
-    exec("BEGIN IMMEDIATE", "migrating the schema to version 3");
+  // Before awards were ordered by round (1), by auctioneer (2), before idempotency keys (3).
+  if (version >= 1 && version <= 3) {
+    exec("BEGIN IMMEDIATE", "migrating the schema to version 4");
     try {
       if (version == 1)
         exec("ALTER TABLE requests ADD COLUMN auction_round INTEGER NOT NULL DEFAULT 0", "migrating the schema to version 2");
-      exec("ALTER TABLE requests ADD COLUMN award_rank INTEGER", "migrating the schema to version 3");
+      if (version <= 2) exec("ALTER TABLE requests ADD COLUMN award_rank INTEGER", "migrating the schema to version 3");
+      exec(kIdempotencyKeys, "migrating the schema to version 4");
       exec(("PRAGMA user_version = " + std::to_string(kSchemaVersion)).c_str(), "setting the schema version");
-      exec("COMMIT", "migrating the schema to version 3");
+      exec("COMMIT", "migrating the schema to version 4");
     } catch (...) {
       sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
       throw;
@@ -311,6 +326,7 @@ void RequestStore::migrate() {
     sqlite3_finalize(t);
     if (!empty) throw StoreError(file_.string() + ": not a request_server database (it has other tables)");
     exec(kSchema, "creating the schema");
+    exec(kIdempotencyKeys, "creating the schema");
     exec(("PRAGMA user_version = " + std::to_string(kSchemaVersion)).c_str(), "setting the schema version");
     exec("COMMIT", "creating the schema");
   } catch (...) {
@@ -359,11 +375,26 @@ std::optional<TraceEntry> RequestStore::insert_event(const TraceRecord& r) {
   return TraceEntry{sqlite3_last_insert_rowid(db_), r};
 }
 
-RequestStore::Added RequestStore::add(const ServiceRequest& request) {
+RequestStore::Added RequestStore::add(const ServiceRequest& request, const std::optional<IdempotencyKey>& key) {
   const std::lock_guard lock(mutex_);
   Transaction tx(
       db_, [this] { Statement::Use(st_->begin).step("starting a transaction"); },
       [this] { Statement::Use(st_->commit).step("committing a new request"); });
+  if (key) {
+    Statement::Use use(st_->select_key);
+    use.bind(key->key);
+    if (use.step("reading an idempotency key")) {
+      const RequestId first = sqlite3_column_int64(use.row(), 0);
+      if (text(use.row(), 1) != key->body)
+        throw IdempotencyConflict(first, "the key was first used for request " + std::to_string(first) +
+                                             " with a different body");
+      Statement::Use read(st_->select_request);
+      read.bind(first);
+      if (!read.step("reading a request"))
+        throw StoreError(file_.string() + ": idempotency key of request " + std::to_string(first) + " without it");
+      return {read_request(read.row()), {}, true};  // nothing written: the transaction rolls back
+    }
+  }
   StoredRequest stored;
   stored.request = request;
   stored.pickup = map_.name(request.pickup);
@@ -379,6 +410,11 @@ RequestStore::Added RequestStore::add(const ServiceRequest& request) {
   const auto received =
       insert_event({request.arrival, "received", stored.request.id, {}, stored.pickup, {}, {}, {}, {}});
   if (!received) throw StoreError(file_.string() + ": request " + std::to_string(stored.request.id) + " traced twice");
+  if (key) {
+    Statement::Use use(st_->insert_key);
+    use.bind(key->key).bind(stored.request.id).bind(key->body);
+    use.step("storing an idempotency key");
+  }
   tx.commit();
   return {std::move(stored), *received};
 }

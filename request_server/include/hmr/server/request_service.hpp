@@ -54,7 +54,15 @@ class RequestService {
 
   // Validates with hmr::parse_request at the fleet's current time, commits with the next id,
   // then publishes. Throws ValidationError naming every failing field.
-  StoredRequest submit(const nlohmann::json& body);
+  StoredRequest submit(const nlohmann::json& body) { return submit(body, std::nullopt).request; }
+  // With a client's Idempotency-Key: a retry of a body already committed under it returns that
+  // request (`replayed`: no new row, no second auction); another body under it throws
+  // IdempotencyConflict.
+  struct Submission {
+    StoredRequest request;
+    bool replayed = false;
+  };
+  Submission submit(const nlohmann::json& body, const std::optional<std::string>& idempotency_key);
   std::optional<StoredRequest> find(RequestId id) const;
   std::vector<StoredRequest> list(std::optional<RequestStatus> status, std::size_t limit, std::size_t offset) const;
   StatusCounts counts() const;

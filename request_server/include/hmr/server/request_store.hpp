@@ -35,6 +35,13 @@ class StoreError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// A submission under an Idempotency-Key whose request was committed with another body.
+class IdempotencyConflict : public std::runtime_error {
+ public:
+  IdempotencyConflict(RequestId first, const std::string& what) : std::runtime_error(what), request(first) {}
+  RequestId request;  // the one the key was first used for
+};
+
 struct StoredRequest {
   ServiceRequest request;             // location and type ids resolved against the server's map and fleet
   std::string pickup, dropoff, type;  // the names as given: the record stays readable whatever the map
@@ -69,11 +76,22 @@ class RequestStore {
   // Stores a validated request (its id is ignored) with the next id and its `received` trace
   // line, in one transaction. Ids are 1, 2, 3, ... and never reused, across restarts and even if
   // rows are deleted by hand (AUTOINCREMENT keeps the highest id ever given).
+  //
+  // With `key` (a client's Idempotency-Key and its request body, canonical JSON), the key is
+  // committed with the request, in the same transaction: a retry, even one after a crash between
+  // the commit and the 201, finds it. A key already committed adds nothing: with the same body it
+  // returns that request (`replayed`, `received` left empty); with another body it throws
+  // IdempotencyConflict.
+  struct IdempotencyKey {
+    std::string key;
+    std::string body;
+  };
   struct Added {
     StoredRequest request;
     TraceEntry received;
+    bool replayed = false;
   };
-  Added add(const ServiceRequest& request);
+  Added add(const ServiceRequest& request, const std::optional<IdempotencyKey>& key = std::nullopt);
 
   std::optional<StoredRequest> get(RequestId id) const;
   // In id order; all statuses when `status` is empty.
