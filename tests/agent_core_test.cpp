@@ -731,6 +731,36 @@ TEST_F(AgentCoreTest, ALegGoesOnUrgentOnceAHardDeadlineIsAtRisk) {
   }
 }
 
+// Receivers distrust what they receive (issue 14, item 5): an award, of any round, to a robot
+// whose class does not serve the request, or to one the fleet lacks, is nobody's (no such robot
+// bids): the holder keeps its request. A later round's award to a robot that can serve it still
+// takes the request from it.
+TEST_F(AgentCoreTest, AnAwardNoRobotOfTheFleetWouldWriteIsIgnored) {
+  Fleetlet f(fleet, map, eight(), 1);
+  ServiceRequest request = stream(1, 4, DeadlineConfig::five_to_ten_e)[0];
+  request.type = *fleet.find_type("T2");  // CL0 only
+  f.post(wire(request));
+  f.settle();
+  ASSERT_EQ(f.awards.back().state, msg::AwardState::ASSIGNED);
+  const RobotId holder_id = *RobotId::parse(f.awards.back().robot);
+  ASSERT_EQ(holder_id.cls, 0);
+  AgentCore& holder = f.agent(holder_id);
+  ASSERT_EQ(holder.execution().srl().size(), 1u);
+  for (const char* robot : {"R3_0", "R0_99", "nobody"}) {
+    Outbox out;
+    holder.on_award({request.id, 7, "R1_0", robot, msg::AwardState::ASSIGNED, Infeasibility::none, 1000}, 1000,
+                    WallTime{}, out);
+    EXPECT_EQ(holder.execution().srl().size(), 1u) << "let go on an award to " << robot;
+    ASSERT_EQ(out.notes.size(), 1u);
+    EXPECT_NE(out.notes[0].find("ignored"), std::string::npos) << out.notes[0];
+  }
+  const std::string other = holder_id.index == 0 ? "R0_1" : "R0_0";
+  Outbox out;
+  holder.on_award({request.id, 7, "R1_0", other, msg::AwardState::ASSIGNED, Infeasibility::none, 1000}, 1000,
+                  WallTime{}, out);
+  EXPECT_TRUE(holder.execution().srl().empty()) << "a later round to a robot that can serve it";
+}
+
 // A soft request is kept however late: it is delivered with its penalty.
 TEST_F(AgentCoreTest, ARobotFallingBehindKeepsItsSoftRequests) {
   Monitored m = monitored(TimeConstraint::soft, 100.0);

@@ -46,7 +46,7 @@ std::vector<std::string> lines_of(const std::filesystem::path& file) {
   return lines;
 }
 
-const RobotId R1{1, 0}, R2{3, 5};
+const RobotId R1{1, 0}, R2{2, 5};  // both serve good_request()'s T1
 
 // The fleet side of one request's life, as the link would deliver it.
 void play_lifecycle(RequestService& s, RequestId id) {
@@ -105,6 +105,21 @@ TEST(ServerService, FleetReportsMoveTheRequestAndResolvedOnesAreRetracted) {
 
   EXPECT_FALSE(core.service.on_awarded(99, R1, 3000));           // unknown request
   EXPECT_FALSE(core.service.on_awarded(1, RobotId{9, 9}, 3000));  // not a robot of the fleet
+}
+
+// Receivers distrust what they receive (issue 14, item 5): an award of a request to a robot
+// whose class does not serve its type, which no robot of the fleet would write, changes nothing.
+TEST(ServerService, AnAwardToARobotThatCannotServeTheRequestIsIgnored) {
+  TempDir dir;
+  RecordingLink link;
+  Core core(dir / "q.db", link);
+  core.service.submit(test::good_request());  // T1: classes CL0-CL2
+  EXPECT_FALSE(core.service.on_awarded(1, RobotId{3, 0}, 3000, 7));
+  EXPECT_EQ(core.service.find(1)->state.status, RequestStatus::pending);
+  EXPECT_FALSE(core.service.find(1)->state.robot);
+  EXPECT_TRUE(core.service.on_awarded(1, R1, 3000));
+  EXPECT_FALSE(core.service.on_awarded(1, RobotId{3, 0}, 4000, 7)) << "nor does it take it from its robot";
+  EXPECT_EQ(core.service.find(1)->state.robot, R1);
 }
 
 TEST(ServerService, ADroppedRequestIsOfferedAgain) {

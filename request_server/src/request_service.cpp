@@ -165,6 +165,12 @@ bool RequestService::on_awarded(RequestId id, RobotId robot, Millis t, unsigned 
     log("award of request " + std::to_string(id) + " to unknown robot " + robot.str() + ": ignored");
     return false;
   }
+  // No robot whose class does not serve the type bids for it: such an award is nobody's.
+  if (const auto stored = store_.get(id); stored && !fleet_.robot_class(robot.cls).serves(stored->request.type)) {
+    log("award of request " + std::to_string(id) + " (" + stored->type + ") to " + robot.str() +
+        ", whose class does not serve it: ignored");
+    return false;
+  }
   std::optional<std::int64_t> rank;
   if (auctioneer) {
     const std::vector<RobotId> order = auctioneer_succession(id, fleet_);

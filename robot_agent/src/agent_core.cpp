@@ -590,6 +590,17 @@ void AgentCore::on_award(const msg::Award& award, Millis sim, WallTime wall, Out
   const auto it = requests_.find(award.request_id);
   if (it == requests_.end()) return;
   KnownRequest& known = it->second;
+  // No robot of the fleet would write this: an award to a robot the fleet lacks, or whose class
+  // does not serve the type (no such robot bids), would make the holder let go of a request
+  // nobody then serves. Dropped, with one line.
+  if (award.state == msg::AwardState::ASSIGNED) {
+    const auto robot = RobotId::parse(award.robot);
+    if (!robot || !fleet_.contains(*robot) || !fleet_.robot_class(robot->cls).serves(known.request.type)) {
+      out.notes.push_back("award of request " + std::to_string(award.request_id) + " to " + award.robot +
+                          ", which cannot serve it: ignored");
+      return;
+    }
+  }
   // An older round's outcome that arrives after a later one's (a winner that accepted late)
   // changes nothing: the later round superseded it.
   if (known.seen_award && award.round < known.award_round) return;
