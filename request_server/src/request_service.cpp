@@ -165,20 +165,21 @@ bool RequestService::on_awarded(RequestId id, RobotId robot, Millis t, unsigned 
     log("award of request " + std::to_string(id) + " to unknown robot " + robot.str() + ": ignored");
     return false;
   }
-  // No robot whose class does not serve the type bids for it: such an award is nobody's.
-  if (const auto stored = store_.get(id); stored && !fleet_.robot_class(robot.cls).serves(stored->request.type)) {
-    log("award of request " + std::to_string(id) + " (" + stored->type + ") to " + robot.str() +
-        ", whose class does not serve it: ignored");
-    return false;
-  }
   std::optional<std::int64_t> rank;
   if (auctioneer) {
     const std::vector<RobotId> order = auctioneer_succession(id, fleet_);
     const auto at = std::find(order.begin(), order.end(), *auctioneer);
     if (at != order.end()) rank = at - order.begin();
   }
-  return change(id, "award",
-                [&](const StoredRequest& r) { return lifecycle::award(r.state, id, robot, t, round, rank); });
+  return change(id, "award", [&](const StoredRequest& r) -> std::optional<Transition> {
+    // No robot whose class does not serve the type bids for it: such an award is nobody's.
+    if (!fleet_.robot_class(robot.cls).serves(r.request.type)) {
+      log("award of request " + std::to_string(id) + " (" + r.type + ") to " + robot.str() +
+          ", whose class does not serve it: ignored");
+      return std::nullopt;
+    }
+    return lifecycle::award(r.state, id, robot, t, round, rank);
+  });
 }
 
 bool RequestService::on_rejected(RequestId id, const std::string& reason, Millis t, unsigned round) {

@@ -96,8 +96,7 @@ bool RobotExecution::hard_deadline_at_risk(Millis now) const {
   // From the start of the leg under way, that leg's own bound counted too (the view from its end
   // counts its expected time only).
   if (plan_.empty() || plan_.front().kind != Segment::Kind::travel) return false;
-  PlanningView from_leg_start{{location_, std::max(time_, plan_.front().begin), energy_j_}, srl_, remaining_sequence()};
-  return !late_hard(from_leg_start, true, true).empty();
+  return !late_hard(view_from_place(plan_.front().begin), true, true).empty();
 }
 
 std::vector<RequestId> RobotExecution::late_hard(const PlanningView& view, bool at_bound, bool on_board_too) const {
@@ -138,16 +137,14 @@ std::vector<Stop> RobotExecution::remaining_sequence() const {
 }
 
 RobotExecution::PlanningView RobotExecution::planning_view(Millis now) const {
-  PlanningView view;
-  if (committed_segments(now) == 1) {
-    const Segment& s = plan_.front();
-    view.state = {s.to, std::max(s.end, now), s.energy_end_j};  // overdue: it ends now at the soonest
-  } else {
-    view.state = {location_, std::max(now, time_) + (plan_.empty() ? off_place_ : 0), energy_j_};
-  }
-  view.srl = srl_;
-  view.sequence = remaining_sequence();
-  return view;
+  if (committed_segments(now) == 0) return view_from_place(now);
+  const Segment& s = plan_.front();
+  // Overdue: it ends now at the soonest.
+  return {{s.to, std::max(s.end, now), s.energy_end_j}, srl_, remaining_sequence()};
+}
+
+RobotExecution::PlanningView RobotExecution::view_from_place(Millis now) const {
+  return {{location_, std::max(now, time_) + (plan_.empty() ? off_place_ : 0), energy_j_}, srl_, remaining_sequence()};
 }
 
 Bid RobotExecution::bid(Millis now, const ServiceRequest& request, BidMethod method, InsertionRule insertion) const {

@@ -175,6 +175,8 @@ class RobotExecution {
  private:
   void plan_without_reserve();  // without_reserve_ from planner_
   std::vector<RequestId> late_hard(const PlanningView& view, bool at_bound, bool on_board_too) const;
+  // The plan from the place last reached, at `now` at the soonest, the segment under way included.
+  PlanningView view_from_place(Millis now) const;
   // The plan for `view` with the energy reserve kept or spent, whichever is less late; none
   // when neither fits. Hard deadlines may be missed: a robot keeps its commitments.
   std::optional<Timeline> retimed(const PlanningView& view) const;
