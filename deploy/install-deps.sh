@@ -6,6 +6,7 @@ packages=(
   cyclonedds-dev cyclonedds-tools     # DDS middleware and its IDL compiler (idlc)
   libeigen3-dev liboctomap-dev        # kinematics and the 3-D static map
   nlohmann-json3-dev libcpp-httplib-dev libyaml-cpp-dev libsqlite3-dev
+  libssl-dev openssl                  # API tokens' hashes and random secrets (libcrypto); TLS
   libgtest-dev libgmock-dev
   libcairo2-dev fonts-dejavu-core    # hmr_report's PNG figures: drawing, and the font of their text
 )

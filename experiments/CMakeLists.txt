@@ -18,7 +18,8 @@ hmr_warnings(hmr_load)
 # hmr_latency_benchmark (tests/benchmarks), so both bring the fleet up the same way.
 add_library(hmr_fleet_launcher STATIC fleet_launcher.cpp)
 target_include_directories(hmr_fleet_launcher PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(hmr_fleet_launcher PUBLIC hmr::core hmr::process)
+# hmr_server for its TokenStore: the launcher issues its run's token as `request_server token add` does.
+target_link_libraries(hmr_fleet_launcher PUBLIC hmr::core hmr::process PRIVATE hmr_server)
 hmr_warnings(hmr_fleet_launcher)
 
 # The whole fleet on this machine, each part its own process (README command 1).

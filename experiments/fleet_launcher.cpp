@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "hmr/fleet.hpp"
+#include "hmr/server/access.hpp"
 
 namespace hmr::launch {
 
@@ -54,8 +55,20 @@ FleetProcesses::FleetProcesses(const FleetOptions& options, const fs::path& bin_
   }
   // A fresh run: the server would resume an old queue, and it appends to an old trace only the
   // lines whose seq exceeds that trace's last one, i.e. none of a new database's first ones.
-  for (const char* stale : {"requests.db", "requests.db-wal", "requests.db-shm", "trace.jsonl"})
+  for (const char* stale : {"requests.db", "requests.db-wal", "requests.db-shm", "trace.jsonl", "tokens.db",
+                            "tokens.db-wal", "tokens.db-shm", "operator.token"})
     fs::remove(run_dir_ / stale);
+  // The server asks for tokens here as everywhere: one operator's, for this run's clients
+  // (hmr_load reads the whole trace). Kept in an owner-only file, never on a command line.
+  const fs::path tokens_file = run_dir_ / "tokens.db";
+  token_ = hmr::server::TokenStore(tokens_file).add(hmr::server::Role::operator_role, "hmr_fleet").token;
+  token_file_ = run_dir_ / "operator.token";
+  {
+    const int fd = open(token_file_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
+    if (fd < 0 || write(fd, (token_ + "\n").data(), token_.size() + 1) != static_cast<ssize_t>(token_.size() + 1))
+      throw std::runtime_error("cannot write " + token_file_.string() + ": " + std::strerror(errno));
+    close(fd);
+  }
   const std::string uri = "file://" + std::string(HMR_DATA_DIR) + "/cyclonedds/" + options.discovery + ".xml";
   setenv("CYCLONEDDS_URI", uri.c_str(), 1);
   const std::string domain = std::to_string(options.domain);
@@ -66,8 +79,8 @@ FleetProcesses::FleetProcesses(const FleetOptions& options, const fs::path& bin_
                         (run_dir_ / "world-commands.jsonl").string()});
     spawn("request_server",
           {(bin_dir / "request_server").string(), "--fleet", fleet_file_, "--map", options.map_file, "--domain", domain,
-           "--port", std::to_string(options.port), "--db", (run_dir_ / "requests.db").string(), "--trace",
-           (run_dir_ / "trace.jsonl").string()});
+           "--port", std::to_string(options.port), "--db", (run_dir_ / "requests.db").string(), "--tokens",
+           tokens_file.string(), "--trace", (run_dir_ / "trace.jsonl").string()});
     for (const hmr::RobotId& id : fleet.robots()) {
       std::vector<std::string> command = {(bin_dir / "robot_agent").string(), "--robot", id.str(), "--fleet",
                                           fleet_file_, "--map", options.map_file, "--domain", domain};

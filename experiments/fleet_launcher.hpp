@@ -43,13 +43,18 @@ std::filesystem::path own_directory();
 class FleetProcesses {
  public:
   // Sets CYCLONEDDS_URI in this process (so its own participants join the fleet's discovery too),
-  // starts a fresh run (no database or trace of an earlier one) and spawns every process, each
+  // starts a fresh run (no database, tokens or trace of an earlier one), issues an operator's
+  // token and spawns every process, each
   // with its output in run_dir/<name>.log. Throws, having stopped what it started, on failure.
   FleetProcesses(const FleetOptions& options, const std::filesystem::path& bin_dir);
   ~FleetProcesses();  // stop()
   FleetProcesses(const FleetProcesses&) = delete;
   FleetProcesses& operator=(const FleetProcesses&) = delete;
 
+  // An operator's token for this run's HTTP clients, and the owner-only file holding it
+  // (hmr_load --token-file).
+  const std::string& token() const { return token_; }
+  const std::filesystem::path& token_file() const { return token_file_; }
   // The fleet file every process was given: the reduced one with robots_per_class.
   const std::string& fleet_file() const { return fleet_file_; }
   const std::vector<Child>& children() const { return children_; }
@@ -66,6 +71,8 @@ class FleetProcesses {
 
   std::filesystem::path run_dir_;
   std::string fleet_file_;
+  std::string token_;
+  std::filesystem::path token_file_;
   std::vector<Child> children_;
   pid_t group_ = 0;  // the first child's pid, once it exists
   std::size_t agents_ = 0;

@@ -85,7 +85,8 @@ Options parse_options(int argc, char** argv) {
 std::vector<std::string> loader_command(const Options& o, const fs::path& bin,
                                         const hmr::launch::FleetProcesses& fleet) {
   std::vector<std::string> load = {(bin / "hmr_load").string(), "--server",
-                                   "http://127.0.0.1:" + std::to_string(o.launch.port), "--fleet", fleet.fleet_file(),
+                                   "http://127.0.0.1:" + std::to_string(o.launch.port), "--token-file",
+                                   fleet.token_file().string(), "--fleet", fleet.fleet_file(),
                                    "--map", o.launch.map_file, "--wait-robots", std::to_string(fleet.agent_count()),
                                    "--promise"};
   if (!o.floor.empty())

@@ -3,8 +3,11 @@
 // waits until every request is resolved, and prints the outcome.
 #include <unistd.h>
 
+#include <cctype>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
 #include <iostream>
 #include <map>
 #include <sstream>
@@ -29,6 +32,7 @@ using Clock = std::chrono::steady_clock;
 
 struct Options {
   std::string server = "http://127.0.0.1:8080";
+  std::string token_file;
   std::string scenario;
   std::string fleet = std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json";
   std::string map = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
@@ -40,6 +44,21 @@ struct Options {
   bool promise = false;
   std::string floor, allocator = "hmr-odta", idle_wait = "spread", bound_sum = "quadrature";
 };
+
+// The token of --token-file (its first line), else of $HMR_TOKEN; empty when neither. Never an
+// argument: the command lines of processes are visible to every user of the machine.
+std::string bearer_token(const Options& o) {
+  std::string token;
+  if (!o.token_file.empty()) {
+    std::ifstream in(o.token_file);
+    if (!in) throw std::runtime_error("cannot read the token file " + o.token_file);
+    std::getline(in, token);
+  } else if (const char* env = std::getenv("HMR_TOKEN")) {
+    token = env;
+  }
+  while (!token.empty() && std::isspace(static_cast<unsigned char>(token.back()))) token.pop_back();
+  return token;
+}
 
 struct Fleet {
   double time_s = 0;
@@ -104,6 +123,10 @@ Options parse_options(int argc, char** argv) {
                        "Plays a scenario against a running request server over HTTP at the fleet's clock, then\n"
                        "waits for every request to be resolved and prints the outcome.");
   cli.option("server", "URL", "Request server", o.server);
+  cli.option("token-file", "FILE",
+             "File holding the API's bearer token (else $HMR_TOKEN); issue one with `request_server token add "
+             "--role operator` (the live trace check reads the whole trace)",
+             o.token_file);
   cli.option("scenario", "FILE", "Scenario file to play (docs/scenario.md); else requests are generated", o.scenario);
   cli.option("fleet", "FILE", "Fleet file, to generate or check the scenario", o.fleet);
   cli.option("map", "FILE", "Map file, to generate or check the scenario", o.map);
@@ -218,6 +241,8 @@ std::vector<std::int64_t> play(httplib::Client& http, const json& requests, cons
     body["deadline"] = sent + (body["deadline"].get<double>() - arrival);
     const auto res = post_with_retries(http, body, run_key + "-" + std::to_string(index));
     if (!res) throw std::runtime_error("POST failed: " + httplib::to_string(res.error()));
+    if (res->status == 401 || res->status == 403)  // no request of this run would be taken
+      throw std::runtime_error("the server refused the token (" + std::to_string(res->status) + "): " + res->body);
     if (res->status != 201) {
       std::fprintf(stderr, "\nrequest refused (%d): %s\n", res->status, res->body.c_str());
       continue;
@@ -323,6 +348,10 @@ int main(int argc, char** argv) {
     const json requests = hmr::scenario_to_json(scenario, fleet, map.distances())["requests"];
 
     httplib::Client http(o.server);
+    if (const std::string token = bearer_token(o); !token.empty())
+      http.set_bearer_token_auth(token.c_str());
+    else
+      std::fprintf(stderr, "hmr_load: no token (--token-file, $HMR_TOKEN): only a server run with --no-auth takes requests\n");
     http.set_keep_alive(true);
     http.set_tcp_nodelay(true);
     http.set_connection_timeout(5);

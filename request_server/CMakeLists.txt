@@ -4,8 +4,12 @@ find_package(SQLite3 REQUIRED)
 # A prefix of our own: another directory may import cpp-httplib under the plain name.
 pkg_check_modules(HMR_SERVER_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 find_package(Threads REQUIRED)
+# Tokens' hashes, random secrets and constant-time comparison (libcrypto); cpp-httplib's TLS.
+find_package(OpenSSL REQUIRED)
 
 add_library(hmr_server STATIC
+  src/sqlite_statement.cpp
+  src/access.cpp
   src/lifecycle.cpp
   src/request_store.cpp
   src/trace_file.cpp
@@ -18,7 +22,7 @@ target_include_directories(hmr_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
 # so every user of the header must see the same ones; tests use its client.
 target_link_libraries(hmr_server
   PUBLIC hmr::core PkgConfig::HMR_SERVER_HTTPLIB Threads::Threads
-  PRIVATE SQLite::SQLite3)
+  PRIVATE SQLite::SQLite3 OpenSSL::Crypto)
 hmr_warnings(hmr_server)
 
 # The FleetLink over DDS: apart, so the server's tests run its lifecycle, store and HTTP API

@@ -5,18 +5,22 @@
 #include <signal.h>
 
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <exception>
 #include <iostream>
 #include <mutex>
 #include <future>
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include "hmr/fleet.hpp"
 #include "hmr/map.hpp"
 #include "hmr/process/command_line.hpp"
 #include "hmr/process/stop_signals.hpp"
+#include "hmr/server/access.hpp"
 #include "hmr/server/dds_fleet_link.hpp"
 #include "hmr/server/fleet_link.hpp"
 #include "hmr/server/http_server.hpp"
@@ -29,6 +33,8 @@ struct Options {
   std::uint64_t port = 8080;
   std::string bind = "127.0.0.1";
   std::string db = "hmr-requests.db";
+  std::string tokens = "hmr-tokens.db";
+  bool no_auth = false;
   std::string fleet = std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json";
   std::string map = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
   std::string trace;
@@ -44,6 +50,10 @@ void log_line(const std::string& message) {
   std::cerr << "request_server: " << message << std::endl;
 }
 
+bool is_loopback(std::string_view address) {
+  return address == "localhost" || address == "::1" || address.substr(0, 4) == "127.";
+}
+
 // The options, or exit 0 on --help and 2 on misuse.
 Options parse_options(int argc, char** argv) {
   Options o;
@@ -54,10 +64,14 @@ Options parse_options(int argc, char** argv) {
       "Publishes requests to the robots over DDS and records their outcome from the fleet's messages;\n"
       "the fleet clock is sim_world's (continuing from the last time in the database until heard).\n"
       "--standalone runs without DDS (no robots: requests are stored and served, published to no one).\n"
-      "API: docs/http_api.md. Stops cleanly on SIGTERM or SIGINT.");
+      "Every endpoint but /healthz asks for a bearer token from --tokens: issue one with\n"
+      "`request_server token add --role operator --name NAME` (`request_server token --help`).\n"
+      "API: docs/http_api.md; credentials: docs/security.md. Stops cleanly on SIGTERM or SIGINT.");
   cli.option("port", "N", "TCP port to listen on (0: any free port, printed at start)", o.port);
   cli.option("bind", "ADDRESS", "Address to listen on (0.0.0.0 for every interface)", o.bind);
   cli.option("db", "FILE", "SQLite database of the request queue, created if missing", o.db);
+  cli.option("tokens", "FILE", "SQLite file of the API's bearer tokens (only hashes), created if missing", o.tokens);
+  cli.flag("no-auth", "Serve without tokens, everyone as an operator: only with a loopback --bind", o.no_auth);
   cli.option("fleet", "FILE", "Fleet file (robot classes, request types)", o.fleet);
   cli.option("map", "FILE", "Map: our .map text format or a ROS map_server .yaml", o.map);
   cli.option("trace", "FILE", "Also append the lifecycle trace to this JSON Lines file (docs/trace.md)", o.trace);
@@ -70,12 +84,90 @@ Options parse_options(int argc, char** argv) {
   if (o.port > 65535) cli.usage_error("--port must be from 0 to 65535");
   if (o.http_threads < 1 || o.http_threads > 4096) cli.usage_error("--http-threads must be from 1 to 4096");
   if (o.keep_alive_s < 1 || o.keep_alive_s > 3600) cli.usage_error("--keep-alive must be from 1 to 3600 seconds");
+  if (o.no_auth && !is_loopback(o.bind))
+    cli.usage_error("--no-auth serves anyone who can connect: it is refused unless --bind is a loopback address");
   return o;
+}
+
+// `request_server token add|list|revoke`: issuing and revoking the API's credentials.
+int token_command(int argc, char** argv) {
+  const std::string verb = argc > 2 ? argv[2] : "";
+  const std::string program = "request_server token" + (verb.empty() || verb[0] == '-' ? "" : " " + verb);
+  std::string file = "hmr-tokens.db", role_text, name, target;
+  hmr::CommandLine cli(program.c_str(),
+                       "Issues, lists and revokes the bearer tokens of the HTTP API (docs/security.md):\n"
+                       "  request_server token add --role device|operator|viewer --name NAME\n"
+                       "      prints the new token once on stdout (only its hash is kept)\n"
+                       "  request_server token list\n"
+                       "  request_server token revoke ID|NAME   (a name revokes every live token of it)\n"
+                       "A running server sees the change from its next request.");
+  cli.option("tokens", "FILE", "The server's token file (request_server --tokens)", file);
+  if (verb == "add") {
+    cli.option("role", "ROLE", "device (a handheld: its own requests), operator (everything), viewer (read only)",
+               role_text);
+    cli.option("name", "NAME", "Who holds it, e.g. ward3-handheld: a device's requests are those under its name", name);
+  } else if (verb == "revoke") {
+    cli.positional("ID|NAME", "The token's id (token list), or a name: all its live tokens", target, true);
+  } else if (verb != "list") {
+    if (verb == "--help" || verb == "-h") {
+      std::printf("%s", cli.usage().c_str());
+      return 0;
+    }
+    cli.usage_error(verb.empty() ? "say add, list or revoke" : "'" + verb + "' is not add, list or revoke");
+  }
+  cli.parse_or_exit(argc - 2, argv + 2);
+  try {
+    hmr::server::TokenStore store(file);
+    if (verb == "add") {
+      const auto role = hmr::server::parse_role(role_text);
+      if (!role) cli.usage_error("--role must be device, operator or viewer");
+      if (const std::string why = hmr::server::check_token_name(name); !why.empty())
+        cli.usage_error("--name " + why);
+      const auto issued = store.add(*role, name);
+      std::printf("%s\n", issued.token.c_str());
+      std::fprintf(stderr, "request_server: token %lld for '%s' (%s) added to %s; it is shown only now\n",
+                   static_cast<long long>(issued.info.credential.token_id), name.c_str(), role_text.c_str(),
+                   file.c_str());
+      return 0;
+    }
+    const auto when = [](const std::optional<std::int64_t>& unix_s) {
+      if (!unix_s) return std::string("-");
+      const std::time_t t = static_cast<std::time_t>(*unix_s);
+      std::tm utc{};
+      gmtime_r(&t, &utc);
+      char text[32];
+      std::strftime(text, sizeof text, "%Y-%m-%d %H:%M:%S", &utc);
+      return std::string(text);
+    };
+    if (verb == "list") {
+      std::printf("%-5s %-24s %-9s %-20s %s\n", "id", "name", "role", "created (UTC)", "revoked (UTC)");
+      for (const auto& t : store.list())
+        std::printf("%-5lld %-24s %-9s %-20s %s\n", static_cast<long long>(t.credential.token_id),
+                    t.credential.name.c_str(), hmr::server::to_string(t.credential.role).c_str(),
+                    when(t.created_unix_s).c_str(), when(t.revoked_unix_s).c_str());
+      return 0;
+    }
+    const bool by_id = !target.empty() && target.find_first_not_of("0123456789") == std::string::npos;
+    const auto revoked = by_id ? store.revoke(std::stoll(target)) : store.revoke(target);
+    for (const auto& t : revoked)
+      std::printf("revoked token %lld (%s, %s)\n", static_cast<long long>(t.credential.token_id),
+                  t.credential.name.c_str(), hmr::server::to_string(t.credential.role).c_str());
+    if (revoked.empty()) {
+      std::fprintf(stderr, "request_server: no live token %s '%s' in %s\n", by_id ? "with id" : "named",
+                   target.c_str(), file.c_str());
+      return 1;
+    }
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "request_server: %s\n", e.what());
+    return 1;
+  }
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (argc > 1 && std::string_view(argv[1]) == "token") return token_command(argc, argv);
   const Options o = parse_options(argc, argv);
   hmr::block_stop_signals();  // before any thread exists, so every thread inherits the mask
 
@@ -85,6 +177,13 @@ int main(int argc, char** argv) {
     fleet.check_against(map.distances(), o.fleet);
 
     hmr::server::RequestStore store(o.db, fleet, map.distances());
+    std::optional<hmr::server::TokenStore> tokens;
+    if (!o.no_auth) {
+      tokens.emplace(o.tokens);
+      if (tokens->live() == 0)
+        log_line("no live token in " + o.tokens + ": every request but /healthz is refused (401) until one is issued "
+                 "with `request_server token add --tokens " + o.tokens + " --role operator --name NAME`");
+    }
     std::unique_ptr<hmr::server::FleetLink> link;
     hmr::server::DdsFleetLink* dds_link = nullptr;
     if (o.standalone) {
@@ -112,6 +211,7 @@ int main(int argc, char** argv) {
     http.threads = o.http_threads;
     http.keep_alive_timeout = std::chrono::seconds(o.keep_alive_s);
     http.log = log_line;
+    http.tokens = tokens ? &*tokens : nullptr;
     hmr::server::HttpServer server(service, http);
     const int port = server.start();
     if (!server.wait_until_ready(std::chrono::seconds(10))) throw std::runtime_error("the HTTP server did not start");
@@ -120,7 +220,8 @@ int main(int argc, char** argv) {
     log_line("listening on http://" + o.bind + ":" + std::to_string(port) + " (db " + o.db + ": " +
              std::to_string(counts.total()) + " requests, " + std::to_string(republished) +
              " unresolved re-published; " +
-             (o.standalone ? std::string("standalone, no robots)") : "fleet on DDS domain " + std::to_string(o.domain) + ")"));
+             (o.standalone ? std::string("standalone, no robots") : "fleet on DDS domain " + std::to_string(o.domain)) +
+             (tokens ? "; bearer tokens of " + o.tokens + ")" : std::string("; NO AUTHENTICATION (--no-auth))")));
 
     std::promise<std::string> stop;
     hmr::on_stop_signal([&stop](const char* signal) { stop.set_value(signal); });

@@ -70,6 +70,11 @@ class RunningFleet {
     }
     env_ = {"CYCLONEDDS_URI=file://" + std::string(HMR_DATA_DIR) + "/cyclonedds/" + discovery_config_};
     const auto bin = bin_dir();
+    // Tokens on, as in every deployment: one operator's, for the tests' client and any hmr_load
+    // started with env() ($HMR_TOKEN).
+    token_ = issue_token(bin / "request_server", dir_ / "tokens.db", "operator", "fleet-test", dir_ / "token-add.log");
+    if (token_.empty()) throw std::runtime_error("request_server token add failed: see " + (dir_ / "token-add.log").string());
+    env_.push_back("HMR_TOKEN=" + token_);
     if (!options.world_later) start_world();
     start_server();
     fleet_ = Fleet::load(fleet_file_);
@@ -120,7 +125,7 @@ class RunningFleet {
     server_ = std::make_unique<ChildProcess>(
         std::vector<std::string>{(bin_dir() / "request_server").string(), "--fleet", fleet_file_.string(), "--domain",
                                  domain_, "--port", std::to_string(port_), "--db", (dir_ / "requests.db").string(),
-                                 "--trace", (dir_ / "trace.jsonl").string()},
+                                 "--tokens", (dir_ / "tokens.db").string(), "--trace", (dir_ / "trace.jsonl").string()},
         log, env_);
   }
   // SIGKILL: the server gets no chance to finish a request, flush or close anything, as in a
@@ -139,6 +144,7 @@ class RunningFleet {
 
   httplib::Client client() const {
     httplib::Client c("127.0.0.1", port_);
+    c.set_bearer_token_auth(token_.c_str());
     c.set_tcp_nodelay(true);
     c.set_keep_alive(true);
     return c;
@@ -208,6 +214,7 @@ class RunningFleet {
  private:
   int port_;
   std::string domain_;
+  std::string token_;  // an operator's, issued before the server starts
   double rtf_;
   std::filesystem::path dir_, fleet_file_;
   std::string discovery_config_;

@@ -119,6 +119,19 @@ inline bool eventually(const std::function<bool()>& done, std::chrono::milliseco
   return done();
 }
 
+// `request_server token add` on `tokens`, as an operator issues one: the token it printed on
+// stdout, or "" (then `log` says why).
+inline std::string issue_token(const std::filesystem::path& request_server_exe, const std::filesystem::path& tokens,
+                               const std::string& role, const std::string& name, const std::filesystem::path& log) {
+  ChildProcess add({request_server_exe.string(), "token", "add", "--tokens", tokens.string(), "--role", role, "--name", name},
+                   log);
+  if (add.wait(std::chrono::seconds(20)) != 0) return {};
+  const std::string out = add.log();  // stderr's note and stdout's token, in either order
+  const auto at = out.find("hmr_");
+  if (at == std::string::npos) return {};
+  return out.substr(at, out.find('\n', at) - at);
+}
+
 #ifdef HMR_TEST_RUN_DIR
 // A fresh folder for one test's logs and files, under the build tree's testing area.
 inline std::filesystem::path test_dir(const std::string& name) {

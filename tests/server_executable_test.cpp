@@ -2,6 +2,7 @@
 // surviving SIGTERM and a restart on the same database.
 #include <signal.h>
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <optional>
@@ -24,20 +25,40 @@ using nlohmann::json;
 using test::TempDir;
 
 // The server executable without DDS (--standalone): these tests are about HTTP and the
-// database, and must not meet the fleets of tests running beside them.
+// database, and must not meet the fleets of tests running beside them. Its token file is
+// tokens.db beside the output unless the arguments name one.
 class Process : public hmr::test::ChildProcess {
  public:
   Process(std::vector<std::string> args, const std::filesystem::path& output)
-      : ChildProcess(with_exe(std::move(args)), output) {}
+      : ChildProcess(with_exe(std::move(args), output), output) {}
   std::string output() const { return log(); }
 
  private:
-  static std::vector<std::string> with_exe(std::vector<std::string> args) {
+  static std::vector<std::string> with_exe(std::vector<std::string> args, const std::filesystem::path& output) {
+    if (std::find(args.begin(), args.end(), "--tokens") == args.end())
+      args.insert(args.end(), {"--tokens", (output.parent_path() / "tokens.db").string()});
     args.insert(args.begin(), REQUEST_SERVER_EXE);
     args.push_back("--standalone");
     return args;
   }
 };
+
+// `request_server token ...` on `tokens`, run to its end: its exit code and output.
+struct TokenCommand {
+  int exit_code = -1;
+  std::string output;
+};
+TokenCommand token_command(const std::filesystem::path& tokens, std::vector<std::string> args) {
+  args.insert(args.begin(), {REQUEST_SERVER_EXE, "token"});
+  args.insert(args.begin() + 3, {"--tokens", tokens.string()});
+  const auto log = tokens.parent_path() / "token-command.log";
+  hmr::test::ChildProcess p(args, log);
+  TokenCommand out;
+  out.exit_code = p.wait(std::chrono::seconds(20)).value_or(-1);
+  std::ifstream in(log);
+  out.output.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  return out;
+}
 
 // Polls until /healthz answers and the server has logged its start line, which it writes just
 // after it starts serving (or until the process exits, or the deadline passes).
@@ -62,11 +83,15 @@ TEST(ServerExecutable, KeepsARequestAcrossSigtermAndRestart) {
   const int port = hmr::test::test_slot().port(0);
   const std::vector<std::string> args = {"--port", std::to_string(port), "--db", (dir / "q.db").string(),
                                          "--trace", (dir / "t.jsonl").string()};
+  const std::string token =
+      hmr::test::issue_token(REQUEST_SERVER_EXE, dir / "tokens.db", "device", "ward3-handheld", dir / "add.log");
+  ASSERT_FALSE(token.empty());
   std::string link;
   {
     Process server(args, dir / "run1.log");
     ASSERT_TRUE(wait_healthy(server, port)) << server.output();
     httplib::Client c("127.0.0.1", port);
+    c.set_bearer_token_auth(token.c_str());
     const auto r = c.Post("/api/v1/requests", test::good_request().dump(), "application/json");
     ASSERT_TRUE(r);
     ASSERT_EQ(r->status, 201) << r->body;
@@ -83,6 +108,7 @@ TEST(ServerExecutable, KeepsARequestAcrossSigtermAndRestart) {
   ASSERT_TRUE(wait_healthy(server, port)) << server.output();
   EXPECT_NE(server.output().find("1 unresolved re-published"), std::string::npos) << server.output();
   httplib::Client c("127.0.0.1", port);
+  c.set_bearer_token_auth(token.c_str());
   const auto g = c.Get(link.c_str());
   ASSERT_TRUE(g);
   EXPECT_EQ(g->status, 200);
@@ -105,15 +131,16 @@ TEST(ServerExecutable, HelpListsEveryOption) {
   Process p({"--help"}, dir / "out.log");
   EXPECT_EQ(p.wait(std::chrono::seconds(20)), 0);
   const std::string out = p.output();
-  for (const char* option : {"--port", "--bind", "--db", "--fleet", "--map", "--trace", "--http-threads", "--domain",
-                             "--standalone"})
+  for (const char* option : {"--port", "--bind", "--db", "--tokens", "--no-auth", "--fleet", "--map", "--trace",
+                             "--http-threads", "--domain", "--standalone"})
     EXPECT_NE(out.find(option), std::string::npos) << option;
 }
 
 TEST(ServerExecutable, MisuseExitsTwo) {
   TempDir dir;
   for (const std::vector<std::string>& args : std::vector<std::vector<std::string>>{
-           {"--port", "http"}, {"--port", "70000"}, {"--http-threads", "0"}, {"--colour"}}) {
+           {"--port", "http"}, {"--port", "70000"}, {"--http-threads", "0"}, {"--colour"},
+           {"--no-auth", "--bind", "0.0.0.0"}}) {
     Process p(args, dir / "out.log");
     EXPECT_EQ(p.wait(std::chrono::seconds(20)), 2) << args[0] << ": " << p.output();
     EXPECT_NE(p.output().find("request_server"), std::string::npos);
@@ -160,6 +187,46 @@ TEST(ServerExecutable, ASecondServerOnTheSameDatabaseIsRefused) {
       << third.output();
   first.signal(SIGTERM);
   EXPECT_EQ(first.wait(std::chrono::seconds(20)), 0) << first.output();
+}
+
+// The token command as an operator uses it against a running server: a token works from the
+// request after `add`, is listed without its secret, and is refused from the request after `revoke`.
+TEST(ServerExecutable, TokensIssuedAndRevokedByTheCommandCountFromTheNextRequest) {
+  TempDir dir;
+  Process server({"--port", "0", "--db", (dir / "q.db").string()}, dir / "server.log");
+  int port = 0;
+  ASSERT_TRUE(hmr::test::eventually([&] {
+    const std::string out = server.output();
+    const auto at = out.find("listening on http://127.0.0.1:");
+    if (at == std::string::npos) return false;
+    port = std::stoi(out.substr(at + 30));
+    return true;
+  }, std::chrono::seconds(20), std::chrono::milliseconds(10))) << server.output();
+  EXPECT_NE(server.output().find("no live token"), std::string::npos) << "a server nobody can use says so";
+  httplib::Client c("127.0.0.1", port);
+  EXPECT_EQ(c.Get("/api/v1/requests")->status, 401);
+
+  const auto add = token_command(dir / "tokens.db", {"add", "--role", "operator", "--name", "night-shift"});
+  EXPECT_EQ(add.exit_code, 0) << add.output;
+  EXPECT_NE(add.output.find("shown only now"), std::string::npos) << add.output;
+  const std::string token = add.output.substr(add.output.find("hmr_"), 4 + 2 + 64);  // hmr_<id 1>_<secret>
+  ASSERT_EQ(token.rfind("hmr_1_", 0), 0u) << add.output;
+  c.set_bearer_token_auth(token.c_str());
+  EXPECT_EQ(c.Get("/api/v1/requests")->status, 200);
+
+  const auto list = token_command(dir / "tokens.db", {"list"});
+  EXPECT_EQ(list.exit_code, 0);
+  EXPECT_NE(list.output.find("night-shift"), std::string::npos) << list.output;
+  EXPECT_EQ(list.output.find(token.substr(6)), std::string::npos) << "the list shows no secret";
+
+  EXPECT_EQ(token_command(dir / "tokens.db", {"revoke", "night-shift"}).exit_code, 0);
+  EXPECT_EQ(c.Get("/api/v1/requests")->status, 401);
+  EXPECT_EQ(token_command(dir / "tokens.db", {"revoke", "night-shift"}).exit_code, 1) << "nothing left to revoke";
+  EXPECT_EQ(token_command(dir / "tokens.db", {"add", "--role", "root", "--name", "x"}).exit_code, 2);
+  EXPECT_EQ(token_command(dir / "tokens.db", {"add", "--role", "viewer"}).exit_code, 2) << "no --name";
+  EXPECT_EQ(token_command(dir / "tokens.db", {"remove"}).exit_code, 2);
+  server.signal(SIGTERM);
+  EXPECT_EQ(server.wait(std::chrono::seconds(20)), 0) << server.output();
 }
 
 }  // namespace

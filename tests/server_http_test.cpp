@@ -132,6 +132,108 @@ TEST_F(ServerHttp, ARetryUnderItsIdempotencyKeyReturnsTheOriginalRequest) {
   EXPECT_EQ(link.published_ids(), (std::vector<RequestId>{1, 2, 3}));
 }
 
+// Without a valid token every endpoint but /healthz answers 401 with a Bearer challenge and a
+// JSON body naming the Authorization header; nothing is stored.
+TEST_F(ServerHttp, WithoutAValidTokenEveryEndpointButHealthIs401) {
+  const auto anonymous = stack->client("");
+  const auto forged = stack->client("hmr_1_" + std::string(64, '0'));
+  const auto garbage = stack->client("not-a-token");
+  for (httplib::Client* c : {anonymous.get(), forged.get(), garbage.get()}) {
+    for (const char* path : {"/api/v1/requests", "/api/v1/requests/1", "/api/v1/robots", "/api/v1/map", "/api/v1/trace"}) {
+      const auto r = c->Get(path);
+      expect_json_error(r, 401);
+      EXPECT_EQ(fields_of(r), std::vector<std::string>{"Authorization"}) << path;
+      EXPECT_EQ(r->get_header_value("WWW-Authenticate").rfind("Bearer realm=\"hmr-fleet\"", 0), 0u) << path;
+    }
+    expect_json_error(post(*c, test::good_request()), 401);
+    expect_json_error(c->Delete("/api/v1/requests/1"), 401);
+    const auto health = c->Get("/healthz");
+    ASSERT_TRUE(health);
+    EXPECT_EQ(health->status, 200) << "/healthz stays open";
+  }
+  EXPECT_EQ(forged->Get("/api/v1/robots")->get_header_value("WWW-Authenticate"),
+            "Bearer realm=\"hmr-fleet\", error=\"invalid_token\"");
+  httplib::Client basic("127.0.0.1", stack->port);
+  basic.set_basic_auth("operator", stack->operator_token.c_str());
+  EXPECT_EQ(basic.Get("/api/v1/robots")->status, 401) << "only the Bearer scheme";
+  EXPECT_EQ(stack->store.counts().total(), 0u);
+  EXPECT_TRUE(link.published().empty());
+}
+
+// A revoked token is refused from the next request on, by the running server.
+TEST_F(ServerHttp, ARevokedTokenIsRefusedFromTheNextRequest) {
+  const auto issued = stack->tokens.add(Role::viewer, "wall-screen");
+  const auto c = stack->client(issued.token);
+  EXPECT_EQ(c->Get("/api/v1/requests")->status, 200);
+  // Revoked through a store of its own on the file, as the token command does from another process.
+  TokenStore(stack->tokens.file()).revoke(issued.info.credential.token_id);
+  expect_json_error(c->Get("/api/v1/requests"), 401);
+  EXPECT_EQ(stack->client()->Get("/api/v1/requests")->status, 200) << "other tokens still work";
+}
+
+// Roles: a viewer reads everything and changes nothing; a device submits, and reads and cancels
+// only what it submitted; an operator does everything. Each request names its submitter.
+TEST_F(ServerHttp, EachRoleMayDoWhatItsRoleAllowsAndNoMore) {
+  const auto ward3 = stack->client(stack->tokens.add(Role::device, "ward3-handheld").token);
+  const auto ward4 = stack->client(stack->tokens.add(Role::device, "ward4-handheld").token);
+  const auto viewer = stack->client(stack->tokens.add(Role::viewer, "wall-screen").token);
+  const auto operator_client = stack->client();
+
+  ASSERT_EQ(post(*ward3, test::good_request())->status, 201);   // 1
+  ASSERT_EQ(post(*ward4, test::good_request())->status, 201);   // 2
+  ASSERT_EQ(post(*operator_client, test::good_request())->status, 201);  // 3
+  const auto refused = post(*viewer, test::good_request());
+  expect_json_error(refused, 403);
+  EXPECT_EQ(body_of(refused)["role"], "viewer");
+  EXPECT_EQ(stack->store.counts().total(), 3u) << "the viewer's POST stored nothing";
+  EXPECT_EQ(body_of(operator_client->Get("/api/v1/requests/1"))["submitted_by"], "ward3-handheld");
+  EXPECT_EQ(body_of(operator_client->Get("/api/v1/requests/3"))["submitted_by"], "test-operator");
+
+  // A device lists and reads its own only.
+  const json own = body_of(ward3->Get("/api/v1/requests"));
+  ASSERT_EQ(own["requests"].size(), 1u) << own.dump();
+  EXPECT_EQ(own["requests"][0]["id"], 1);
+  EXPECT_EQ(own["total"], 1);
+  EXPECT_EQ(ward3->Get("/api/v1/requests/1")->status, 200);
+  expect_json_error(ward3->Get("/api/v1/requests/2"), 403);
+  expect_json_error(ward3->Get("/api/v1/trace"), 403);
+  EXPECT_EQ(ward3->Get("/api/v1/robots")->status, 200);
+  EXPECT_EQ(ward3->Get("/api/v1/map")->status, 200);
+  EXPECT_EQ(ward3->Get("/api/v1/requests/99")->status, 404);
+
+  // The viewer and the operator read every request and the trace.
+  for (httplib::Client* c : {viewer.get(), operator_client.get()}) {
+    EXPECT_EQ(body_of(c->Get("/api/v1/requests"))["total"], 3);
+    EXPECT_EQ(c->Get("/api/v1/requests/2")->status, 200);
+    EXPECT_EQ(c->Get("/api/v1/trace")->status, 200);
+  }
+
+  // Cancelling: a device its own only, a viewer nothing, an operator any.
+  expect_json_error(ward3->Delete("/api/v1/requests/2"), 403);
+  expect_json_error(viewer->Delete("/api/v1/requests/2"), 403);
+  EXPECT_EQ(stack->store.get(2)->state.status, RequestStatus::pending) << "refused cancels change nothing";
+  EXPECT_EQ(ward3->Delete("/api/v1/requests/1")->status, 200);
+  EXPECT_EQ(operator_client->Delete("/api/v1/requests/2")->status, 200);
+  EXPECT_EQ(stack->store.get(1)->state.status, RequestStatus::cancelled);
+  EXPECT_EQ(stack->store.get(2)->state.status, RequestStatus::cancelled);
+}
+
+// Idempotency keys are each submitter's own: another device's identical key makes a request of its own.
+TEST_F(ServerHttp, IdempotencyKeysAreScopedToTheirSubmitter) {
+  const auto ward3 = stack->client(stack->tokens.add(Role::device, "ward3-handheld").token);
+  const auto ward4 = stack->client(stack->tokens.add(Role::device, "ward4-handheld").token);
+  const httplib::Headers key = {{"Idempotency-Key", "0001"}};
+  const auto first = ward3->Post("/api/v1/requests", key, test::good_request().dump(), "application/json");
+  const auto other = ward4->Post("/api/v1/requests", key, test::good_request().dump(), "application/json");
+  const auto again = ward3->Post("/api/v1/requests", key, test::good_request().dump(), "application/json");
+  ASSERT_TRUE(first && other && again);
+  EXPECT_EQ(body_of(first)["id"], 1);
+  EXPECT_EQ(body_of(other)["id"], 2);
+  EXPECT_EQ(other->get_header_value("Idempotent-Replayed"), "");
+  EXPECT_EQ(body_of(again)["id"], 1);
+  EXPECT_EQ(again->get_header_value("Idempotent-Replayed"), "true");
+}
+
 TEST_F(ServerHttp, GetShowsWhatTheFleetReported) {
   post(*client, test::good_request());
   stack->service.on_awarded(1, RobotId{1, 2}, 3000);

@@ -56,7 +56,7 @@ TEST(ServerStore, CreatesAWalDatabaseWithTheSchema) {
   TempDir dir;
   { auto store = open_store(dir / "q.db"); }
   EXPECT_EQ(sql(dir / "q.db", "PRAGMA journal_mode"), "wal\n");
-  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "4\n");
+  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "5\n");
   EXPECT_EQ(sql(dir / "q.db", "SELECT name FROM sqlite_schema WHERE type = 'table' AND name NOT LIKE 'sqlite%' "
                               "ORDER BY name"),
             "events\nidempotency_keys\nrequests\n");
@@ -72,14 +72,14 @@ TEST(ServerStore, MigratesASchema1DatabaseKeepingItsRequests) {
   }
   sql(dir / "q.db",
       "ALTER TABLE requests DROP COLUMN auction_round; ALTER TABLE requests DROP COLUMN award_rank; "
-      "DROP TABLE idempotency_keys; PRAGMA user_version = 1");
+      "DROP TABLE idempotency_keys; ALTER TABLE requests DROP COLUMN submitted_by; PRAGMA user_version = 1");
   {
     auto store = open_store(dir / "q.db");
     ASSERT_TRUE(store.get(1));
     EXPECT_EQ(store.get(1)->state.round, 0u);
     EXPECT_EQ(store.add(request_at(20)).request.request.id, 2);
   }
-  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "4\n");
+  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "5\n");
   EXPECT_EQ(sql(dir / "q.db", "SELECT id, auction_round, IFNULL(award_rank, '-') FROM requests ORDER BY id"),
             "1|0|-\n2|0|-\n");
 }
@@ -91,13 +91,14 @@ TEST(ServerStore, MigratesASchema2DatabaseKeepingItsRequests) {
     auto store = open_store(dir / "q.db");
     store.add(request_at(10));
   }
-  sql(dir / "q.db", "ALTER TABLE requests DROP COLUMN award_rank; DROP TABLE idempotency_keys; PRAGMA user_version = 2");
+  sql(dir / "q.db", "ALTER TABLE requests DROP COLUMN award_rank; DROP TABLE idempotency_keys; "
+      "ALTER TABLE requests DROP COLUMN submitted_by; PRAGMA user_version = 2");
   {
     auto store = open_store(dir / "q.db");
     ASSERT_TRUE(store.get(1));
     EXPECT_FALSE(store.get(1)->state.award_rank);
   }
-  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "4\n");
+  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "5\n");
 }
 
 // Schema 3 (before idempotency keys) gains their table; its requests keep no key.
@@ -107,13 +108,49 @@ TEST(ServerStore, MigratesASchema3DatabaseAddingIdempotencyKeys) {
     auto store = open_store(dir / "q.db");
     store.add(request_at(10));
   }
-  sql(dir / "q.db", "DROP TABLE idempotency_keys; PRAGMA user_version = 3");
+  sql(dir / "q.db", "DROP TABLE idempotency_keys; ALTER TABLE requests DROP COLUMN submitted_by; PRAGMA user_version = 3");
   {
     auto store = open_store(dir / "q.db");
-    EXPECT_EQ(store.add(request_at(20), RequestStore::IdempotencyKey{"k", "{}"}).request.request.id, 2);
+    EXPECT_EQ(store.add(request_at(20), std::nullopt, RequestStore::IdempotencyKey{"k", "{}"}).request.request.id, 2);
   }
-  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "4\n");
+  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "5\n");
   EXPECT_EQ(sql(dir / "q.db", "SELECT key, request FROM idempotency_keys"), "k|2\n");
+}
+
+// Schema 4 (before requests named their submitter) gains the column; its requests name none.
+TEST(ServerStore, MigratesASchema4DatabaseAddingTheSubmitter) {
+  TempDir dir;
+  {
+    auto store = open_store(dir / "q.db");
+    store.add(request_at(10));
+  }
+  sql(dir / "q.db", "ALTER TABLE requests DROP COLUMN submitted_by; PRAGMA user_version = 4");
+  {
+    auto store = open_store(dir / "q.db");
+    EXPECT_FALSE(store.get(1)->submitted_by);
+    EXPECT_EQ(store.add(request_at(20), std::string("ward3-handheld")).request.submitted_by, "ward3-handheld");
+  }
+  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "5\n");
+  EXPECT_EQ(sql(dir / "q.db", "SELECT id, IFNULL(submitted_by, '-') FROM requests ORDER BY id"), "1|-\n2|ward3-handheld\n");
+}
+
+// A device sees its own: listing and counting by submitter.
+TEST(ServerStore, ListsAndCountsTheRequestsOfOneSubmitter) {
+  TempDir dir;
+  auto store = open_store(dir / "q.db");
+  store.add(request_at(10), std::string("ward3"));
+  store.add(request_at(20), std::string("ward4"));
+  store.add(request_at(30), std::string("ward3"));
+  store.update(3, [](const StoredRequest& r) { return award_to(r, RobotId{1, 0}, 40); });
+  std::vector<RequestId> ids;
+  for (const auto& r : store.list(std::nullopt, 10, 0, std::string("ward3"))) ids.push_back(r.request.id);
+  EXPECT_EQ(ids, (std::vector<RequestId>{1, 3}));
+  EXPECT_EQ(store.list(RequestStatus::in_progress, 10, 0, std::string("ward3")).size(), 1u);
+  EXPECT_TRUE(store.list(RequestStatus::in_progress, 10, 0, std::string("ward4")).empty());
+  EXPECT_EQ(store.counts(std::string("ward3")).total(), 2u);
+  EXPECT_EQ(store.counts(std::string("ward3")).of(RequestStatus::pending), 1u);
+  EXPECT_EQ(store.counts().total(), 3u);
+  EXPECT_EQ(store.list(std::nullopt, 10, 0).size(), 3u);
 }
 
 // An idempotency key is committed with its request: reopened (as after a crash between the commit
@@ -124,23 +161,23 @@ TEST(ServerStore, AKeyIsCommittedWithItsRequestAndFoundAfterARestart) {
   const RequestStore::IdempotencyKey key{"ward3-handheld-0001", R"({"pickup":"Pharmacy"})"};
   {
     auto store = open_store(dir / "q.db");
-    const auto added = store.add(request_at(10), key);
+    const auto added = store.add(request_at(10), std::nullopt, key);
     EXPECT_FALSE(added.replayed);
     EXPECT_EQ(added.request.request.id, 1);
   }
   auto store = open_store(dir / "q.db");
-  const auto again = store.add(request_at(30), key);
+  const auto again = store.add(request_at(30), std::nullopt, key);
   EXPECT_TRUE(again.replayed);
   EXPECT_EQ(again.request.request.id, 1);
   EXPECT_EQ(again.request.request.arrival, 10) << "the original request, not the retry's";
   try {
-    store.add(request_at(40), RequestStore::IdempotencyKey{key.key, R"({"pickup":"Lab"})"});
+    store.add(request_at(40), std::nullopt, RequestStore::IdempotencyKey{key.key, R"({"pickup":"Lab"})"});
     FAIL() << "another body under a used key was taken";
   } catch (const IdempotencyConflict& e) {
     EXPECT_EQ(e.request, 1);
     EXPECT_NE(std::string(e.what()).find("request 1"), std::string::npos) << e.what();
   }
-  EXPECT_EQ(store.add(request_at(50), RequestStore::IdempotencyKey{"another", key.body}).request.request.id, 2);
+  EXPECT_EQ(store.add(request_at(50), std::nullopt, RequestStore::IdempotencyKey{"another", key.body}).request.request.id, 2);
   EXPECT_EQ(store.add(request_at(60)).request.request.id, 3) << "without a key, as before";
   EXPECT_EQ(sql(dir / "q.db", "SELECT COUNT(*) FROM requests"), "3\n");
   EXPECT_EQ(sql(dir / "q.db", "SELECT COUNT(*) FROM events WHERE event = 'received'"), "3\n");
@@ -325,6 +362,68 @@ TEST(ServerStore, AnUnresolvedRequestTheMapLacksIsReportedClearly) {
   } catch (const StoreError& e) {
     EXPECT_NE(std::string(e.what()).find("pickup 'Mars'"), std::string::npos) << e.what();
   }
+}
+
+}  // namespace
+}  // namespace hmr::server
+
+namespace hmr::server {
+namespace {
+
+using test::TempDir;
+
+// The token file holds hashes, not tokens: a copy of it lets nobody in. It is the owner's only.
+TEST(ServerTokens, TheFileKeepsOnlyAHashOfEachSecretAndIsTheOwnersOnly) {
+  TempDir dir;
+  TokenStore tokens(dir / "tokens.db");
+  const auto issued = tokens.add(Role::device, "ward3-handheld");
+  ASSERT_EQ(issued.token.rfind("hmr_1_", 0), 0u) << issued.token;
+  const std::string secret = issued.token.substr(6);
+  EXPECT_EQ(secret.size(), 64u);
+  std::ifstream in(dir / "tokens.db", std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(bytes.find(secret), std::string::npos) << "the secret is in the file";
+  EXPECT_EQ(sql(dir / "tokens.db", "SELECT name, role, length(secret_sha256) FROM tokens"), "ward3-handheld|device|32\n");
+  const auto perms = std::filesystem::status(dir / "tokens.db").permissions();
+  EXPECT_EQ(perms & (std::filesystem::perms::group_all | std::filesystem::perms::others_all), std::filesystem::perms::none);
+}
+
+TEST(ServerTokens, OnlyTheExactLiveTokenAuthenticates) {
+  TempDir dir;
+  TokenStore tokens(dir / "tokens.db");
+  const auto device = tokens.add(Role::device, "ward3-handheld");
+  const auto viewer = tokens.add(Role::viewer, "wall-screen");
+  const auto who = tokens.authenticate(device.token);
+  ASSERT_TRUE(who);
+  EXPECT_EQ(who->name, "ward3-handheld");
+  EXPECT_EQ(who->role, Role::device);
+  EXPECT_EQ(who->token_id, 1);
+
+  std::string flipped = device.token;
+  flipped.back() = flipped.back() == '0' ? '1' : '0';
+  const std::string viewer_secret_under_device_id = "hmr_1_" + viewer.token.substr(6);
+  for (const std::string& bad : {flipped, viewer_secret_under_device_id, std::string("hmr_1_"), std::string(""),
+                                 "hmr_x_" + device.token.substr(6), device.token + "0", "HMR_" + device.token.substr(4),
+                                 "hmr_99_" + device.token.substr(6)})
+    EXPECT_FALSE(tokens.authenticate(bad)) << bad;
+
+  EXPECT_EQ(tokens.live(), 2u);
+  EXPECT_EQ(tokens.revoke("ward3-handheld").size(), 1u);
+  EXPECT_FALSE(tokens.authenticate(device.token)) << "revoked";
+  EXPECT_TRUE(tokens.authenticate(viewer.token));
+  EXPECT_TRUE(tokens.revoke(1).empty()) << "already revoked";
+  EXPECT_EQ(tokens.live(), 1u);
+  ASSERT_EQ(tokens.list().size(), 2u);
+  EXPECT_TRUE(tokens.list()[0].revoked_unix_s);
+}
+
+TEST(ServerTokens, NamesAreCheckedAndAFileOfAnotherKindIsRefused) {
+  TempDir dir;
+  TokenStore tokens(dir / "tokens.db");
+  for (const char* bad : {"", "123", "ward 3", "ward3/x", "é"}) EXPECT_THROW(tokens.add(Role::device, bad), std::invalid_argument) << bad;
+  EXPECT_NO_THROW(tokens.add(Role::device, "R2-D2.ward_3"));
+  { auto store = open_store(dir / "q.db"); }
+  EXPECT_THROW(TokenStore(dir / "q.db"), StoreError) << "a request database is no token file";
 }
 
 }  // namespace

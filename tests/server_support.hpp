@@ -19,6 +19,7 @@
 
 #include "hmr/fleet.hpp"
 #include "hmr/map.hpp"
+#include "hmr/server/access.hpp"
 #include "hmr/server/fleet_link.hpp"
 #include "hmr/server/http_server.hpp"
 #include "hmr/server/request_service.hpp"
@@ -115,19 +116,27 @@ inline json good_request() {
           {"demand_kg", 5},       {"deadline", 400},        {"constraint", "hard"}};
 }
 
-// Store, service and HTTP server on a free port of their own, stopped on destruction.
+// Store, service and HTTP server on a free port of their own, stopped on destruction. Tokens are
+// on, as in every deployment: the token file sits beside the database, and client() carries an
+// operator's token unless given another (an empty one sends none).
 struct Stack {
   Stack(const std::filesystem::path& db, FleetLink& link, ServiceOptions service_options = {},
         HttpOptions http_options = {})
-      : store(db, fleet(), map().distances()), service(fleet(), map(), store, link, std::move(service_options)) {
+      : store(db, fleet(), map().distances()),
+        service(fleet(), map(), store, link, std::move(service_options)),
+        tokens(db.parent_path() / (db.stem().string() + "-tokens.db")),
+        operator_token(tokens.add(Role::operator_role, "test-operator").token) {
     http_options.port = 0;
+    http_options.tokens = &tokens;
     http = std::make_unique<HttpServer>(service, http_options);
     port = http->start();
     EXPECT_TRUE(http->wait_until_ready(std::chrono::seconds(10)));
   }
   ~Stack() { http->stop(); }
-  std::unique_ptr<httplib::Client> client() const {
+  std::unique_ptr<httplib::Client> client() const { return client(operator_token); }
+  std::unique_ptr<httplib::Client> client(const std::string& token) const {
     auto c = std::make_unique<httplib::Client>("127.0.0.1", port);
+    if (!token.empty()) c->set_bearer_token_auth(token.c_str());
     c->set_keep_alive(true);
     // The client writes headers and body separately: with Nagle on, the body waits for the
     // server's delayed ACK, 40 ms a request (curl disables Nagle by default too).
@@ -138,6 +147,8 @@ struct Stack {
 
   RequestStore store;
   RequestService service;
+  TokenStore tokens;
+  std::string operator_token;
   std::unique_ptr<HttpServer> http;
   int port = 0;
 };

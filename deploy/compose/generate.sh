@@ -40,18 +40,22 @@ cat <<YAML
 #   deploy/docker/make-base-image.sh && docker build -f deploy/docker/Dockerfile -t hmr-fleet/fleet .
 #   docker-compose -f deploy/compose/docker-compose.yml -p hmr-fleet up -d
 #   curl http://127.0.0.1:8080/healthz
+#   export HMR_TOKEN=\$(docker-compose -f deploy/compose/docker-compose.yml -p hmr-fleet exec -T request-server \\
+#       request_server token add --tokens /var/lib/hmr-fleet/tokens.db --role operator --name me)
+#   curl -H "Authorization: Bearer \$HMR_TOKEN" http://127.0.0.1:8080/api/v1/robots
 #   docker-compose -f deploy/compose/docker-compose.yml -p hmr-fleet run --rm load
 #   docker-compose -f deploy/compose/docker-compose.yml -p hmr-fleet down -v
 # Settings from the environment: HMR_HTTP_HOST and HMR_HTTP_PORT (where the host reaches the
 # server, default 127.0.0.1:8080), HMR_RTF (simulated seconds per second, default 10),
-# HMR_DOMAIN (DDS domain id, default 90), HMR_LOAD_REQUESTS (requests the load service plays).
+# HMR_DOMAIN (DDS domain id, default 90), HMR_LOAD_REQUESTS (requests the load service plays),
+# HMR_TOKEN (the load service's bearer token: docs/security.md).
 version: "3.9"
 
 x-fleet: &fleet
   image: hmr-fleet/fleet
   networks: [fleet]
   # What every process of the fleet agrees on (deploy/docker/entrypoint.sh passes it on).
-  environment:
+  environment: &fleet-environment
     HMR_FLEET: /usr/local/share/hmr-fleet/config/$fleet
     HMR_ROBOTS_PER_CLASS: "$per_class"
     HMR_DOMAIN: "\${HMR_DOMAIN:-90}"
@@ -65,8 +69,8 @@ services:
 
   request-server:
     <<: *fleet
-    command: ["request_server", "--bind", "0.0.0.0", "--port", "8080",
-              "--db", "/var/lib/hmr-fleet/requests.db", "--trace", "/var/lib/hmr-fleet/trace.jsonl"]
+    command: ["request_server", "--bind", "0.0.0.0", "--port", "8080", "--db", "/var/lib/hmr-fleet/requests.db",
+              "--tokens", "/var/lib/hmr-fleet/tokens.db", "--trace", "/var/lib/hmr-fleet/trace.jsonl"]
     ports: ["\${HMR_HTTP_HOST:-127.0.0.1}:\${HMR_HTTP_PORT:-8080}:8080"]
     volumes: ["requests:/var/lib/hmr-fleet"]
 YAML
@@ -85,6 +89,9 @@ cat <<YAML
   load:
     <<: *fleet
     profiles: [tools]
+    environment:
+      <<: *fleet-environment
+      HMR_TOKEN: "\${HMR_TOKEN:-}"  # issue one first: see the top of this file
     command: ["hmr_load", "--server", "http://request-server:8080", "--wait-robots", "${#robots[@]}",
               "--requests", "\${HMR_LOAD_REQUESTS:-10}", "--timeout", "600"]
     depends_on: [request-server]

@@ -106,9 +106,18 @@ healthy() { curl -fsS --max-time 2 "$server/healthz" > "$work/healthz.json" 2>/d
 wait_for "request server /healthz" 60 healthy
 step "request server healthy: $(cat "$work/healthz.json")"
 
+# Credentials as an operator issues them: the server refuses the API without one.
+[[ $(curl -s -o /dev/null -w '%{http_code}' --max-time 5 "$server/api/v1/robots") == 401 ]] ||
+  fail "GET /api/v1/robots without a token was not refused with 401"
+HMR_TOKEN=$(compose exec -T request-server request_server token add --tokens /var/lib/hmr-fleet/tokens.db \
+  --role operator --name integration-test 2> "$work/token.log") || { cat "$work/token.log" >&2; fail "token add failed"; }
+export HMR_TOKEN
+step "issued an operator token (request_server token add in the server's container)"
+auth=(-H "Authorization: Bearer $HMR_TOKEN")
+
 reporting() {
   local seen
-  seen=$(curl -fsS --max-time 2 "$server/api/v1/robots" 2>/dev/null | grep -o '"robot":"R[0-9]*_[0-9]*"' | sort -u | wc -l)
+  seen=$(curl -fsS --max-time 2 "${auth[@]}" "$server/api/v1/robots" 2>/dev/null | grep -o '"robot":"R[0-9]*_[0-9]*"' | sort -u | wc -l)
   [[ $seen -ne ${last_seen:--1} ]] && step "robots reporting: $seen of $robots"
   last_seen=$seen
   [[ $seen -eq $robots ]]

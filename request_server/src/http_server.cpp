@@ -25,7 +25,24 @@ using nlohmann::json;
 
 namespace {
 
-using Handler = std::function<void(const httplib::Request&, httplib::Response&)>;
+// Who is calling: the token's credential, or none when the server runs without authentication
+// (--no-auth, loopback only), where every caller may do everything.
+struct Caller {
+  std::optional<Credential> credential;
+  // A device sees only the requests submitted under its name; others see every request.
+  std::optional<std::string> scope() const {
+    if (credential && credential->role == Role::device) return credential->name;
+    return std::nullopt;
+  }
+  std::optional<std::string> name() const {
+    if (credential) return credential->name;
+    return std::nullopt;
+  }
+  // Whether this caller may see or cancel a request submitted under `submitter`.
+  bool owns(const StoredRequest& r) const { return !scope() || r.submitted_by == scope(); }
+};
+
+using Handler = std::function<void(const Caller&, const httplib::Request&, httplib::Response&)>;
 
 void reply(httplib::Response& res, int status, const json& body) {
   res.status = status;
@@ -46,6 +63,8 @@ void bad_request(httplib::Response& res, const std::string& error, const std::ve
 const char* status_text(int status) {
   switch (status) {
     case 400: return "bad request";
+    case 401: return "authentication required";
+    case 403: return "forbidden";
     case 404: return "not found";
     case 405: return "method not allowed";
     case 408: return "request timeout";
@@ -137,6 +156,14 @@ void not_found(httplib::Response& res, RequestId id) {
   reply(res, 404, {{"error", "no request " + std::to_string(id)}, {"id", id}});
 }
 
+void not_yours(httplib::Response& res, const Caller& caller, RequestId id) {
+  reply(res, 403, {{"error", "forbidden"},
+                   {"id", id},
+                   {"role", to_string(caller.credential->role)},
+                   {"reason", "request " + std::to_string(id) + " was not submitted by '" + caller.credential->name +
+                                  "': a device token reads and cancels only its own requests"}});
+}
+
 json map_json(const Map& map) {
   json locations = json::array();
   for (const NamedLocation& l : map.locations())
@@ -156,9 +183,9 @@ json map_json(const Map& map) {
 // ---------------------------------------------------------------------------------------------
 // Handlers, one per path and method (docs/http_api.md). Each answers bad input itself with a 4xx.
 
-using ServiceHandler = void (*)(RequestService&, const httplib::Request&, httplib::Response&);
+using ServiceHandler = void (*)(RequestService&, const Caller&, const httplib::Request&, httplib::Response&);
 
-void get_health(RequestService& svc, const httplib::Request& req, httplib::Response& res) {
+void get_health(RequestService& svc, const Caller&, const httplib::Request& req, httplib::Response& res) {
   if (!no_query(req, res)) return;
   const StatusCounts counts = svc.counts();
   json requests = {{"total", counts.total()}};
@@ -175,7 +202,7 @@ void get_health(RequestService& svc, const httplib::Request& req, httplib::Respo
          {"real_time_factor", svc.real_time_factor()}});
 }
 
-void list_requests(RequestService& svc, const httplib::Request& req, httplib::Response& res) {
+void list_requests(RequestService& svc, const Caller& caller, const httplib::Request& req, httplib::Response& res) {
   Query q(req, {"status", "limit", "offset"});
   std::optional<RequestStatus> status;
   if (const auto text = q.text("status")) {
@@ -188,9 +215,9 @@ void list_requests(RequestService& svc, const httplib::Request& req, httplib::Re
   const auto offset = q.integer("offset", 0, 0, std::numeric_limits<std::int64_t>::max());
   if (!q.errors.empty()) return bad_request(res, "invalid query", q.errors);
   json list = json::array();
-  for (const auto& r : svc.list(status, static_cast<std::size_t>(limit), static_cast<std::size_t>(offset)))
+  for (const auto& r : svc.list(status, static_cast<std::size_t>(limit), static_cast<std::size_t>(offset), caller.scope()))
     list.push_back(to_json(r));
-  const StatusCounts counts = svc.counts();
+  const StatusCounts counts = svc.counts(caller.scope());
   reply(res, 200,
         {{"requests", list},
          {"total", status ? counts.of(*status) : counts.total()},
@@ -198,7 +225,7 @@ void list_requests(RequestService& svc, const httplib::Request& req, httplib::Re
          {"offset", offset}});
 }
 
-void submit_request(RequestService& svc, const httplib::Request& req, httplib::Response& res) {
+void submit_request(RequestService& svc, const Caller& caller, const httplib::Request& req, httplib::Response& res) {
   const std::string content_type = req.get_header_value("Content-Type");
   if (media_type(content_type) != "application/json")
     return reply(res, 415,
@@ -224,7 +251,7 @@ void submit_request(RequestService& svc, const httplib::Request& req, httplib::R
   }
   RequestService::Submission submission;
   try {
-    submission = svc.submit(body, key);
+    submission = svc.submit(body, key, caller.name());
   } catch (const ValidationError& e) {
     return bad_request(res, "invalid request", e.errors());
   } catch (const IdempotencyConflict& e) {
@@ -243,16 +270,23 @@ void submit_request(RequestService& svc, const httplib::Request& req, httplib::R
          {"link", link}});
 }
 
-void get_request(RequestService& svc, const httplib::Request& req, httplib::Response& res) {
+void get_request(RequestService& svc, const Caller& caller, const httplib::Request& req, httplib::Response& res) {
   const auto id = path_id(req, res);
   if (!id) return;
-  if (const auto r = svc.find(*id)) return reply(res, 200, to_json(*r));
-  not_found(res, *id);
+  const auto r = svc.find(*id);
+  if (!r) return not_found(res, *id);
+  if (!caller.owns(*r)) return not_yours(res, caller, *id);
+  reply(res, 200, to_json(*r));
 }
 
-void cancel_request(RequestService& svc, const httplib::Request& req, httplib::Response& res) {
+void cancel_request(RequestService& svc, const Caller& caller, const httplib::Request& req, httplib::Response& res) {
   const auto id = path_id(req, res);
   if (!id) return;
+  if (caller.scope()) {  // a request's submitter never changes: checked before, it holds at the cancel
+    const auto r = svc.find(*id);
+    if (!r) return not_found(res, *id);
+    if (!caller.owns(*r)) return not_yours(res, caller, *id);
+  }
   const auto result = svc.cancel(*id);
   switch (result.outcome) {
     case RequestService::CancelResult::Outcome::unknown_request: return not_found(res, *id);
@@ -266,12 +300,12 @@ void cancel_request(RequestService& svc, const httplib::Request& req, httplib::R
   }
 }
 
-void list_robots(RequestService& svc, const httplib::Request& req, httplib::Response& res) {
+void list_robots(RequestService& svc, const Caller&, const httplib::Request& req, httplib::Response& res) {
   if (!no_query(req, res)) return;
   reply(res, 200, svc.robots());
 }
 
-void get_trace(RequestService& svc, const httplib::Request& req, httplib::Response& res) {
+void get_trace(RequestService& svc, const Caller&, const httplib::Request& req, httplib::Response& res) {
   Query q(req, {"since", "limit"});
   const auto since = q.integer("since", 0, 0, std::numeric_limits<std::int64_t>::max());
   const auto limit = q.integer("limit", 10000, 1, 100000);
@@ -288,11 +322,77 @@ void get_trace(RequestService& svc, const httplib::Request& req, httplib::Respon
 
 using Log = std::function<void(const std::string&)>;
 
+// Which callers a method of a path admits (docs/security.md, "Roles").
+enum class Access {
+  open,        // anyone, without a token (/healthz: load balancers and systemd watchdogs ask it)
+  any_role,    // any valid token; a device sees only its own requests
+  submitters,  // device and operator
+  all_readers  // operator and viewer: spans every device's requests
+};
+
+bool admits(Access access, Role role) {
+  switch (access) {
+    case Access::open:
+    case Access::any_role: return true;
+    case Access::submitters: return role == Role::device || role == Role::operator_role;
+    case Access::all_readers: return role == Role::operator_role || role == Role::viewer;
+  }
+  return false;
+}
+
+struct Method {
+  std::string name;
+  Access access;
+  Handler handler;
+};
+
 // A path and the handler of each method it answers.
 struct Route {
   std::string pattern;
-  std::vector<std::pair<std::string, Handler>> methods;
+  std::vector<Method> methods;
 };
+
+// "Bearer <token>" (the scheme in any case, RFC 6750); empty when the header is not that.
+std::string bearer_token(const std::string& authorization) {
+  constexpr std::size_t scheme = 7;  // "Bearer "
+  if (authorization.size() <= scheme || authorization[scheme - 1] != ' ') return {};
+  std::string word = authorization.substr(0, scheme - 1);
+  for (char& c : word) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (word != "bearer") return {};
+  std::size_t first = scheme;
+  while (first < authorization.size() && authorization[first] == ' ') ++first;
+  std::size_t last = authorization.size();
+  while (last > first && authorization[last - 1] == ' ') --last;
+  return authorization.substr(first, last - first);
+}
+
+// The caller of `req` under `access`, or std::nullopt with the 401 or 403 answered.
+std::optional<Caller> authorise(const TokenStore* tokens, Access access, const httplib::Request& req,
+                                httplib::Response& res) {
+  if (!tokens || access == Access::open) return Caller{};
+  const auto unauthenticated = [&](const char* error_code, const std::string& reason) {
+    std::string challenge = "Bearer realm=\"hmr-fleet\"";
+    if (error_code) challenge += std::string(", error=\"") + error_code + "\"";
+    res.set_header("WWW-Authenticate", challenge);
+    reply(res, 401,
+          {{"error", "authentication required"}, {"fields", field_errors({{"Authorization", reason}})}});
+    return std::nullopt;
+  };
+  if (!req.has_header("Authorization"))
+    return unauthenticated(nullptr, "is missing: send 'Authorization: Bearer <token>' (docs/security.md)");
+  const std::string token = bearer_token(req.get_header_value("Authorization"));
+  if (token.empty()) return unauthenticated("invalid_request", "must be 'Bearer <token>'");
+  std::optional<Credential> credential = tokens->authenticate(token);
+  if (!credential) return unauthenticated("invalid_token", "is not a valid token: unknown, revoked or malformed");
+  if (!admits(access, credential->role)) {
+    const std::string role = to_string(credential->role);
+    reply(res, 403, {{"error", "forbidden"},
+                     {"role", role},
+                     {"reason", "a " + role + " token may not " + req.method + " " + req.path}});
+    return std::nullopt;
+  }
+  return Caller{std::move(credential)};
+}
 
 void install_error_handlers(httplib::Server& http, std::size_t max_body_bytes, const Log& log) {
   // Any status >= 400 without a body (the library's own 400, 404, 413, ...) gets a JSON one.
@@ -321,16 +421,20 @@ void install_error_handlers(httplib::Server& http, std::size_t max_body_bytes, c
 // One dispatcher per path for every method, so a known path with the wrong method is a 405
 // with Allow (cpp-httplib alone would say 404), after the body has been read: the kept-alive
 // connection stays in step.
-void install_route(httplib::Server& http, const Route& route, const Log& log) {
+void install_route(httplib::Server& http, const Route& route, const TokenStore* tokens, const Log& log) {
   std::string allow;
-  for (const auto& m : route.methods) allow += (allow.empty() ? "" : ", ") + m.first;
+  for (const auto& m : route.methods) allow += (allow.empty() ? "" : ", ") + m.name;
   allow += ", OPTIONS";
-  const Handler dispatch = [methods = route.methods, allow, log](const httplib::Request& req,
-                                                                 httplib::Response& res) {
+  const httplib::Server::Handler dispatch = [methods = route.methods, allow, tokens, log](const httplib::Request& req,
+                                                                                          httplib::Response& res) {
     try {
       const std::string method = req.method == "HEAD" ? "GET" : req.method;
-      for (const auto& [name, handler] : methods)
-        if (name == method) return handler(req, res);
+      for (const auto& m : methods) {
+        if (m.name != method) continue;
+        const std::optional<Caller> caller = authorise(tokens, m.access, req, res);
+        if (caller) m.handler(*caller, req, res);
+        return;
+      }
       res.set_header("Allow", allow);
       if (req.method == "OPTIONS") {
         res.status = 204;
@@ -389,26 +493,30 @@ void HttpServer::install_routes() {
 
   RequestService& svc = service_;
   const auto with_service = [&svc](ServiceHandler handler) -> Handler {
-    return [&svc, handler](const httplib::Request& req, httplib::Response& res) { handler(svc, req, res); };
+    return [&svc, handler](const Caller& caller, const httplib::Request& req, httplib::Response& res) {
+      handler(svc, caller, req, res);
+    };
   };
   // The map never changes while the server runs: serialised once.
   const auto map_body = std::make_shared<const std::string>(map_json(service_.map()).dump());
-  const Handler get_map = [map_body](const httplib::Request& req, httplib::Response& res) {
+  const Handler get_map = [map_body](const Caller&, const httplib::Request& req, httplib::Response& res) {
     if (!no_query(req, res)) return;
     res.status = 200;
     res.set_content(*map_body, "application/json");
   };
 
-  // docs/http_api.md, in its order.
+  // docs/http_api.md, in its order; who may call each: docs/security.md.
   const std::vector<Route> routes = {
-      {"/healthz", {{"GET", with_service(get_health)}}},
-      {"/api/v1/requests", {{"GET", with_service(list_requests)}, {"POST", with_service(submit_request)}}},
-      {R"(/api/v1/requests/([^/]*))", {{"GET", with_service(get_request)}, {"DELETE", with_service(cancel_request)}}},
-      {"/api/v1/robots", {{"GET", with_service(list_robots)}}},
-      {"/api/v1/map", {{"GET", get_map}}},
-      {"/api/v1/trace", {{"GET", with_service(get_trace)}}},
+      {"/healthz", {{"GET", Access::open, with_service(get_health)}}},
+      {"/api/v1/requests",
+       {{"GET", Access::any_role, with_service(list_requests)}, {"POST", Access::submitters, with_service(submit_request)}}},
+      {R"(/api/v1/requests/([^/]*))",
+       {{"GET", Access::any_role, with_service(get_request)}, {"DELETE", Access::submitters, with_service(cancel_request)}}},
+      {"/api/v1/robots", {{"GET", Access::any_role, with_service(list_robots)}}},
+      {"/api/v1/map", {{"GET", Access::any_role, get_map}}},
+      {"/api/v1/trace", {{"GET", Access::all_readers, with_service(get_trace)}}},
   };
-  for (const Route& route : routes) install_route(*http_, route, log);
+  for (const Route& route : routes) install_route(*http_, route, options_.tokens, log);
 }
 
 int HttpServer::start() {

@@ -32,6 +32,7 @@ json to_json(const StoredRequest& stored) {
           {"cancelled_time", time(s.cancelled)},
           {"penalty_s", time(s.penalty)},
           {"reason", s.reason ? json(*s.reason) : json(nullptr)},
+          {"submitted_by", stored.submitted_by ? json(*stored.submitted_by) : json(nullptr)},
           {"link", request_link(r.id)}};
 }
 
@@ -62,13 +63,18 @@ std::size_t RequestService::republish_unresolved() {
   return requests.size();
 }
 
-RequestService::Submission RequestService::submit(const json& body, const std::optional<std::string>& idempotency_key) {
+RequestService::Submission RequestService::submit(const json& body, const std::optional<std::string>& idempotency_key,
+                                                  const std::optional<std::string>& submitted_by) {
   const std::lock_guard lock(change_mutex_);
   // The clock is read under the lock, so ids (given at commit) follow arrival times.
   const ServiceRequest request = parse_request(body, 0, link_.now(), fleet_, map_.distances());
   std::optional<RequestStore::IdempotencyKey> key;
-  if (idempotency_key) key = RequestStore::IdempotencyKey{*idempotency_key, body.dump()};  // keys sorted: canonical
-  RequestStore::Added added = store_.add(request, key);
+  // Scoped by submitter (a space separates: keys hold only visible characters); the body with
+  // its keys sorted is canonical.
+  if (idempotency_key)
+    key = RequestStore::IdempotencyKey{(submitted_by ? *submitted_by + " " : std::string()) + *idempotency_key,
+                                       body.dump()};
+  RequestStore::Added added = store_.add(request, submitted_by, key);
   if (added.replayed) return {std::move(added.request), true};
   append_trace(added.received);
   link_.announce_request(added.request.request);
@@ -78,11 +84,13 @@ RequestService::Submission RequestService::submit(const json& body, const std::o
 std::optional<StoredRequest> RequestService::find(RequestId id) const { return store_.get(id); }
 
 std::vector<StoredRequest> RequestService::list(std::optional<RequestStatus> status, std::size_t limit,
-                                                std::size_t offset) const {
-  return store_.list(status, limit, offset);
+                                                std::size_t offset, const std::optional<std::string>& submitted_by) const {
+  return store_.list(status, limit, offset, submitted_by);
 }
 
-StatusCounts RequestService::counts() const { return store_.counts(); }
+StatusCounts RequestService::counts(const std::optional<std::string>& submitted_by) const {
+  return store_.counts(submitted_by);
+}
 
 RequestService::CancelResult RequestService::cancel(RequestId id) {
   const std::lock_guard lock(change_mutex_);

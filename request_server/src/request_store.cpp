@@ -1,7 +1,6 @@
 #include "hmr/server/request_store.hpp"
 
 #include <fcntl.h>
-#include <sqlite3.h>
 #include <sys/file.h>
 #include <unistd.h>
 
@@ -10,7 +9,16 @@
 #include <functional>
 #include <numeric>
 
+#include "sqlite_statement.hpp"
+
 namespace hmr::server {
+
+using sqlite::opt_int;
+using sqlite::opt_real;
+using sqlite::opt_text;
+using sqlite::Statement;
+using sqlite::text;
+using sqlite::Transaction;
 
 std::size_t StatusCounts::total() const {
   return std::accumulate(std::begin(by_status), std::end(by_status), std::size_t{0});
@@ -18,7 +26,7 @@ std::size_t StatusCounts::total() const {
 
 namespace {
 
-constexpr int kSchemaVersion = 4;
+constexpr int kSchemaVersion = 5;
 
 // Idempotency keys (schema 4): each names the request it was first used for and the body it came
 // with, so that a retry of that body returns the request and another body is refused.
@@ -30,7 +38,8 @@ CREATE TABLE idempotency_keys (
 );
 )sql";
 
-// Schema 4 (1 had no auction_round, 2 no award_rank, 3 no idempotency keys; migrate() adds them). Times are simulation milliseconds, as everywhere in the code; the API converts.
+// Schema 5 (1 had no auction_round, 2 no award_rank, 3 no idempotency keys, 4 no submitted_by;
+// migrate() adds them). Times are simulation milliseconds, as everywhere in the code; the API converts.
 constexpr const char* kSchema = R"sql(
 CREATE TABLE requests (
   id              INTEGER PRIMARY KEY AUTOINCREMENT,
@@ -53,7 +62,8 @@ CREATE TABLE requests (
   reason          TEXT,
   fleet_ms        INTEGER NOT NULL DEFAULT 0,
   auction_round   INTEGER NOT NULL DEFAULT 0,
-  award_rank      INTEGER
+  award_rank      INTEGER,
+  submitted_by    TEXT
 );
 CREATE INDEX requests_by_status ON requests (status, id);
 CREATE TABLE events (
@@ -76,69 +86,10 @@ CREATE UNIQUE INDEX events_once ON events (event, IFNULL(request, -1), IFNULL(ro
 constexpr const char* kRequestColumns =
     "id, pickup, dropoff, type, demand_kg, arrival_ms, earliest_ms, deadline_ms, time_constraint, status, robot, "
     "awarded_ms, picked_up_ms, delivered_ms, cancelled_ms, penalty_ms, reason, fleet_ms, auction_round, "
-    "award_rank";
+    "award_rank, submitted_by";
 constexpr const char* kEventColumns = "seq, t_ms, event, request, robot, location, energy_j, load_kg, penalty_ms, reason";
 
 }  // namespace
-
-// A prepared statement, reset after every use so it holds no read transaction open.
-class RequestStore::Statement {
- public:
-  Statement(sqlite3* db, const std::string& sql, const std::filesystem::path& file) : db_(db), file_(file) {
-    if (sqlite3_prepare_v3(db, sql.c_str(), -1, SQLITE_PREPARE_PERSISTENT, &stmt_, nullptr) != SQLITE_OK)
-      throw StoreError(file.string() + ": cannot prepare '" + sql + "': " + sqlite3_errmsg(db));
-  }
-  ~Statement() { sqlite3_finalize(stmt_); }
-  Statement(const Statement&) = delete;
-  Statement& operator=(const Statement&) = delete;
-
-  // Binds in order from 1 and resets on destruction.
-  class Use {
-   public:
-    explicit Use(Statement& s) : s_(s) {}
-    ~Use() {
-      sqlite3_reset(s_.stmt_);
-      sqlite3_clear_bindings(s_.stmt_);
-    }
-    Use(const Use&) = delete;
-    Use& operator=(const Use&) = delete;
-
-    Use& bind(std::int64_t v) { return check(sqlite3_bind_int64(s_.stmt_, ++next_, v)); }
-    Use& bind(double v) { return check(sqlite3_bind_double(s_.stmt_, ++next_, v)); }
-    Use& bind(const std::string& v) {
-      return check(sqlite3_bind_text(s_.stmt_, ++next_, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT));
-    }
-    Use& bind(const char* v) { return bind(std::string(v)); }
-    template <typename T>
-    Use& bind(const std::optional<T>& v) {
-      if (v) return bind(*v);
-      return check(sqlite3_bind_null(s_.stmt_, ++next_));
-    }
-    Use& bind(const std::optional<RobotId>& v) { return bind(v ? std::optional<std::string>(v->str()) : std::nullopt); }
-
-    // True while rows come; throws on error.
-    bool step(const char* what) {
-      const int rc = sqlite3_step(s_.stmt_);
-      if (rc == SQLITE_ROW) return true;
-      if (rc == SQLITE_DONE) return false;
-      throw StoreError(s_.file_.string() + ": " + what + ": " + sqlite3_errmsg(s_.db_));
-    }
-    sqlite3_stmt* row() const { return s_.stmt_; }
-
-   private:
-    Use& check(int rc) {
-      if (rc != SQLITE_OK) throw StoreError(s_.file_.string() + ": cannot bind a value: " + sqlite3_errmsg(s_.db_));
-      return *this;
-    }
-    Statement& s_;
-    int next_ = 0;
-  };
-
- private:
-  sqlite3* db_;
-  const std::filesystem::path& file_;  // the store's, which outlives its statements
-  sqlite3_stmt* stmt_ = nullptr;
-};
 
 struct RequestStore::Statements {
   Statements(sqlite3* db, const std::filesystem::path& f)
@@ -146,14 +97,15 @@ struct RequestStore::Statements {
         commit(db, "COMMIT", f),
         insert_request(db,
                        "INSERT INTO requests (pickup, dropoff, type, demand_kg, arrival_ms, earliest_ms, deadline_ms, "
-                       "time_constraint, status) VALUES (?, ?, ?, ?, ?, ?, ?, ?, 'pending')",
+                       "time_constraint, status, submitted_by) VALUES (?, ?, ?, ?, ?, ?, ?, ?, 'pending', ?)",
                        f),
         select_request(db, std::string("SELECT ") + kRequestColumns + " FROM requests WHERE id = ?", f),
-        list_all(db, std::string("SELECT ") + kRequestColumns + " FROM requests ORDER BY id LIMIT ? OFFSET ?", f),
-        list_status(db,
-                    std::string("SELECT ") + kRequestColumns +
-                        " FROM requests WHERE status = ? ORDER BY id LIMIT ? OFFSET ?",
-                    f),
+        // ?1 status, ?2 submitter, NULL for any.
+        list(db,
+             std::string("SELECT ") + kRequestColumns +
+                 " FROM requests WHERE (?1 IS NULL OR status = ?1) AND (?2 IS NULL OR submitted_by = ?2)"
+                 " ORDER BY id LIMIT ?3 OFFSET ?4",
+             f),
         list_unresolved(db,
                         std::string("SELECT ") + kRequestColumns +
                             " FROM requests WHERE status IN ('pending', 'in_progress') ORDER BY id",
@@ -163,7 +115,9 @@ struct RequestStore::Statements {
                      "cancelled_ms = ?, penalty_ms = ?, reason = ?, fleet_ms = ?, auction_round = ?, award_rank = ? "
                      "WHERE id = ?",
                      f),
-        count_by_status(db, "SELECT status, COUNT(*) FROM requests GROUP BY status", f),
+        count_by_status(db,
+                        "SELECT status, COUNT(*) FROM requests WHERE (?1 IS NULL OR submitted_by = ?1) GROUP BY status",
+                        f),
         insert_event(db,
                      "INSERT OR IGNORE INTO events (t_ms, event, request, robot, location, energy_j, load_kg, "
                      "penalty_ms, reason) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
@@ -176,27 +130,12 @@ struct RequestStore::Statements {
         insert_key(db, "INSERT INTO idempotency_keys (key, request, body) VALUES (?, ?, ?)", f) {}
 
   Statement begin, commit;
-  Statement insert_request, select_request, list_all, list_status, list_unresolved, update_state, count_by_status;
+  Statement insert_request, select_request, list, list_unresolved, update_state, count_by_status;
   Statement insert_event, select_events, last_seq, last_time;
   Statement select_key, insert_key;
 };
 
 namespace {
-
-std::optional<std::int64_t> opt_int(sqlite3_stmt* s, int col) {
-  if (sqlite3_column_type(s, col) == SQLITE_NULL) return std::nullopt;
-  return sqlite3_column_int64(s, col);
-}
-std::optional<double> opt_real(sqlite3_stmt* s, int col) {
-  if (sqlite3_column_type(s, col) == SQLITE_NULL) return std::nullopt;
-  return sqlite3_column_double(s, col);
-}
-std::optional<std::string> opt_text(sqlite3_stmt* s, int col) {
-  const unsigned char* text = sqlite3_column_text(s, col);
-  if (!text) return std::nullopt;
-  return std::string(reinterpret_cast<const char*>(text), static_cast<std::size_t>(sqlite3_column_bytes(s, col)));
-}
-std::string text(sqlite3_stmt* s, int col) { return opt_text(s, col).value_or(std::string()); }
 
 TraceEntry read_event(sqlite3_stmt* s) {
   TraceEntry e;
@@ -213,29 +152,6 @@ TraceEntry read_event(sqlite3_stmt* s) {
   r.reason = opt_text(s, 9);
   return e;
 }
-
-// Rolls back unless committed: an exception anywhere in a transaction leaves the file as it was.
-class Transaction {
- public:
-  Transaction(sqlite3* db, const std::function<void()>& begin, std::function<void()> commit)
-      : db_(db), commit_(std::move(commit)) {
-    begin();
-  }
-  ~Transaction() {
-    if (!done_) sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
-  }
-  Transaction(const Transaction&) = delete;
-  Transaction& operator=(const Transaction&) = delete;
-  void commit() {
-    commit_();
-    done_ = true;
-  }
-
- private:
-  sqlite3* db_;
-  std::function<void()> commit_;
-  bool done_ = false;
-};
 
 }  // namespace
 
@@ -256,14 +172,7 @@ RequestStore::RequestStore(const std::filesystem::path& file, const Fleet& fleet
                                          : std::string(": ") + std::strerror(err)));
   }
   try {
-    if (sqlite3_open_v2(name.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX,
-                        nullptr) != SQLITE_OK)
-      throw StoreError("cannot open database " + name + ": " + (db_ ? sqlite3_errmsg(db_) : "out of memory"));
-    sqlite3_extended_result_codes(db_, 1);
-    // Another reader (the sqlite3 shell) may briefly hold a lock; wait rather than fail.
-    sqlite3_busy_timeout(db_, 5000);
-    exec("PRAGMA journal_mode = WAL", "switching to WAL");
-    exec("PRAGMA synchronous = FULL", "setting synchronous");
+    db_ = sqlite::open(file_);
     migrate();
     st_ = std::make_unique<Statements>(db_, file_);
   } catch (...) {
@@ -281,33 +190,23 @@ RequestStore::~RequestStore() {
   if (lock_fd_ >= 0) ::close(lock_fd_);
 }
 
-void RequestStore::exec(const char* sql, const char* what) {
-  char* error = nullptr;
-  if (sqlite3_exec(db_, sql, nullptr, nullptr, &error) != SQLITE_OK) {
-    const std::string message = error ? error : sqlite3_errmsg(db_);
-    sqlite3_free(error);
-    throw StoreError(file_.string() + ": " + what + ": " + message);
-  }
-}
+void RequestStore::exec(const char* sql, const char* what) { sqlite::exec(db_, file_, sql, what); }
 
 void RequestStore::migrate() {
-  int version = -1;
-  sqlite3_stmt* s = nullptr;
-  if (sqlite3_prepare_v2(db_, "PRAGMA user_version", -1, &s, nullptr) != SQLITE_OK)
-    throw StoreError(file_.string() + ": reading the schema version: " + sqlite3_errmsg(db_));
-  if (sqlite3_step(s) == SQLITE_ROW) version = sqlite3_column_int(s, 0);
-  sqlite3_finalize(s);
+  const int version = sqlite::user_version(db_, file_);
   if (version == kSchemaVersion) return;
-  // Before awards were ordered by round (1), by auctioneer (2), before idempotency keys (3).
-  if (version >= 1 && version <= 3) {
-    exec("BEGIN IMMEDIATE", "migrating the schema to version 4");
+  // Before awards were ordered by round (1), by auctioneer (2), before idempotency keys (3),
+  // before requests named their submitter (4).
+  if (version >= 1 && version < kSchemaVersion) {
+    exec("BEGIN IMMEDIATE", "migrating the schema to version 5");
     try {
       if (version == 1)
         exec("ALTER TABLE requests ADD COLUMN auction_round INTEGER NOT NULL DEFAULT 0", "migrating the schema to version 2");
       if (version <= 2) exec("ALTER TABLE requests ADD COLUMN award_rank INTEGER", "migrating the schema to version 3");
-      exec(kIdempotencyKeys, "migrating the schema to version 4");
+      if (version <= 3) exec(kIdempotencyKeys, "migrating the schema to version 4");
+      exec("ALTER TABLE requests ADD COLUMN submitted_by TEXT", "migrating the schema to version 5");
       exec(("PRAGMA user_version = " + std::to_string(kSchemaVersion)).c_str(), "setting the schema version");
-      exec("COMMIT", "migrating the schema to version 4");
+      exec("COMMIT", "migrating the schema to version 5");
     } catch (...) {
       sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
       throw;
@@ -320,11 +219,7 @@ void RequestStore::migrate() {
   // Version 0 is a new file, unless someone else's database happens to have tables.
   exec("BEGIN IMMEDIATE", "creating the schema");
   try {
-    sqlite3_stmt* t = nullptr;
-    sqlite3_prepare_v2(db_, "SELECT COUNT(*) FROM sqlite_schema", -1, &t, nullptr);
-    const bool empty = t && sqlite3_step(t) == SQLITE_ROW && sqlite3_column_int(t, 0) == 0;
-    sqlite3_finalize(t);
-    if (!empty) throw StoreError(file_.string() + ": not a request_server database (it has other tables)");
+    if (!sqlite::empty(db_)) throw StoreError(file_.string() + ": not a request_server database (it has other tables)");
     exec(kSchema, "creating the schema");
     exec(kIdempotencyKeys, "creating the schema");
     exec(("PRAGMA user_version = " + std::to_string(kSchemaVersion)).c_str(), "setting the schema version");
@@ -363,6 +258,7 @@ StoredRequest RequestStore::read_request(sqlite3_stmt* s) const {
   st.fleet_time = sqlite3_column_int64(s, 17);
   st.round = static_cast<unsigned>(sqlite3_column_int64(s, 18));
   st.award_rank = opt_int(s, 19);
+  out.submitted_by = opt_text(s, 20);
   return out;
 }
 
@@ -375,7 +271,8 @@ std::optional<TraceEntry> RequestStore::insert_event(const TraceRecord& r) {
   return TraceEntry{sqlite3_last_insert_rowid(db_), r};
 }
 
-RequestStore::Added RequestStore::add(const ServiceRequest& request, const std::optional<IdempotencyKey>& key) {
+RequestStore::Added RequestStore::add(const ServiceRequest& request, const std::optional<std::string>& submitted_by,
+                                      const std::optional<IdempotencyKey>& key) {
   const std::lock_guard lock(mutex_);
   Transaction tx(
       db_, [this] { Statement::Use(st_->begin).step("starting a transaction"); },
@@ -400,10 +297,11 @@ RequestStore::Added RequestStore::add(const ServiceRequest& request, const std::
   stored.pickup = map_.name(request.pickup);
   stored.dropoff = map_.name(request.dropoff);
   stored.type = fleet_.types.at(request.type).name;
+  stored.submitted_by = submitted_by;
   {
     Statement::Use use(st_->insert_request);
     use.bind(stored.pickup).bind(stored.dropoff).bind(stored.type).bind(request.demand_kg).bind(request.arrival);
-    use.bind(request.earliest).bind(request.deadline).bind(to_string(request.constraint));
+    use.bind(request.earliest).bind(request.deadline).bind(to_string(request.constraint)).bind(submitted_by);
     use.step("storing a request");
   }
   stored.request.id = sqlite3_last_insert_rowid(db_);
@@ -427,11 +325,11 @@ std::optional<StoredRequest> RequestStore::get(RequestId id) const {
   return read_request(use.row());
 }
 
-std::vector<StoredRequest> RequestStore::list(std::optional<RequestStatus> status, std::size_t limit,
-                                              std::size_t offset) const {
+std::vector<StoredRequest> RequestStore::list(std::optional<RequestStatus> status, std::size_t limit, std::size_t offset,
+                                              const std::optional<std::string>& submitted_by) const {
   const std::lock_guard lock(mutex_);
-  Statement::Use use(status ? st_->list_status : st_->list_all);
-  if (status) use.bind(to_string(*status));
+  Statement::Use use(st_->list);
+  use.bind(status ? std::optional<std::string>(to_string(*status)) : std::nullopt).bind(submitted_by);
   use.bind(static_cast<std::int64_t>(limit)).bind(static_cast<std::int64_t>(offset));
   std::vector<StoredRequest> out;
   while (use.step("listing requests")) out.push_back(read_request(use.row()));
@@ -457,9 +355,10 @@ std::vector<StoredRequest> RequestStore::unresolved() const {
   return out;
 }
 
-StatusCounts RequestStore::counts() const {
+StatusCounts RequestStore::counts(const std::optional<std::string>& submitted_by) const {
   const std::lock_guard lock(mutex_);
   Statement::Use use(st_->count_by_status);
+  use.bind(submitted_by);
   StatusCounts out;
   while (use.step("counting requests"))
     if (const auto s = parse_status(text(use.row(), 0)))

@@ -228,8 +228,10 @@ json request_body(const RequestDraw& d, double now_s, double window_s) {
           {"demand_kg", d.demand_kg}, {"deadline", now_s + window_s}, {"constraint", "soft"}};
 }
 
-std::unique_ptr<httplib::Client> client(std::uint64_t port) {
+// A client of the fleet's server with the run's operator token (the launcher issued it).
+std::unique_ptr<httplib::Client> client(std::uint64_t port, const hmr::launch::FleetProcesses& fleet) {
   auto c = std::make_unique<httplib::Client>("127.0.0.1", static_cast<int>(port));
+  c->set_bearer_token_auth(fleet.token().c_str());
   c->set_keep_alive(true);
   c->set_tcp_nodelay(true);  // else every POST waits for the server's delayed ACK (docs/http_api.md)
   c->set_connection_timeout(5);
@@ -412,7 +414,7 @@ Burst burst_phase(const Options& o, const std::vector<RequestDraw>& draws, httpl
   std::vector<std::thread> clients;
   for (std::size_t c = 0; c < o.burst_clients; ++c) {
     clients.emplace_back([&] {
-      auto own = client(o.launch.port);
+      auto own = client(o.launch.port, fleet);
       for (std::size_t i = next++; i < bodies.size() && !give_up; i = next++) {
         try {
           burst.posted[i] = post(*own, bodies[i]);
@@ -638,7 +640,7 @@ int run(const Options& o) {
   AwardWatch awards(participant);
   std::optional<Breakdown> breakdown;
   if (o.breakdown) breakdown.emplace(participant, hmr::Fleet::load(fleet.fleet_file()).classes.size());
-  auto http = client(o.launch.port);
+  auto http = client(o.launch.port, fleet);
   Progress progress;
   wait_for_fleet(o, fleet, *http, awards, progress);
 

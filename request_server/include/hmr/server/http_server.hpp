@@ -13,6 +13,7 @@
 #include <string>
 #include <thread>
 
+#include "hmr/server/access.hpp"
 #include "hmr/server/request_service.hpp"
 
 namespace httplib {
@@ -30,6 +31,9 @@ struct HttpOptions {
   std::chrono::seconds read_timeout{5};         // a client stalling mid-request
   std::size_t max_body_bytes = 64 * 1024;       // larger bodies get 413
   std::function<void(const std::string&)> log;  // errors (5xx), optional
+  // Bearer tokens every endpoint but /healthz asks for (401 without, 403 for a role that may
+  // not). nullptr serves everyone as an operator: request_server allows that only on loopback.
+  const TokenStore* tokens = nullptr;
 };
 
 class HttpError : public std::runtime_error {

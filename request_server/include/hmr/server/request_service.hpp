@@ -35,7 +35,8 @@ struct ServiceOptions {
 };
 
 // A request as the API shows it: the body a user sent, plus id, arrival_time, status, robot,
-// awarded_time, picked_up_time, delivered_time, cancelled_time, penalty_s, reason and link.
+// awarded_time, picked_up_time, delivered_time, cancelled_time, penalty_s, reason, submitted_by
+// and link.
 // Times in seconds, as users speak them.
 nlohmann::json to_json(const StoredRequest& request);
 std::string request_link(RequestId id);  // "/api/v1/requests/<id>"
@@ -52,20 +53,25 @@ class RequestService {
 
   // ---- users (the HTTP API) ----
 
-  // Validates with hmr::parse_request at the fleet's current time, commits with the next id,
-  // then publishes. Throws ValidationError naming every failing field.
-  StoredRequest submit(const nlohmann::json& body) { return submit(body, std::nullopt).request; }
+  // Validates with hmr::parse_request at the fleet's current time, commits with the next id
+  // (naming `submitted_by`, the caller's token name, when given), then publishes. Throws
+  // ValidationError naming every failing field.
+  //
   // With a client's Idempotency-Key: a retry of a body already committed under it returns that
   // request (`replayed`: no new row, no second auction); another body under it throws
-  // IdempotencyConflict.
+  // IdempotencyConflict. Keys are the submitter's own: two devices may use the same one.
   struct Submission {
     StoredRequest request;
     bool replayed = false;
   };
-  Submission submit(const nlohmann::json& body, const std::optional<std::string>& idempotency_key);
+  Submission submit(const nlohmann::json& body, const std::optional<std::string>& idempotency_key,
+                    const std::optional<std::string>& submitted_by);
+  StoredRequest submit(const nlohmann::json& body) { return submit(body, std::nullopt, std::nullopt).request; }
   std::optional<StoredRequest> find(RequestId id) const;
-  std::vector<StoredRequest> list(std::optional<RequestStatus> status, std::size_t limit, std::size_t offset) const;
-  StatusCounts counts() const;
+  // Every submitter's when `submitted_by` is empty.
+  std::vector<StoredRequest> list(std::optional<RequestStatus> status, std::size_t limit, std::size_t offset,
+                                  const std::optional<std::string>& submitted_by = std::nullopt) const;
+  StatusCounts counts(const std::optional<std::string>& submitted_by = std::nullopt) const;
 
   struct CancelResult {
     enum class Outcome { unknown_request, cancelled, refused } outcome = Outcome::unknown_request;

@@ -46,6 +46,7 @@ struct StoredRequest {
   ServiceRequest request;             // location and type ids resolved against the server's map and fleet
   std::string pickup, dropoff, type;  // the names as given: the record stays readable whatever the map
   RequestState state;
+  std::optional<std::string> submitted_by;  // the name of the token it came with; none when unauthenticated
 };
 
 // One line of the trace with its position: `seq` counts from 1, in commit order.
@@ -91,15 +92,17 @@ class RequestStore {
     TraceEntry received;
     bool replayed = false;
   };
-  Added add(const ServiceRequest& request, const std::optional<IdempotencyKey>& key = std::nullopt);
+  Added add(const ServiceRequest& request, const std::optional<std::string>& submitted_by = std::nullopt,
+            const std::optional<IdempotencyKey>& key = std::nullopt);
 
   std::optional<StoredRequest> get(RequestId id) const;
-  // In id order; all statuses when `status` is empty.
-  std::vector<StoredRequest> list(std::optional<RequestStatus> status, std::size_t limit, std::size_t offset) const;
+  // In id order; all statuses when `status` is empty, every submitter's when `submitted_by` is.
+  std::vector<StoredRequest> list(std::optional<RequestStatus> status, std::size_t limit, std::size_t offset,
+                                  const std::optional<std::string>& submitted_by = std::nullopt) const;
   // Pending and in progress, in id order: what must be offered to the fleet again after a
   // restart. Throws StoreError when one names a location or type the map or fleet lacks.
   std::vector<StoredRequest> unresolved() const;
-  StatusCounts counts() const;
+  StatusCounts counts(const std::optional<std::string>& submitted_by = std::nullopt) const;
 
   // Reads a request, asks `change` for a transition and commits it with its trace line, in one
   // transaction. Nothing is written when `change` returns std::nullopt or the trace already
@@ -122,7 +125,6 @@ class RequestStore {
   Millis last_time() const;
 
  private:
-  class Statement;
   struct Statements;
 
   StoredRequest read_request(sqlite3_stmt* row) const;
