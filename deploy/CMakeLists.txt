@@ -1,8 +1,10 @@
 # Installing the fleet on a robot or a server: `cmake --install build` puts the executables in
 # bin/, configs, maps and Cyclone DDS configs in share/hmr-fleet/, and the systemd units in
 # lib/systemd/system/ (docs/deployment.md). Components, for installing part of a build:
-# `fleet` (the processes, hmr_sim, hmr_map, the shared data and the deployment documents: all the container image needs,
-# deploy/docker/Dockerfile), `launcher` (hmr_fleet), `systemd` (the units and their env file).
+# `fleet` (the processes, hmr_sim, hmr_map, the shared data, the bench-certificate script: all
+# the container image needs, deploy/docker/Dockerfile), `launcher` (hmr_fleet), `systemd` (the
+# units and their env file), `docs` (the documents the units name; the image's build context has
+# no docs, .dockerignore).
 include(GNUInstallDirs)
 set(HMR_INSTALL_BIN_DIR "${CMAKE_INSTALL_FULL_BINDIR}")
 set(HMR_INSTALL_DATA_DIR "${CMAKE_INSTALL_FULL_DATADIR}/hmr-fleet")
@@ -13,11 +15,13 @@ install(TARGETS robot_agent request_server sim_world hmr_load hmr_sim hmr_map
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT fleet)
 install(TARGETS hmr_fleet RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT launcher)
 install(DIRECTORY config maps cyclonedds DESTINATION ${CMAKE_INSTALL_DATADIR}/hmr-fleet COMPONENT fleet)
+# The bench CA and server certificate for request_server's HTTPS (systemd and the container image).
+install(PROGRAMS tls/make-bench-certs.sh DESTINATION ${CMAKE_INSTALL_DATADIR}/hmr-fleet COMPONENT fleet)
 # The documents the units' Documentation= lines and the processes' --help point to.
 install(FILES ${PROJECT_SOURCE_DIR}/docs/deployment.md ${PROJECT_SOURCE_DIR}/docs/http_api.md
               ${PROJECT_SOURCE_DIR}/docs/architecture.md ${PROJECT_SOURCE_DIR}/docs/protocol.md
-              ${PROJECT_SOURCE_DIR}/docs/world.md
-        DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/hmr-fleet COMPONENT fleet)
+              ${PROJECT_SOURCE_DIR}/docs/world.md ${PROJECT_SOURCE_DIR}/docs/security.md
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/hmr-fleet COMPONENT docs)
 
 # The units name the installed paths, so they are written at configure time.
 foreach(unit hmr-robot-agent@.service hmr-request-server.service hmr-sim-world.service hmr-fleet.env)

@@ -33,6 +33,7 @@ using Clock = std::chrono::steady_clock;
 struct Options {
   std::string server = "http://127.0.0.1:8080";
   std::string token_file;
+  std::string ca_cert;
   std::string scenario;
   std::string fleet = std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json";
   std::string map = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
@@ -123,6 +124,8 @@ Options parse_options(int argc, char** argv) {
                        "Plays a scenario against a running request server over HTTP at the fleet's clock, then\n"
                        "waits for every request to be resolved and prints the outcome.");
   cli.option("server", "URL", "Request server", o.server);
+  cli.option("ca-cert", "FILE", "With an https:// --server: the CA its certificate is checked against (else the system's)",
+             o.ca_cert);
   cli.option("token-file", "FILE",
              "File holding the API's bearer token (else $HMR_TOKEN); issue one with `request_server token add "
              "--role operator` (the live trace check reads the whole trace)",
@@ -171,6 +174,11 @@ void wait_for_fleet(httplib::Client& http, const Options& o) {
   const auto wanted = static_cast<unsigned long long>(o.wait_robots);
   while (true) {
     const auto health = http.Get("/healthz");
+    // A certificate that does not verify will not verify on the next try either.
+    if (!health && (health.error() == httplib::Error::SSLServerVerification ||
+                    health.error() == httplib::Error::SSLConnection))
+      throw std::runtime_error("TLS with " + o.server + " failed: " + httplib::to_string(health.error()) +
+                               " (--ca-cert names the CA that signed the server's certificate)");
     std::size_t seen = 0, seeing_all = 0;
     if (health && health->status == 200) {
       const json counts = json::parse(health->body);
@@ -180,7 +188,10 @@ void wait_for_fleet(httplib::Client& http, const Options& o) {
     }
     const auto now = Clock::now();
     char status[120];
-    std::snprintf(status, sizeof status, "%zu of %llu robots, %zu of them seeing all", seen, wanted, seeing_all);
+    if (health)
+      std::snprintf(status, sizeof status, "%zu of %llu robots, %zu of them seeing all", seen, wanted, seeing_all);
+    else
+      std::snprintf(status, sizeof status, "no answer from the server (%s)", httplib::to_string(health.error()).c_str());
     if (now > ready_by)
       throw std::runtime_error("the fleet is not up after " + std::to_string(static_cast<int>(o.up_timeout_s)) +
                                " s (" + status + "; --up-timeout)");
@@ -348,6 +359,9 @@ int main(int argc, char** argv) {
     const json requests = hmr::scenario_to_json(scenario, fleet, map.distances())["requests"];
 
     httplib::Client http(o.server);
+    if (!http.is_valid()) throw std::runtime_error("--server " + o.server + " is not an http:// or https:// URL");
+    if (!o.ca_cert.empty()) http.set_ca_cert_path(o.ca_cert.c_str());
+    http.enable_server_certificate_verification(true);
     if (const std::string token = bearer_token(o); !token.empty())
       http.set_bearer_token_auth(token.c_str());
     else

@@ -15,6 +15,7 @@ add_library(hmr_server STATIC
   src/trace_file.cpp
   src/fleet_link.cpp
   src/request_service.cpp
+  src/connection_pool.cpp
   src/http_server.cpp
 )
 target_include_directories(hmr_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -22,7 +23,7 @@ target_include_directories(hmr_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
 # so every user of the header must see the same ones; tests use its client.
 target_link_libraries(hmr_server
   PUBLIC hmr::core PkgConfig::HMR_SERVER_HTTPLIB Threads::Threads
-  PRIVATE SQLite::SQLite3 OpenSSL::Crypto)
+  PRIVATE SQLite::SQLite3 OpenSSL::SSL OpenSSL::Crypto)
 hmr_warnings(hmr_server)
 
 # The FleetLink over DDS: apart, so the server's tests run its lifecycle, store and HTTP API

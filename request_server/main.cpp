@@ -34,11 +34,13 @@ struct Options {
   std::string bind = "127.0.0.1";
   std::string db = "hmr-requests.db";
   std::string tokens = "hmr-tokens.db";
+  std::string tls_cert, tls_key;
   bool no_auth = false;
   std::string fleet = std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json";
   std::string map = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
   std::string trace;
-  std::uint64_t http_threads = 64;
+  std::uint64_t max_connections = 512;
+  std::uint64_t max_in_flight = 64;
   std::uint64_t keep_alive_s = 5;
   std::uint64_t domain = 0;
   bool standalone = false;
@@ -71,19 +73,29 @@ Options parse_options(int argc, char** argv) {
   cli.option("bind", "ADDRESS", "Address to listen on (0.0.0.0 for every interface)", o.bind);
   cli.option("db", "FILE", "SQLite database of the request queue, created if missing", o.db);
   cli.option("tokens", "FILE", "SQLite file of the API's bearer tokens (only hashes), created if missing", o.tokens);
+  cli.option("tls-cert", "FILE", "Serve HTTPS with this certificate chain (PEM; deploy/tls/make-bench-certs.sh)",
+             o.tls_cert);
+  cli.option("tls-key", "FILE", "The certificate's private key (PEM)", o.tls_key);
   cli.flag("no-auth", "Serve without tokens, everyone as an operator: only with a loopback --bind", o.no_auth);
   cli.option("fleet", "FILE", "Fleet file (robot classes, request types)", o.fleet);
   cli.option("map", "FILE", "Map: our .map text format or a ROS map_server .yaml", o.map);
   cli.option("trace", "FILE", "Also append the lifecycle trace to this JSON Lines file (docs/trace.md)", o.trace);
-  cli.option("http-threads", "N", "HTTP worker threads: connections served at once (kept-alive ones hold one)",
-             o.http_threads);
+  cli.option("max-connections", "N", "Open connections served, a thread each; past them 503 (Retry-After) and close",
+             o.max_connections);
+  cli.option("max-in-flight", "N", "Requests handled at once; past them 503 (Retry-After)", o.max_in_flight);
   cli.option("keep-alive", "SECONDS", "Idle time before a kept-alive connection is closed", o.keep_alive_s);
   cli.option("domain", "N", "DDS domain id of the fleet (CYCLONEDDS_URI selects the discovery config)", o.domain);
   cli.flag("standalone", "Run without DDS: no robots", o.standalone);
   cli.parse_or_exit(argc, argv);
   if (o.port > 65535) cli.usage_error("--port must be from 0 to 65535");
-  if (o.http_threads < 1 || o.http_threads > 4096) cli.usage_error("--http-threads must be from 1 to 4096");
+  // Debian's cpp-httplib waits on sockets with select(), which takes descriptors below 1024 only.
+  if (o.max_connections < 1 || o.max_connections > 900) cli.usage_error("--max-connections must be from 1 to 900");
+  if (o.max_in_flight < 1 || o.max_in_flight > 4096) cli.usage_error("--max-in-flight must be from 1 to 4096");
   if (o.keep_alive_s < 1 || o.keep_alive_s > 3600) cli.usage_error("--keep-alive must be from 1 to 3600 seconds");
+  if (o.tls_cert.empty() != o.tls_key.empty()) cli.usage_error("--tls-cert and --tls-key go together");
+  if (o.tls_cert.empty() && !is_loopback(o.bind))
+    cli.usage_error("plain HTTP would carry tokens and requests readable on the network: it is served only on a "
+                    "loopback --bind; give --tls-cert and --tls-key (docs/security.md)");
   if (o.no_auth && !is_loopback(o.bind))
     cli.usage_error("--no-auth serves anyone who can connect: it is refused unless --bind is a loopback address");
   return o;
@@ -208,16 +220,19 @@ int main(int argc, char** argv) {
     hmr::server::HttpOptions http;
     http.bind = o.bind;
     http.port = static_cast<int>(o.port);
-    http.threads = o.http_threads;
+    http.max_connections = o.max_connections;
+    http.max_in_flight = o.max_in_flight;
     http.keep_alive_timeout = std::chrono::seconds(o.keep_alive_s);
     http.log = log_line;
     http.tokens = tokens ? &*tokens : nullptr;
+    http.tls_cert = o.tls_cert;
+    http.tls_key = o.tls_key;
     hmr::server::HttpServer server(service, http);
     const int port = server.start();
     if (!server.wait_until_ready(std::chrono::seconds(10))) throw std::runtime_error("the HTTP server did not start");
 
     const auto counts = store.counts();
-    log_line("listening on http://" + o.bind + ":" + std::to_string(port) + " (db " + o.db + ": " +
+    log_line(std::string("listening on ") + (server.tls() ? "https://" : "http://") + o.bind + ":" + std::to_string(port) + " (db " + o.db + ": " +
              std::to_string(counts.total()) + " requests, " + std::to_string(republished) +
              " unresolved re-published; " +
              (o.standalone ? std::string("standalone, no robots") : "fleet on DDS domain " + std::to_string(o.domain)) +

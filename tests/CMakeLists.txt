@@ -92,7 +92,8 @@ endforeach()
 target_link_libraries(test_server_store PRIVATE SQLite::SQLite3)
 # Starts the real executable, so it must be built first and its path compiled in.
 hmr_add_test(test_server_executable server_executable_test.cpp LINK hmr_server LABEL integration)
-target_compile_definitions(test_server_executable PRIVATE REQUEST_SERVER_EXE="$<TARGET_FILE:request_server>")
+target_compile_definitions(test_server_executable PRIVATE REQUEST_SERVER_EXE="$<TARGET_FILE:request_server>"
+                           MAKE_BENCH_CERTS="${PROJECT_SOURCE_DIR}/deploy/tls/make-bench-certs.sh")
 add_dependencies(test_server_executable request_server)
 
 # DDS

@@ -132,14 +132,14 @@ TEST(ServerExecutable, HelpListsEveryOption) {
   EXPECT_EQ(p.wait(std::chrono::seconds(20)), 0);
   const std::string out = p.output();
   for (const char* option : {"--port", "--bind", "--db", "--tokens", "--no-auth", "--fleet", "--map", "--trace",
-                             "--http-threads", "--domain", "--standalone"})
+                             "--max-connections", "--max-in-flight", "--domain", "--standalone"})
     EXPECT_NE(out.find(option), std::string::npos) << option;
 }
 
 TEST(ServerExecutable, MisuseExitsTwo) {
   TempDir dir;
   for (const std::vector<std::string>& args : std::vector<std::vector<std::string>>{
-           {"--port", "http"}, {"--port", "70000"}, {"--http-threads", "0"}, {"--colour"},
+           {"--port", "http"}, {"--port", "70000"}, {"--max-connections", "0"}, {"--max-in-flight", "0"}, {"--colour"},
            {"--no-auth", "--bind", "0.0.0.0"}}) {
     Process p(args, dir / "out.log");
     EXPECT_EQ(p.wait(std::chrono::seconds(20)), 2) << args[0] << ": " << p.output();
@@ -189,19 +189,29 @@ TEST(ServerExecutable, ASecondServerOnTheSameDatabaseIsRefused) {
   EXPECT_EQ(first.wait(std::chrono::seconds(20)), 0) << first.output();
 }
 
+// The port a server started with --port 0 printed in its start line; 0 if it did not within 20 s.
+int started_port(Process& server) {
+  int port = 0;
+  hmr::test::eventually(
+      [&] {
+        const std::string out = server.output();
+        const auto at = out.find("listening on http");
+        if (at == std::string::npos) return false;
+        const auto host = out.find("://", at) + 3;
+        port = std::stoi(out.substr(out.find(':', host) + 1));  // "http(s)://127.0.0.1:<port> (db ..."
+        return true;
+      },
+      std::chrono::seconds(20), std::chrono::milliseconds(10));
+  return port;
+}
+
 // The token command as an operator uses it against a running server: a token works from the
 // request after `add`, is listed without its secret, and is refused from the request after `revoke`.
 TEST(ServerExecutable, TokensIssuedAndRevokedByTheCommandCountFromTheNextRequest) {
   TempDir dir;
   Process server({"--port", "0", "--db", (dir / "q.db").string()}, dir / "server.log");
-  int port = 0;
-  ASSERT_TRUE(hmr::test::eventually([&] {
-    const std::string out = server.output();
-    const auto at = out.find("listening on http://127.0.0.1:");
-    if (at == std::string::npos) return false;
-    port = std::stoi(out.substr(at + 30));
-    return true;
-  }, std::chrono::seconds(20), std::chrono::milliseconds(10))) << server.output();
+  const int port = started_port(server);
+  ASSERT_GT(port, 0) << server.output();
   EXPECT_NE(server.output().find("no live token"), std::string::npos) << "a server nobody can use says so";
   httplib::Client c("127.0.0.1", port);
   EXPECT_EQ(c.Get("/api/v1/requests")->status, 401);
@@ -227,6 +237,56 @@ TEST(ServerExecutable, TokensIssuedAndRevokedByTheCommandCountFromTheNextRequest
   EXPECT_EQ(token_command(dir / "tokens.db", {"remove"}).exit_code, 2);
   server.signal(SIGTERM);
   EXPECT_EQ(server.wait(std::chrono::seconds(20)), 0) << server.output();
+}
+
+// HTTPS with the bench CA the deploy script makes: a client that trusts the CA gets in with its
+// token; one that does not, or that speaks plain HTTP, gets nothing. Plain HTTP is served only on
+// loopback, and a key that is not the certificate's stops the start.
+TEST(ServerExecutable, ServesHttpsWithTheBenchCertificateAndPlainHttpOnlyOnLoopback) {
+  TempDir dir;
+  hmr::test::ChildProcess make({MAKE_BENCH_CERTS, "--out", (dir / "tls").string(), "--dns", "localhost", "--ip", "127.0.0.1"},
+                               dir / "make-certs.log");
+  ASSERT_EQ(make.wait(std::chrono::seconds(60)), 0) << make.log();
+  const auto tls = dir / "tls";
+  const std::string token = hmr::test::issue_token(REQUEST_SERVER_EXE, dir / "tokens.db", "device", "ward3", dir / "add.log");
+  ASSERT_FALSE(token.empty());
+
+  Process server({"--port", "0", "--db", (dir / "q.db").string(), "--tls-cert", (tls / "server.crt").string(),
+                  "--tls-key", (tls / "server.key").string()},
+                 dir / "server.log");
+  const int port = started_port(server);
+  ASSERT_GT(port, 0) << server.output();
+  EXPECT_NE(server.output().find("listening on https://"), std::string::npos) << server.output();
+
+  httplib::SSLClient trusting("localhost", port);
+  trusting.set_ca_cert_path((tls / "ca.crt").c_str());
+  trusting.enable_server_certificate_verification(true);
+  trusting.set_bearer_token_auth(token.c_str());
+  const auto posted = trusting.Post("/api/v1/requests", test::good_request().dump(), "application/json");
+  ASSERT_TRUE(posted) << httplib::to_string(posted.error());
+  EXPECT_EQ(posted->status, 201) << posted->body;
+
+  httplib::SSLClient stranger("localhost", port);  // the system's CAs only: the bench CA is not among them
+  stranger.enable_server_certificate_verification(true);
+  const auto refused = stranger.Get("/healthz");
+  EXPECT_FALSE(refused) << "a client that does not trust the bench CA was answered";
+  if (!refused) {
+    EXPECT_EQ(refused.error(), httplib::Error::SSLServerVerification);
+  }
+  httplib::Client plain("127.0.0.1", port);
+  plain.set_read_timeout(5, 0);
+  EXPECT_FALSE(plain.Get("/healthz")) << "plain HTTP answered on the HTTPS port";
+  server.signal(SIGTERM);
+  EXPECT_EQ(server.wait(std::chrono::seconds(20)), 0) << server.output();
+
+  Process open({"--bind", "0.0.0.0", "--port", "0", "--db", (dir / "q2.db").string()}, dir / "open.log");
+  EXPECT_EQ(open.wait(std::chrono::seconds(20)), 2) << open.output();
+  EXPECT_NE(open.output().find("only on a loopback --bind"), std::string::npos) << open.output();
+  Process mismatched({"--port", "0", "--db", (dir / "q3.db").string(), "--tls-cert", (tls / "server.crt").string(),
+                      "--tls-key", (tls / "ca.key").string()},
+                     dir / "mismatched.log");
+  EXPECT_EQ(mismatched.wait(std::chrono::seconds(20)), 1) << mismatched.output();
+  EXPECT_NE(mismatched.output().find("cannot load the TLS key"), std::string::npos) << mismatched.output();
 }
 
 }  // namespace

@@ -2,7 +2,16 @@
 // database files: every endpoint and error, restart durability, and many devices at once.
 #include "hmr/server/http_server.hpp"
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <condition_variable>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -16,6 +25,7 @@
 
 #include <gtest/gtest.h>
 
+#include "process_harness.hpp"  // eventually
 #include "server_support.hpp"
 
 namespace hmr::server {
@@ -642,6 +652,173 @@ TEST(ServerHttpLoad, AThousandSequentialPostsOnOneConnectionAreAllStored) {
               kRequests, us[kRequests / 2], us[kRequests * 9 / 10], us[kRequests * 99 / 100], us.back());
   RecordProperty("median_us", static_cast<int>(us[kRequests / 2]));
   EXPECT_EQ(stack.store.counts().total(), static_cast<std::size_t>(kRequests));
+}
+
+}  // namespace
+}  // namespace hmr::server
+
+namespace hmr::server {
+namespace {
+
+// A TCP connection to the server that sends what it is told and nothing more: an idle or
+// half-sent client.
+class RawConnection {
+ public:
+  explicit RawConnection(int port) : fd_(::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0)) {
+    sockaddr_in address{};
+    address.sin_family = AF_INET;
+    address.sin_port = htons(static_cast<std::uint16_t>(port));
+    address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    connected_ = fd_ >= 0 && ::connect(fd_, reinterpret_cast<const sockaddr*>(&address), sizeof address) == 0;
+  }
+  ~RawConnection() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  RawConnection(const RawConnection&) = delete;
+  RawConnection& operator=(const RawConnection&) = delete;
+  bool connected() const { return connected_; }
+  void send(const std::string& bytes) const { ::send(fd_, bytes.data(), bytes.size(), MSG_NOSIGNAL); }
+  // True once the server has closed its end (a read returns end of file), within `timeout`.
+  bool closed_by_server(std::chrono::milliseconds timeout) const {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    char buffer[4096];
+    while (std::chrono::steady_clock::now() < deadline) {
+      pollfd p{fd_, POLLIN, 0};
+      if (::poll(&p, 1, 100) <= 0) continue;
+      const ssize_t n = ::recv(fd_, buffer, sizeof buffer, 0);
+      if (n == 0 || (n < 0 && errno == ECONNRESET)) return true;
+    }
+    return false;
+  }
+
+ private:
+  int fd_;
+  bool connected_ = false;
+};
+
+// Three hundred connections that send nothing do not hold up a device's POST. With a pool of
+// threads each idle connection would hold one until its keep-alive timeout (30 s here), and the
+// POST would wait behind them far past its 5 s read timeout.
+TEST(ServerHttpLoad, ThreeHundredIdleConnectionsDoNotHoldUpAPost) {
+  TempDir dir;
+  RecordingLink link;
+  HttpOptions http;
+  http.keep_alive_timeout = std::chrono::seconds(30);
+  Stack stack(dir / "q.db", link, {}, http);
+  std::vector<std::unique_ptr<RawConnection>> idle;
+  for (int i = 0; i < 300; ++i) {
+    idle.push_back(std::make_unique<RawConnection>(stack.port));
+    ASSERT_TRUE(idle.back()->connected()) << i;
+  }
+  auto device = stack.client();
+  device->set_connection_timeout(5, 0);
+  device->set_read_timeout(5, 0);
+  const auto r = post(*device, test::good_request());
+  ASSERT_TRUE(r) << httplib::to_string(r.error());
+  EXPECT_EQ(r->status, 201) << r->body;
+  EXPECT_EQ(stack.store.counts().total(), 1u);
+}
+
+// Past its connections the server answers 503 with Retry-After, stores nothing and closes; once
+// connections end it serves again.
+TEST(ServerHttpLoad, PastItsConnectionsTheServerAnswers503AndServesAgainWhenTheyEnd) {
+  TempDir dir;
+  RecordingLink link;
+  HttpOptions http;
+  http.max_connections = 4;
+  http.keep_alive_timeout = std::chrono::seconds(30);
+  Stack stack(dir / "q.db", link, {}, http);
+  std::vector<std::unique_ptr<RawConnection>> idle;
+  for (int i = 0; i < 4; ++i) idle.push_back(std::make_unique<RawConnection>(stack.port));
+  auto device = stack.client();
+  const auto refused = post(*device, test::good_request());
+  ASSERT_TRUE(refused) << httplib::to_string(refused.error());
+  EXPECT_EQ(refused->status, 503) << refused->body;
+  EXPECT_EQ(refused->get_header_value("Retry-After"), "1");
+  EXPECT_EQ(refused->get_header_value("Connection"), "close");
+  EXPECT_EQ(body_of(refused)["error"], "server busy");
+  EXPECT_EQ(stack.store.counts().total(), 0u);
+  idle.clear();
+  EXPECT_TRUE(hmr::test::eventually(
+      [&] {
+        const auto r = post(*stack.client(), test::good_request());
+        return r && r->status == 201;
+      },
+      std::chrono::seconds(10), std::chrono::milliseconds(50)));
+  EXPECT_EQ(stack.store.counts().total(), 1u);
+}
+
+// A link that holds every publication until released: requests stay in flight for as long as
+// the test wants.
+class GatedLink : public test::RecordingLink {
+ public:
+  void publish_request(const ServiceRequest& r) override {
+    std::unique_lock lock(gate_mutex_);
+    ++waiting_;
+    opened_.wait(lock, [&] { return open_; });
+    lock.unlock();
+    RecordingLink::publish_request(r);
+  }
+  void open() {
+    {
+      const std::lock_guard lock(gate_mutex_);
+      open_ = true;
+    }
+    opened_.notify_all();
+  }
+
+ private:
+  std::mutex gate_mutex_;
+  std::condition_variable opened_;
+  bool open_ = false;
+  int waiting_ = 0;
+};
+
+// Past its requests in flight the server answers 503 with Retry-After at once, rather than
+// queueing behind the store; /healthz still answers; the requests in flight complete.
+TEST(ServerHttpLoad, PastItsRequestsInFlightTheServerAnswers503AndTheOthersComplete) {
+  TempDir dir;
+  GatedLink link;
+  HttpOptions http;
+  http.max_in_flight = 2;
+  Stack stack(dir / "q.db", link, {}, http);
+  std::vector<std::thread> posting;
+  std::atomic<int> created{0};
+  for (int i = 0; i < 2; ++i)
+    posting.emplace_back([&] {
+      const auto r = post(*stack.client(), test::good_request());
+      if (r && r->status == 201) ++created;
+    });
+  ASSERT_TRUE(hmr::test::eventually([&] { return stack.http->in_flight() == 2; }, std::chrono::seconds(10),
+                                    std::chrono::milliseconds(5)));
+  const auto refused = post(*stack.client(), test::good_request());
+  ASSERT_TRUE(refused);
+  EXPECT_EQ(refused->status, 503) << refused->body;
+  EXPECT_EQ(refused->get_header_value("Retry-After"), "1");
+  EXPECT_EQ(stack.client()->Get("/api/v1/robots")->status, 503);
+  EXPECT_EQ(stack.client()->Get("/healthz")->status, 200) << "health is always answered";
+  link.open();
+  for (auto& t : posting) t.join();
+  EXPECT_EQ(created.load(), 2);
+  EXPECT_EQ(stack.store.counts().total(), 2u);
+  EXPECT_EQ(post(*stack.client(), test::good_request())->status, 201);
+}
+
+// A connection that sends nothing is closed at the keep-alive timeout, one that stops halfway
+// through its request at the read timeout: neither holds the server's resources for good.
+TEST(ServerHttpLoad, IdleAndHalfSentConnectionsAreClosed) {
+  TempDir dir;
+  RecordingLink link;
+  HttpOptions http;
+  http.keep_alive_timeout = std::chrono::seconds(1);
+  http.read_timeout = std::chrono::seconds(1);
+  Stack stack(dir / "q.db", link, {}, http);
+  RawConnection idle(stack.port);
+  RawConnection half_sent(stack.port);
+  half_sent.send("POST /api/v1/requests HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n");
+  EXPECT_TRUE(idle.closed_by_server(std::chrono::seconds(10)));
+  EXPECT_TRUE(half_sent.closed_by_server(std::chrono::seconds(10)));
+  EXPECT_EQ(stack.store.counts().total(), 0u);
 }
 
 }  // namespace

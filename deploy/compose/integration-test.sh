@@ -41,7 +41,7 @@ if [[ $per_class != 2 ]]; then
 fi
 export HMR_HTTP_HOST=127.0.0.1 HMR_HTTP_PORT=$port HMR_DOMAIN=${HMR_DOMAIN:-90} HMR_RTF=${HMR_RTF:-10}
 compose() { "${compose_cmd[@]}" -f "$compose_file" -p "$project" "$@"; }
-server=http://127.0.0.1:$port
+server=https://127.0.0.1:$port  # the bench certificate the server's entrypoint made names 127.0.0.1
 robots=$(grep -c '^  agent-' "$compose_file")
 
 up=0
@@ -102,8 +102,15 @@ step "docker-compose up: world at x$HMR_RTF, request server on $server, $robots 
 up=1
 compose up -d > "$work/up.log" 2>&1 || { cat "$work/up.log" >&2; fail "docker-compose up failed"; }
 
+# HTTPS: the server's entrypoint makes a bench CA and certificate in the tls volume on its first
+# start; the host trusts that CA only.
+bench_ca() { compose exec -T request-server cat /var/lib/hmr-fleet-tls/ca.crt > "$work/ca.crt" 2>/dev/null && [[ -s $work/ca.crt ]]; }
+wait_for "the server's bench CA" 60 bench_ca
+curl() { command curl --cacert "$work/ca.crt" "$@"; }
 healthy() { curl -fsS --max-time 2 "$server/healthz" > "$work/healthz.json" 2>/dev/null; }
 wait_for "request server /healthz" 60 healthy
+[[ $(command curl -s -o /dev/null -w '%{http_code}' --max-time 5 "http://127.0.0.1:$port/healthz") == 000 ]] ||
+  fail "the server answered plain HTTP on its published port"
 step "request server healthy: $(cat "$work/healthz.json")"
 
 # Credentials as an operator issues them: the server refuses the API without one.

@@ -20,20 +20,22 @@ RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DBUILD_TESTING=OFF \
 FROM hmr-fleet/bookworm-base
 RUN apt-get update \
  && apt-get install -y --no-install-recommends \
-      libddsc0debian liboctomap1.9 libyaml-cpp0.7 libsqlite3-0 libcpp-httplib0.11 \
+      libddsc0debian liboctomap1.9 libyaml-cpp0.7 libsqlite3-0 libcpp-httplib0.11 openssl \
  && rm -rf /var/lib/apt/lists/* /var/cache/apt/*.bin
 COPY --from=build /install/ /
 COPY deploy/docker/entrypoint.sh /usr/local/bin/hmr-fleet-entrypoint
-# Every installed executable finds all its libraries; a service account; the server's state dir
-# (a named volume mounted there starts out owned by that account).
+# Every installed executable finds all its libraries; a service account; the server's state and
+# TLS dirs (a named volume mounted there starts out owned by that account). openssl: the
+# entrypoint's bench certificate (HMR_TLS_DIR).
 RUN for exe in /usr/local/bin/*; do \
       [ "$exe" = /usr/local/bin/hmr-fleet-entrypoint ] && continue; \
       if ldd "$exe" | grep 'not found'; then echo "$exe: missing libraries" >&2; exit 1; fi; \
     done \
  && useradd --system --no-create-home --home-dir /var/lib/hmr-fleet --shell /usr/sbin/nologin hmr \
- && install -d -o hmr -g hmr /var/lib/hmr-fleet
+ && install -d -o hmr -g hmr /var/lib/hmr-fleet /var/lib/hmr-fleet-tls
 USER hmr
 WORKDIR /var/lib/hmr-fleet
 ENV CYCLONEDDS_URI=file:///usr/local/share/hmr-fleet/cyclonedds/multicast.xml
 ENTRYPOINT ["/usr/local/bin/hmr-fleet-entrypoint"]
-CMD ["request_server", "--bind", "0.0.0.0", "--port", "8080", "--db", "/var/lib/hmr-fleet/requests.db"]
+ENV HMR_TLS_DIR=/var/lib/hmr-fleet-tls
+CMD ["request_server", "--bind", "0.0.0.0", "--port", "8080", "--db", "/var/lib/hmr-fleet/requests.db", "--tokens", "/var/lib/hmr-fleet/tokens.db"]

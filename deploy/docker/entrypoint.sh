@@ -9,6 +9,9 @@
 #                         agents count the robots of each class to pick auctioneers)
 #   HMR_MAP               map file (default: the image's hospital.map)
 #   HMR_DOMAIN            DDS domain id (default 0); CYCLONEDDS_URI selects the discovery config
+#   HMR_TLS_DIR           request_server serves HTTPS with DIR/server.crt and server.key, made on
+#                         its first start with a bench CA (DIR/ca.crt) when missing; hmr_load
+#                         checks the server against DIR/ca.crt (docs/security.md)
 # sim_world, request_server and robot_agent get `--fleet F --map M --domain D`, hmr_load
 # `--fleet F --map M`, before the command's own arguments (a later option wins). Any other
 # command runs as given.
@@ -38,8 +41,19 @@ fi
 [ $# -gt 0 ] || set -- bash
 cmd=$1
 shift
+tls=${HMR_TLS_DIR:-}
 case $cmd in
-  sim_world|request_server|robot_agent) exec "$cmd" --fleet "$fleet" --map "$map" --domain "$domain" "$@" ;;
-  hmr_load) exec "$cmd" --fleet "$fleet" --map "$map" "$@" ;;
+  request_server)
+    if [ -n "$tls" ] && [ "${1:-}" != token ]; then
+      [ -s "$tls/server.crt" ] || /usr/local/share/hmr-fleet/make-bench-certs.sh --out "$tls" \
+        --dns "$(hostname)" --dns request-server --dns localhost --ip 127.0.0.1 >&2
+      set -- --tls-cert "$tls/server.crt" --tls-key "$tls/server.key" "$@"
+    fi
+    [ "${1:-}" = token ] && exec "$cmd" "$@"
+    exec "$cmd" --fleet "$fleet" --map "$map" --domain "$domain" "$@" ;;
+  sim_world|robot_agent) exec "$cmd" --fleet "$fleet" --map "$map" --domain "$domain" "$@" ;;
+  hmr_load)
+    [ -n "$tls" ] && set -- --ca-cert "$tls/ca.crt" "$@"
+    exec "$cmd" --fleet "$fleet" --map "$map" "$@" ;;
   *) exec "$cmd" "$@" ;;
 esac

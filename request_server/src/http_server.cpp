@@ -1,6 +1,8 @@
 #include "hmr/server/http_server.hpp"
 
 #include <httplib.h>
+#include <openssl/err.h>
+#include <openssl/ssl.h>
 #include <sys/socket.h>
 
 #include <algorithm>
@@ -17,6 +19,7 @@
 #include <utility>
 #include <vector>
 
+#include "connection_pool.hpp"
 #include "hmr/validation.hpp"
 
 namespace hmr::server {
@@ -73,6 +76,7 @@ const char* status_text(int status) {
     case 415: return "unsupported media type";
     case 416: return "range not satisfiable";
     case 422: return "unprocessable content";
+    case 503: return "server busy";
     case 500: return "internal error";
     default: return status >= 500 ? "server error" : "error";
   }
@@ -162,6 +166,13 @@ void not_yours(httplib::Response& res, const Caller& caller, RequestId id) {
                    {"role", to_string(caller.credential->role)},
                    {"reason", "request " + std::to_string(id) + " was not submitted by '" + caller.credential->name +
                                   "': a device token reads and cancels only its own requests"}});
+}
+
+// 503 with Retry-After: the client is told when to come back, and nothing was done.
+void busy(httplib::Response& res, const std::string& reason) {
+  constexpr int kRetryAfterS = 1;
+  res.set_header("Retry-After", std::to_string(kRetryAfterS));
+  reply(res, 503, {{"error", "server busy"}, {"reason", reason}, {"retry_after_s", kRetryAfterS}});
 }
 
 json map_json(const Map& map) {
@@ -421,17 +432,41 @@ void install_error_handlers(httplib::Server& http, std::size_t max_body_bytes, c
 // One dispatcher per path for every method, so a known path with the wrong method is a 405
 // with Allow (cpp-httplib alone would say 404), after the body has been read: the kept-alive
 // connection stays in step.
-void install_route(httplib::Server& http, const Route& route, const TokenStore* tokens, const Log& log) {
+// Requests being handled at once: one more than `max` is refused (503) rather than queued on the
+// store's lock; /healthz is always answered, so a load balancer sees the server alive.
+class InFlight {
+ public:
+  InFlight(std::atomic<std::size_t>& count, std::size_t max) : count_(count), admitted_(++count_ <= max) {}
+  ~InFlight() { --count_; }
+  InFlight(const InFlight&) = delete;
+  InFlight& operator=(const InFlight&) = delete;
+  bool admitted() const { return admitted_; }
+
+ private:
+  std::atomic<std::size_t>& count_;
+  bool admitted_;
+};
+
+struct Limits {
+  const TokenStore* tokens;
+  std::atomic<std::size_t>* in_flight;
+  std::size_t max_in_flight;
+};
+
+void install_route(httplib::Server& http, const Route& route, const Limits& limits, const Log& log) {
   std::string allow;
   for (const auto& m : route.methods) allow += (allow.empty() ? "" : ", ") + m.name;
   allow += ", OPTIONS";
-  const httplib::Server::Handler dispatch = [methods = route.methods, allow, tokens, log](const httplib::Request& req,
+  const httplib::Server::Handler dispatch = [methods = route.methods, allow, limits, log](const httplib::Request& req,
                                                                                           httplib::Response& res) {
     try {
       const std::string method = req.method == "HEAD" ? "GET" : req.method;
       for (const auto& m : methods) {
         if (m.name != method) continue;
-        const std::optional<Caller> caller = authorise(tokens, m.access, req, res);
+        const InFlight slot(*limits.in_flight, limits.max_in_flight);
+        if (!slot.admitted() && m.access != Access::open)
+          return busy(res, "more than " + std::to_string(limits.max_in_flight) + " requests in flight");
+        const std::optional<Caller> caller = authorise(limits.tokens, m.access, req, res);
         if (caller) m.handler(*caller, req, res);
         return;
       }
@@ -455,16 +490,55 @@ void install_route(httplib::Server& http, const Route& route, const TokenStore* 
   http.Options(route.pattern, dispatch);
 }
 
+// OpenSSL's reason for the last failure, e.g. "PEM routines::no start line".
+std::string openssl_error() {
+  const unsigned long code = ERR_get_error();
+  ERR_clear_error();
+  if (!code) return "unknown OpenSSL error";
+  char text[256];
+  ERR_error_string_n(code, text, sizeof text);
+  return text;
+}
+
+// A plain server, or an HTTPS one whose context is set up here, explicitly: TLS 1.2 or later, no
+// compression or renegotiation, the chain and key loaded and checked to match.
+std::unique_ptr<httplib::Server> make_server(const HttpOptions& o) {
+  if (o.tls_cert.empty() && o.tls_key.empty()) return std::make_unique<httplib::Server>();
+  if (o.tls_cert.empty() || o.tls_key.empty()) throw HttpError("HTTPS needs both a certificate and its key");
+  std::string error;
+  auto server = std::make_unique<httplib::SSLServer>([&](SSL_CTX& ctx) {
+    SSL_CTX_set_min_proto_version(&ctx, TLS1_2_VERSION);
+    SSL_CTX_set_options(&ctx, SSL_OP_NO_COMPRESSION | SSL_OP_NO_RENEGOTIATION);
+    if (SSL_CTX_use_certificate_chain_file(&ctx, o.tls_cert.c_str()) != 1)
+      error = "cannot load the TLS certificate " + o.tls_cert + ": " + openssl_error();
+    else if (SSL_CTX_use_PrivateKey_file(&ctx, o.tls_key.c_str(), SSL_FILETYPE_PEM) != 1)
+      error = "cannot load the TLS key " + o.tls_key + ": " + openssl_error();
+    else if (SSL_CTX_check_private_key(&ctx) != 1)
+      error = "the TLS key " + o.tls_key + " is not the key of the certificate " + o.tls_cert;
+    return error.empty();
+  });
+  if (!server->is_valid()) throw HttpError(error.empty() ? "cannot set up TLS: " + openssl_error() : error);
+  return server;
+}
+
 }  // namespace
 
 HttpServer::HttpServer(RequestService& service, HttpOptions options)
-    : service_(service), options_(std::move(options)), http_(std::make_unique<httplib::Server>()) {
+    : service_(service), options_(std::move(options)), http_(make_server(options_)) {
   // A client hanging up mid-response must cost an error return, not the process: this
   // cpp-httplib build sends without MSG_NOSIGNAL.
   std::signal(SIGPIPE, SIG_IGN);
 
-  const std::size_t threads = options_.threads;
-  http_->new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
+  // A thread per connection up to the bound; past it, a few threads answer 503 and close.
+  constexpr std::size_t kOverflowThreads = 4;
+  const std::size_t max_connections = options_.max_connections;
+  http_->new_task_queue = [max_connections] { return new ConnectionPool(max_connections, kOverflowThreads); };
+  http_->set_pre_routing_handler([max_connections](const httplib::Request&, httplib::Response& res) {
+    if (!ConnectionPool::overloaded()) return httplib::Server::HandlerResponse::Unhandled;
+    res.set_header("Connection", "close");  // its body, if any, is not read: the connection must end
+    busy(res, "more than " + std::to_string(max_connections) + " connections open");
+    return httplib::Server::HandlerResponse::Handled;
+  });
   // Small JSON answers on kept-alive connections: without TCP_NODELAY, Nagle's algorithm and
   // delayed ACKs hold a response back by up to 40 ms.
   http_->set_tcp_nodelay(true);
@@ -516,7 +590,8 @@ void HttpServer::install_routes() {
       {"/api/v1/map", {{"GET", Access::any_role, get_map}}},
       {"/api/v1/trace", {{"GET", Access::all_readers, with_service(get_trace)}}},
   };
-  for (const Route& route : routes) install_route(*http_, route, options_.tokens, log);
+  const Limits limits{options_.tokens, &in_flight_, options_.max_in_flight};
+  for (const Route& route : routes) install_route(*http_, route, limits, log);
 }
 
 int HttpServer::start() {

@@ -1,10 +1,12 @@
 // The versioned HTTP API of docs/http_api.md over cpp-httplib, in front of a RequestService.
 //
-// cpp-httplib serves one connection per pool thread for as long as it is kept alive, so the
-// pool size is the number of handheld devices served at once; an idle kept-alive connection
-// holds its thread until keep_alive_timeout. Defaults and why: docs/http_api.md, "Concurrency".
+// Every connection is served by a thread of its own, up to max_connections (an idle one costs a
+// sleeping thread, not a place in line); past that bound, and past max_in_flight requests being
+// handled at once, the server answers 503 with Retry-After. Idle and half-sent connections end
+// at keep_alive_timeout and read_timeout. Defaults and why: docs/http_api.md, "Concurrency".
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <cstddef>
 #include <functional>
@@ -25,7 +27,8 @@ namespace hmr::server {
 struct HttpOptions {
   std::string bind = "127.0.0.1";
   int port = 8080;                              // 0: any free port (read it back with port())
-  std::size_t threads = 64;                     // connections served at once
+  std::size_t max_connections = 512;            // open connections served; past them 503 and close
+  std::size_t max_in_flight = 64;               // requests handled at once; past them 503
   std::size_t keep_alive_max_count = 1000;      // requests per connection before it is closed
   std::chrono::seconds keep_alive_timeout{5};   // idle time before a kept-alive connection is closed
   std::chrono::seconds read_timeout{5};         // a client stalling mid-request
@@ -34,6 +37,9 @@ struct HttpOptions {
   // Bearer tokens every endpoint but /healthz asks for (401 without, 403 for a role that may
   // not). nullptr serves everyone as an operator: request_server allows that only on loopback.
   const TokenStore* tokens = nullptr;
+  // HTTPS when both are set: the server's certificate chain and its private key, PEM files
+  // (deploy/tls/make-bench-certs.sh makes a bench CA and one). TLS 1.2 at least.
+  std::string tls_cert, tls_key;
 };
 
 class HttpError : public std::runtime_error {
@@ -43,10 +49,13 @@ class HttpError : public std::runtime_error {
 
 class HttpServer {
  public:
+  // Throws HttpError when the TLS certificate or key cannot be loaded or do not match.
   HttpServer(RequestService& service, HttpOptions options);
   ~HttpServer();  // stops and joins
   HttpServer(const HttpServer&) = delete;
   HttpServer& operator=(const HttpServer&) = delete;
+
+  bool tls() const { return !options_.tls_cert.empty(); }
 
   // Binds and listens (connections queue from here on), then accepts on a background thread.
   // Throws HttpError when the address cannot be bound. Returns the port.
@@ -56,12 +65,15 @@ class HttpServer {
   // Stops accepting, lets requests in flight finish, joins. Idempotent.
   void stop();
   int port() const { return port_; }
+  // Requests being handled now (for tests and the operator's view).
+  std::size_t in_flight() const { return in_flight_.load(); }
 
  private:
   void install_routes();
 
   RequestService& service_;
   HttpOptions options_;
+  std::atomic<std::size_t> in_flight_{0};
   std::unique_ptr<httplib::Server> http_;
   std::thread thread_;
   int port_ = 0;
