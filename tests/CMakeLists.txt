@@ -95,6 +95,7 @@ hmr_add_test(test_server_executable server_executable_test.cpp LINK hmr_server L
 target_compile_definitions(test_server_executable PRIVATE REQUEST_SERVER_EXE="$<TARGET_FILE:request_server>"
                            MAKE_BENCH_CERTS="${PROJECT_SOURCE_DIR}/deploy/tls/make-bench-certs.sh")
 add_dependencies(test_server_executable request_server)
+target_link_libraries(test_server_executable PRIVATE SQLite::SQLite3)  # holds the queue's write lock
 
 # DDS
 hmr_add_test(test_dds dds_test.cpp LINK hmr::dds LABEL unit)
@@ -199,6 +200,12 @@ hmr_add_test(test_fleet_release fleet_release_test.cpp LINK hmr::dds PkgConfig::
 target_compile_definitions(test_fleet_release PRIVATE HMR_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
                                                       HMR_TEST_RUN_DIR="${CMAKE_CURRENT_BINARY_DIR}/runs")
 add_dependencies(test_fleet_release request_server robot_agent)
+# Faults across the processes, with the test on the fleet's topics (issue 14, item 8).
+hmr_add_test(test_fleet_faults fleet_faults_test.cpp LINK hmr::dds PkgConfig::TEST_HTTPLIB
+             LABEL integration TIMEOUT 300 PROPERTIES RESOURCE_LOCK cores)
+target_compile_definitions(test_fleet_faults PRIVATE HMR_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+                                                     HMR_TEST_RUN_DIR="${CMAKE_CURRENT_BINARY_DIR}/runs")
+add_dependencies(test_fleet_faults sim_world request_server robot_agent)
 # The distributed fleet against the in-process simulator on one scenario (issue 4's cross-check).
 hmr_add_test(test_fleet_crosscheck fleet_crosscheck_test.cpp LINK hmr::eval PkgConfig::TEST_HTTPLIB LABEL fleet)
 target_compile_definitions(test_fleet_crosscheck PRIVATE HMR_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"

@@ -1,9 +1,12 @@
 // The real request_server executable, as an operator runs it: options, exit codes, a request
 // surviving SIGTERM and a restart on the same database.
 #include <signal.h>
+#include <sqlite3.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <set>
 #include <fstream>
 #include <optional>
 #include <string>
@@ -287,6 +290,104 @@ TEST(ServerExecutable, ServesHttpsWithTheBenchCertificateAndPlainHttpOnlyOnLoopb
                      dir / "mismatched.log");
   EXPECT_EQ(mismatched.wait(std::chrono::seconds(20)), 1) << mismatched.output();
   EXPECT_NE(mismatched.output().find("cannot load the TLS key"), std::string::npos) << mismatched.output();
+}
+
+// A server on a port of its own with a device token: the fault tests' set-up.
+struct RunningServer {
+  RunningServer(const TempDir& dir, const std::string& name)
+      : token(hmr::test::issue_token(REQUEST_SERVER_EXE, dir / "tokens.db", "device", "ward3", dir / (name + "-add.log"))),
+        process({"--port", "0", "--db", (dir / "q.db").string()}, dir / (name + ".log")),
+        port(started_port(process)) {}
+  httplib::Client client() const {
+    httplib::Client c("127.0.0.1", port);
+    c.set_bearer_token_auth(token.c_str());
+    c.set_read_timeout(30, 0);
+    return c;
+  }
+  std::string token;
+  Process process;
+  int port;
+};
+
+// While another process holds the queue's write lock (a backup, a stuck tool: the database
+// cannot be written), a POST is answered 503 with Retry-After, never a 201, and nothing is
+// stored; once the lock is gone the server takes requests again, with the next id.
+TEST(ServerFaults, WhileTheQueueCannotBeWrittenAPostIs503AndNothingIsStored) {
+  TempDir dir;
+  RunningServer server(dir, "server");
+  ASSERT_GT(server.port, 0) << server.process.output();
+  auto c = server.client();
+  ASSERT_EQ(c.Post("/api/v1/requests", test::good_request().dump(), "application/json")->status, 201);
+
+  sqlite3* lock = nullptr;
+  ASSERT_EQ(sqlite3_open((dir / "q.db").c_str(), &lock), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(lock, "BEGIN EXCLUSIVE", nullptr, nullptr, nullptr), SQLITE_OK);
+  const auto refused = c.Post("/api/v1/requests", test::good_request().dump(), "application/json");
+  ASSERT_TRUE(refused) << httplib::to_string(refused.error());
+  EXPECT_EQ(refused->status, 503) << refused->body;
+  EXPECT_EQ(refused->get_header_value("Retry-After"), "1");
+  EXPECT_EQ(json::parse(refused->body)["error"], "request queue unavailable");
+  EXPECT_NE(server.process.output().find("request queue unavailable on POST"), std::string::npos)
+      << server.process.output();
+  sqlite3_exec(lock, "ROLLBACK", nullptr, nullptr, nullptr);
+  sqlite3_close(lock);
+
+  const auto again = c.Post("/api/v1/requests", test::good_request().dump(), "application/json");
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->status, 201) << again->body;
+  EXPECT_EQ(json::parse(again->body)["id"], 2) << "the refused POST used up no id";
+  const auto list = c.Get("/api/v1/requests");
+  EXPECT_EQ(json::parse(list->body)["total"], 2);
+  server.process.signal(SIGTERM);
+  EXPECT_EQ(server.process.wait(std::chrono::seconds(20)), 0) << server.process.output();
+}
+
+// SIGTERM while eight devices post as fast as they can: the server stops cleanly, and every
+// request it answered 201 is in the database, whole, after a restart.
+TEST(ServerFaults, SigtermUnderLoadKeepsEveryRequestAnswered201) {
+  TempDir dir;
+  std::set<RequestId> acknowledged;
+  {
+    RunningServer server(dir, "server");
+    ASSERT_GT(server.port, 0) << server.process.output();
+    std::mutex mutex;
+    std::atomic<bool> stop{false};
+    std::atomic<int> answered{0};
+    std::vector<std::thread> devices;
+    for (int d = 0; d < 8; ++d)
+      devices.emplace_back([&] {
+        auto c = server.client();
+        while (!stop) {
+          const auto r = c.Post("/api/v1/requests", test::good_request().dump(), "application/json");
+          if (!r) return;  // the server is gone
+          if (r->status != 201) continue;
+          const std::lock_guard lock(mutex);
+          acknowledged.insert(json::parse(r->body)["id"].get<RequestId>());
+          ++answered;
+        }
+      });
+    ASSERT_TRUE(hmr::test::eventually([&] { return answered.load() >= 200; }, std::chrono::seconds(60),
+                                      std::chrono::milliseconds(5)));
+    server.process.signal(SIGTERM);
+    EXPECT_EQ(server.process.wait(std::chrono::seconds(20)), 0) << server.process.output();
+    stop = true;
+    for (auto& t : devices) t.join();
+  }
+  ASSERT_GE(acknowledged.size(), 200u);
+  RunningServer restarted(dir, "restarted");
+  ASSERT_GT(restarted.port, 0) << restarted.process.output();
+  auto c = restarted.client();
+  std::set<RequestId> stored;
+  for (std::int64_t offset = 0;; offset += 1000) {
+    const json page = json::parse(c.Get(("/api/v1/requests?limit=1000&offset=" + std::to_string(offset)).c_str())->body);
+    for (const auto& r : page["requests"]) {
+      stored.insert(r["id"].get<RequestId>());
+      EXPECT_EQ(r["pickup"], "Pharmacy");
+    }
+    if (page["requests"].size() < 1000) break;
+  }
+  for (const RequestId id : acknowledged) EXPECT_TRUE(stored.count(id)) << "request " << id << " was answered 201 and lost";
+  std::printf("[ figures  ] %zu requests answered 201 before SIGTERM, %zu stored\n", acknowledged.size(), stored.size());
 }
 
 }  // namespace

@@ -169,11 +169,12 @@ void not_yours(httplib::Response& res, const Caller& caller, RequestId id) {
 }
 
 // 503 with Retry-After: the client is told when to come back, and nothing was done.
-void busy(httplib::Response& res, const std::string& reason) {
+void retry_later(httplib::Response& res, const char* error, const std::string& reason) {
   constexpr int kRetryAfterS = 1;
   res.set_header("Retry-After", std::to_string(kRetryAfterS));
-  reply(res, 503, {{"error", "server busy"}, {"reason", reason}, {"retry_after_s", kRetryAfterS}});
+  reply(res, 503, {{"error", error}, {"reason", reason}, {"retry_after_s", kRetryAfterS}});
 }
+void busy(httplib::Response& res, const std::string& reason) { retry_later(res, "server busy", reason); }
 
 json map_json(const Map& map) {
   json locations = json::array();
@@ -476,8 +477,14 @@ void install_route(httplib::Server& http, const Route& route, const Limits& limi
         return;
       }
       reply(res, 405, {{"error", "method not allowed"}, {"method", req.method}, {"allowed", allow}});
+    } catch (const StoreError& e) {
+      // The disk is full, failing or locked: nothing was committed (a transaction rolls back
+      // whole), so the client may send it again; the 201 comes only after a commit.
+      log("request queue unavailable on " + req.method + " " + req.path + ": " + e.what());
+      retry_later(res, "request queue unavailable",
+                  "the request queue cannot be read or written now; nothing was changed");
     } catch (const std::exception& e) {
-      // Bad input never gets here (handlers answer 4xx); this is a real fault, e.g. the disk.
+      // Bad input never gets here (handlers answer 4xx); this is a real fault.
       log("internal error on " + req.method + " " + req.path + ": " + e.what());
       reply(res, 500, {{"error", "internal error"}});
     }

@@ -1,0 +1,102 @@
+// Faults of the live fleet, each across the real processes (robot_agent, request_server,
+// sim_world over Cyclone DDS and HTTP), with this test watching the fleet's topics.
+#include <signal.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "hmr/auction.hpp"
+#include "hmr/dds/entities.hpp"
+#include "hmr/dds/topics.hpp"
+#include "fleet_harness.hpp"
+
+namespace hmr {
+namespace {
+
+using namespace std::chrono_literals;
+using json = nlohmann::json;
+
+// The auctioneer of a request dies in the middle of its auction: frozen (SIGSTOP) before the
+// request exists, so it cannot award however fast the bids come, then killed (SIGKILL) once the
+// first bid for the request has been sent to it (round 0 needs no call: robots bid to the
+// auctioneer algorithm 2 names as soon as they see the request). The rest of the fleet takes the
+// request over (the next auctioneer of the succession, once the dead one's lease lapses) and it
+// is served once, by one robot, never awarded to the dead one.
+TEST(FleetFaults, AnAuctioneerKilledMidAuctionLeavesTheRequestServedOnce) {
+  test::RunningFleet fleet("auctioneer_killed", 1, 10.0);
+  // This process joins the fleet's DDS domain the way its processes do.
+  ::setenv("CYCLONEDDS_URI", fleet.env().front().substr(std::string("CYCLONEDDS_URI=").size()).c_str(), 1);
+  ASSERT_TRUE(fleet.up(90s)) << fleet.logs();
+  const std::vector<RobotId> robots = fleet.fleet().robots();
+  const std::vector<pid_t> pids = fleet.agent_pids();
+  constexpr RequestId kFirst = 1;  // a fresh queue's first id
+  const std::string killed = auctioneer(kFirst, fleet.fleet()).str();
+  pid_t auctioneer_pid = -1;
+  for (std::size_t i = 0; i < robots.size(); ++i)
+    if (robots[i].str() == killed) auctioneer_pid = pids[i];
+  ASSERT_GT(auctioneer_pid, 0);
+
+  std::mutex mutex;
+  std::optional<msg::Bid> first_bid;
+  dds::Participant participant(test::test_slot().domain());
+  // Bids go out in their auctioneer's group partition (docs/protocol.md): this reader hears all.
+  const auto bids = dds::make_reader<msg::Bid>(participant, "auctioneers/*", [&](std::vector<msg::Bid> taken) {
+    const std::lock_guard lock(mutex);
+    for (const msg::Bid& b : taken)
+      if (!first_bid && b.request_id == kFirst) first_bid = b;
+  });
+  // The test's reader must be matched before the request exists, or it could miss its bids.
+  // Every agent writes bids in each partition a robot of the fleet is reached in.
+  std::set<std::string> partitions;
+  for (const RobotId& r : robots) partitions.insert(dds::auctioneer_partition(r.cls, dds::auctioneer_group(r.index)));
+  const std::size_t bid_writers = robots.size() * partitions.size();
+  ASSERT_TRUE(test::eventually([&] { return bids.matched_writers() >= bid_writers; }, 30s, 50ms))
+      << bids.matched_writers() << " of " << bid_writers << " bid writers matched";
+
+  ASSERT_EQ(::kill(auctioneer_pid, SIGSTOP), 0);
+  const double now = fleet.get("/healthz").value("time_s", 0.0);
+  const json body = {{"pickup", "Pharmacy"}, {"dropoff", "GeneralWard2"}, {"type", "T1"},       {"demand_kg", 5},
+                     {"deadline", now + 900},  {"constraint", "soft"}};
+  auto http = fleet.client();
+  const auto r = http.Post("/api/v1/requests", body.dump(), "application/json");
+  ASSERT_TRUE(r && r->status == 201) << (r ? r->body : "no answer");
+  const std::int64_t id = json::parse(r->body)["id"];
+  ASSERT_EQ(id, kFirst);
+  const bool bid_sent = test::eventually(
+      [&] {
+        const std::lock_guard lock(mutex);
+        return first_bid.has_value();
+      },
+      30s, 50ms);
+  ::kill(auctioneer_pid, SIGKILL);
+  ASSERT_TRUE(bid_sent) << "no bid for the request within 30 s\n" << fleet.logs();
+  {
+    const std::lock_guard lock(mutex);
+    EXPECT_EQ(first_bid->auctioneer, killed) << "the bid went to another auctioneer than algorithm 2's";
+  }
+  const auto status = [&] { return fleet.get("/api/v1/requests/" + std::to_string(id)).value("status", ""); };
+  ASSERT_TRUE(test::eventually([&] { return status() == "completed"; }, 180s, 500ms)) << status() << "\n" << fleet.logs();
+
+  std::vector<std::string> delivered_by, awarded_to;
+  for (const json& e : fleet.http_trace()) {
+    if (!e["request"].is_number() || e["request"].get<std::int64_t>() != id) continue;  // null: no request's
+    if (e.value("event", "") == "delivered") delivered_by.push_back(e["robot"]);
+    if (e.value("event", "") == "awarded") awarded_to.push_back(e["robot"]);
+  }
+  ASSERT_EQ(delivered_by.size(), 1u) << fleet.logs();
+  ASSERT_FALSE(awarded_to.empty());
+  for (const std::string& robot : awarded_to) EXPECT_NE(robot, killed) << "awarded to the dead auctioneer";
+  EXPECT_NE(delivered_by.front(), killed);
+  EXPECT_EQ(awarded_to.back(), delivered_by.front()) << "the robot that delivered it held the last award";
+  const json final_request = fleet.get("/api/v1/requests/" + std::to_string(id));
+  EXPECT_EQ(final_request["robot"], delivered_by.front());
+}
+
+}  // namespace
+}  // namespace hmr
