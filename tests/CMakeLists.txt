@@ -81,6 +81,7 @@ hmr_add_test(test_offline offline_allocator_test.cpp LINK hmr::eval LABEL unit)
 
 # Robot agent
 hmr_add_test(test_fleet_clock fleet_clock_test.cpp LINK hmr::dds LABEL unit)
+hmr_add_test(test_msg_checks msg_checks_test.cpp LINK hmr::messages LABEL unit)
 hmr_add_test(test_agent_core agent_core_test.cpp LINK hmr_agent hmr::eval LABEL unit)
 hmr_add_test(test_agent_routing agent_routing_test.cpp LINK hmr_agent LABEL unit)
 

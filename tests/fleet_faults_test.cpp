@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cstdlib>
+#include <limits>
 #include <mutex>
 #include <optional>
 #include <set>
@@ -21,6 +22,17 @@ namespace {
 
 using namespace std::chrono_literals;
 using json = nlohmann::json;
+
+// A soft T1 request any of CL0-CL2 can serve (Pharmacy to GeneralWard2, 900 s): its id, or 0.
+std::int64_t post_soft_request(test::RunningFleet& fleet) {
+  const double now = fleet.get("/healthz").value("time_s", 0.0);
+  const json body = {{"pickup", "Pharmacy"}, {"dropoff", "GeneralWard2"}, {"type", "T1"},       {"demand_kg", 5},
+                     {"deadline", now + 900},  {"constraint", "soft"}};
+  auto http = fleet.client();
+  const auto r = http.Post("/api/v1/requests", body.dump(), "application/json");
+  EXPECT_TRUE(r && r->status == 201) << (r ? r->body : "no answer");
+  return r && r->status == 201 ? json::parse(r->body)["id"].get<std::int64_t>() : 0;
+}
 
 // The auctioneer of a request dies in the middle of its auction: frozen (SIGSTOP) before the
 // request exists, so it cannot award however fast the bids come, then killed (SIGKILL) once the
@@ -60,13 +72,8 @@ TEST(FleetFaults, AnAuctioneerKilledMidAuctionLeavesTheRequestServedOnce) {
       << bids.matched_writers() << " of " << bid_writers << " bid writers matched";
 
   ASSERT_EQ(::kill(auctioneer_pid, SIGSTOP), 0);
-  const double now = fleet.get("/healthz").value("time_s", 0.0);
-  const json body = {{"pickup", "Pharmacy"}, {"dropoff", "GeneralWard2"}, {"type", "T1"},       {"demand_kg", 5},
-                     {"deadline", now + 900},  {"constraint", "soft"}};
-  auto http = fleet.client();
-  const auto r = http.Post("/api/v1/requests", body.dump(), "application/json");
-  ASSERT_TRUE(r && r->status == 201) << (r ? r->body : "no answer");
-  const std::int64_t id = json::parse(r->body)["id"];
+  const std::int64_t id = post_soft_request(fleet);
+  ASSERT_GT(id, 0);
   ASSERT_EQ(id, kFirst);
   const bool bid_sent = test::eventually(
       [&] {
@@ -96,6 +103,69 @@ TEST(FleetFaults, AnAuctioneerKilledMidAuctionLeavesTheRequestServedOnce) {
   EXPECT_EQ(awarded_to.back(), delivered_by.front()) << "the robot that delivered it held the last award";
   const json final_request = fleet.get("/api/v1/requests/" + std::to_string(id));
   EXPECT_EQ(final_request["robot"], delivered_by.front());
+}
+
+// Messages no robot of the fleet could send, written on the fleet's topics while a robot serves
+// a request: a delivery with an energy that is not a number, a state with a position that is not
+// one, an award by and to a robot the fleet does not have, a motion command ten times the robot's
+// speed. Each receiver drops each with one log line; the request is delivered once, by its robot,
+// and the fleet view shows no forged value.
+TEST(FleetFaults, MessagesNoRobotCouldSendAreDroppedAndTheFleetServesOn) {
+  test::RunningFleet fleet("forged_messages", 1, 10.0);
+  ::setenv("CYCLONEDDS_URI", fleet.env().front().substr(std::string("CYCLONEDDS_URI=").size()).c_str(), 1);
+  ASSERT_TRUE(fleet.up(90s)) << fleet.logs();
+  dds::Participant participant(test::test_slot().domain());
+  auto events = dds::make_writer<msg::TaskEvent>(participant);
+  auto states = dds::make_writer<msg::RobotState>(participant);
+  auto awards = dds::make_writer<msg::Award>(participant);
+  auto motion = dds::make_writer<msg::MotionCommand>(participant);
+  const std::size_t robots = fleet.fleet().robot_count();
+  // Every agent and the server read events, states and awards; the world reads motion commands.
+  ASSERT_TRUE(test::eventually(
+      [&] {
+        return events.matched_readers() >= robots + 1 && awards.matched_readers() >= robots + 1 &&
+               states.matched_readers() >= 1 && motion.matched_readers() >= 1;
+      },
+      30s, 50ms));
+
+  const std::int64_t id = post_soft_request(fleet);
+  ASSERT_GT(id, 0);
+  const auto request = [&] { return fleet.get("/api/v1/requests/" + std::to_string(id)); };
+  ASSERT_TRUE(test::eventually([&] { return request().value("status", "") == "in_progress"; }, 60s, 100ms))
+      << fleet.logs();
+  const std::string holder = request()["robot"];
+  const auto holder_class = RobotId::parse(holder)->cls;
+  const double speed = fleet.fleet().robot_class(holder_class).speed_mps;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+
+  events.write({holder, 1000, TaskEventKind::delivered, id, 1000, "GeneralWard2", nan, 0, 0});
+  states.write({holder, 1000, nan, 0, 0, 1000, 0, RobotStatus::free, "Pharmacy", {}, 1, 1});
+  awards.write({id, 99, "R9_9", "R9_9", msg::AwardState::ASSIGNED, Infeasibility::none, 1000});
+  motion.write({holder, 999, msg::MotionGoal::FOLLOW, {{0, 0}, {1, 1}}, speed * 10, 0, 0, true});
+  const auto logged = [&](const std::string& who, const std::string& what) {
+    return test::eventually([&] { return fleet.logs().find(who + ": dropped " + what) != std::string::npos; }, 20s,
+                            100ms);
+  };
+  EXPECT_TRUE(logged("request_server", "task event of " + holder));
+  EXPECT_TRUE(logged("request_server", "robot state of " + holder));
+  EXPECT_TRUE(logged("request_server", "award for request " + std::to_string(id)));
+  EXPECT_TRUE(logged(holder, "award for request " + std::to_string(id)));
+  EXPECT_TRUE(logged("sim_world", "motion command of " + holder));
+  EXPECT_EQ(request().value("status", ""), "in_progress") << "a forged delivery was taken";
+  EXPECT_EQ(request()["robot"], holder);
+
+  ASSERT_TRUE(test::eventually([&] { return request().value("status", "") == "completed"; }, 180s, 500ms))
+      << fleet.logs();
+  EXPECT_EQ(request()["robot"], holder);
+  int deliveries = 0;
+  for (const json& e : fleet.http_trace())
+    if (e["request"].is_number() && e["request"].get<std::int64_t>() == id && e.value("event", "") == "delivered") {
+      ++deliveries;
+      EXPECT_TRUE(e["energy_j"].is_number()) << e.dump();
+    }
+  EXPECT_EQ(deliveries, 1);
+  const json robots_view = fleet.get("/api/v1/robots");
+  EXPECT_TRUE(robots_view[holder]["x"].is_number()) << robots_view[holder].dump();
 }
 
 }  // namespace

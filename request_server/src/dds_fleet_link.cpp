@@ -1,5 +1,7 @@
 #include "hmr/server/dds_fleet_link.hpp"
 
+#include "hmr/msg/checks.hpp"
+
 #include <algorithm>
 #include <cstdio>
 #include <thread>
@@ -149,11 +151,11 @@ void DdsFleetLink::receive(RequestService& service) {
     if (std::find(ready.begin(), ready.end(), stop_id) != ready.end()) return;
     publish_held(std::nullopt);
     {
-      const auto clocks = clocks_.take();
+      const auto clocks = plausible(clocks_.take());
       std::lock_guard lock(clock_mutex_);
       for (const auto& c : clocks) clock_.on_clock(c, WallClock::now());
     }
-    for (const msg::Award& a : awards_.take()) {
+    for (const msg::Award& a : plausible(awards_.take())) {
       publish_held(a.request_id);  // allocated: now the whole fleet may learn it
       if (a.state == msg::AwardState::ASSIGNED) {
         if (const auto robot = RobotId::parse(a.robot))
@@ -162,7 +164,7 @@ void DdsFleetLink::receive(RequestService& service) {
         service.on_rejected(a.request_id, to_string(a.reason), a.time_ms, a.round);
       }
     }
-    for (const msg::TaskEvent& e : events_.take()) {
+    for (const msg::TaskEvent& e : plausible(events_.take())) {
       const auto robot = RobotId::parse(e.robot);
       if (!robot) continue;
       TaskEvent event;
@@ -177,6 +179,14 @@ void DdsFleetLink::receive(RequestService& service) {
       service.on_task_event(event);
     }
     for (const auto& s : states_.take_samples()) {
+      // A disposal carries only the key; a state with data must be one a robot could report.
+      const auto robot = RobotId::parse(s.data.robot);
+      const std::string why = s.valid_data ? msg::implausible(s.data, fleet_, map_)
+                                           : (robot && fleet_.contains(*robot) ? "" : "robot state of '" + s.data.robot + "': not a robot of the fleet");
+      if (!why.empty()) {
+        std::fprintf(stderr, "request_server: dropped %s\n", why.c_str());
+        continue;
+      }
       nlohmann::json state = {{"robot", s.data.robot}, {"alive", s.instance_state == dds::InstanceState::alive}};
       if (s.valid_data) {
         state.update({{"time_s", millis_to_seconds(s.data.time_ms)},
@@ -200,6 +210,12 @@ void DdsFleetLink::receive(RequestService& service) {
       }
     }
   }
+}
+
+template <class M>
+std::vector<M> DdsFleetLink::plausible(std::vector<M> taken) const {
+  return msg::plausible(std::move(taken), fleet_, map_,
+                        [](const std::string& why) { std::fprintf(stderr, "request_server: %s\n", why.c_str()); });
 }
 
 }  // namespace hmr::server

@@ -1,5 +1,7 @@
 #include "hmr/agent/agent_node.hpp"
 
+#include "hmr/msg/checks.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -178,7 +180,7 @@ typename dds::Reader<M>::Listener AgentNode::handler(Feed<M> feed) {
     const WallTime wall = WallClock::now();
     const Millis sim = clock_.now(wall);
     Outbox out;
-    for (const M& m : taken) feed(*core_, m, sim, wall, out);
+    for (const M& m : plausible(std::move(taken))) feed(*core_, m, sim, wall, out);
     publish(out, sim);
     if (next_due(wall) < main_wakes_at_) timers_changed_.trigger();
   };
@@ -211,18 +213,18 @@ void AgentNode::serve() {
 void AgentNode::take_what_came() {
   Outbox out;
   const WallTime wall = WallClock::now();
-  for (const auto& c : clocks_.take()) clock_.on_clock(c, wall);
+  for (const auto& c : plausible(clocks_.take())) clock_.on_clock(c, wall);
   const Millis sim = clock_.now(wall);
   note_peers(sim, wall, out);
   AgentCore& core = *core_;
-  for (const auto& m : requests_in_.take()) core.on_request(m, sim, wall, out);
-  for (const auto& m : cancels_.take()) core.on_cancel(m, sim, wall, out);
-  for (const auto& m : awards_in_.take()) core.on_award(m, sim, wall, out);
-  for (const auto& m : other_calls_.take()) core.on_call(m, sim, wall, out);
-  for (const auto& m : events_in_.take()) core.on_task_event(m, sim, wall, out);
-  for (const auto& m : body_in_.take())
+  for (const auto& m : plausible(requests_in_.take())) core.on_request(m, sim, wall, out);
+  for (const auto& m : plausible(cancels_.take())) core.on_cancel(m, sim, wall, out);
+  for (const auto& m : plausible(awards_in_.take())) core.on_award(m, sim, wall, out);
+  for (const auto& m : plausible(other_calls_.take())) core.on_call(m, sim, wall, out);
+  for (const auto& m : plausible(events_in_.take())) core.on_task_event(m, sim, wall, out);
+  for (const auto& m : plausible(body_in_.take()))
     if (m.robot == name_) core.on_body(m, sim, out);
-  for (const auto& m : class_legs_.take()) core.on_leg(m, sim, out);
+  for (const auto& m : plausible(class_legs_.take())) core.on_leg(m, sim, out);
   core.tick(sim, wall, out);
   publish(out, sim);
 }
@@ -234,7 +236,8 @@ void AgentNode::note_peers(Millis sim, WallTime wall, Outbox& out) {
     auto [it, fresh] = peers_.try_emplace(s.data.robot, !alive);
     if (fresh || it->second != alive) {
       it->second = alive;
-      if (const auto peer = RobotId::parse(s.data.robot)) core_->on_peer(*peer, alive, sim, wall, out);
+      if (const auto peer = RobotId::parse(s.data.robot); peer && fleet_.contains(*peer))
+        core_->on_peer(*peer, alive, sim, wall, out);
     }
   }
 }
@@ -254,6 +257,12 @@ void AgentNode::publish(const Outbox& out, Millis sim) {
   }
   log(out, sim);
   if (out.state) state_out_.write(*out.state);
+}
+
+template <class M>
+std::vector<M> AgentNode::plausible(std::vector<M> taken) const {
+  return msg::plausible(std::move(taken), fleet_, map_.distances(),
+                        [this](const std::string& why) { std::fprintf(stderr, "%s: %s\n", name_.c_str(), why.c_str()); });
 }
 
 template <class M>

@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "hmr/dds/topics.hpp"
+#include "hmr/msg/checks.hpp"
 #include "hmr/world/motion_command.hpp"
 #include "hmr/world/recording.hpp"
 
@@ -79,7 +80,8 @@ void WorldNode::run() {
 }
 
 void WorldNode::apply_commands() {
-  for (const msg::MotionCommand& c : commands_.take()) {
+  const auto drop = [](const std::string& why) { std::fprintf(stderr, "sim_world: %s\n", why.c_str()); };
+  for (const msg::MotionCommand& c : msg::plausible(commands_.take(), fleet_, world_.map().distances(), drop)) {
     const std::optional<RecordedCommand> command = from_motion_command(c, world_.time(), fleet_);
     if (!command) continue;
     if (params_.record) *params_.record << to_json_line(*command) << std::endl;  // flushed: a killed world keeps its log

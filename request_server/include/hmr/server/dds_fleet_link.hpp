@@ -48,6 +48,9 @@ class DdsFleetLink : public FleetLink {
   double real_time_factor() const override;
 
  private:
+  // What it takes, without the messages no fleet could send (hmr/msg/checks.hpp), each logged.
+  template <class M>
+  std::vector<M> plausible(std::vector<M> taken) const;
   void receive(RequestService& service);
   // Writes what announce_request held back: `id`'s now (its award came), the rest when due.
   void publish_held(std::optional<RequestId> id);

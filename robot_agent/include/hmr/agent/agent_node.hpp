@@ -64,6 +64,9 @@ class AgentNode {
   void publish(const Outbox& out, Millis sim);
   template <class M>
   void send(std::map<std::string, dds::Writer<M>>& writers, const M& message);
+  // What it takes, without the messages no fleet could send (hmr/msg/checks.hpp), each logged.
+  template <class M>
+  std::vector<M> plausible(std::vector<M> taken) const;
   void log(const Outbox& out, Millis sim) const;  // its notes and task events
 
   NodeConfig config_;
