@@ -26,6 +26,26 @@ find_package(CycloneDDS REQUIRED)  # also brings idlc_generate (idl/)
 # Shipped configs and maps; executables fall back to this folder when not given paths.
 set(HMR_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/deploy" CACHE PATH "Folder holding config/ and maps/")
 
+# AddressSanitizer and UndefinedBehaviorSanitizer over everything built here: the unit tier
+# passes under them as it does without (docs/testing.md, "Sanitizers"). Any undefined behaviour
+# stops the process, so a test cannot pass over one.
+option(HMR_SANITIZE "Build with -fsanitize=address,undefined (docs/testing.md)" OFF)
+if(HMR_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# libFuzzer targets (tests/fuzz): every library built for coverage and with the sanitizers, as
+# libFuzzer needs; clang only. tests/fuzz/short_runs.sh configures a build of its own with it.
+option(HMR_FUZZ "Build the libFuzzer targets of tests/fuzz (clang)" OFF)
+if(HMR_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "HMR_FUZZ needs clang (CC=clang CXX=clang++): libFuzzer is clang's")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 function(hmr_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic)
   # GCC 12 reports false -Wrestrict warnings on "literal" + std::string (GCC bug 105651).
@@ -48,3 +68,4 @@ if(BUILD_TESTING)
 endif()
 
 add_subdirectory(tests/benchmarks)
+add_subdirectory(tests/fuzz)

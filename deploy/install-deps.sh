@@ -8,6 +8,7 @@ packages=(
   nlohmann-json3-dev libcpp-httplib-dev libyaml-cpp-dev libsqlite3-dev
   libssl-dev openssl                  # API tokens' hashes and random secrets (libcrypto); TLS
   libgtest-dev libgmock-dev
+  clang libclang-rt-14-dev           # libFuzzer and its sanitizers: the fuzz targets (tests/fuzz)
   libcairo2-dev fonts-dejavu-core    # hmr_report's PNG figures: drawing, and the font of their text
 )
 as_root=()
