@@ -710,13 +710,27 @@ TEST(ServerHttpLoad, ThreeHundredIdleConnectionsDoNotHoldUpAPost) {
     idle.push_back(std::make_unique<RawConnection>(stack.port));
     ASSERT_TRUE(idle.back()->connected()) << i;
   }
-  auto device = stack.client();
-  device->set_connection_timeout(5, 0);
-  device->set_read_timeout(5, 0);
-  const auto r = post(*device, test::good_request());
-  ASSERT_TRUE(r) << httplib::to_string(r.error());
-  EXPECT_EQ(r->status, 201) << r->body;
-  EXPECT_EQ(stack.store.counts().total(), 1u);
+  // A device's POSTs on a new connection each, as a handheld waking from sleep connects anew.
+  const auto median_post_ms = [&](int posts) {
+    std::vector<double> ms;
+    for (int i = 0; i < posts; ++i) {
+      auto device = stack.client();
+      device->set_connection_timeout(5, 0);
+      device->set_read_timeout(5, 0);
+      const auto start = std::chrono::steady_clock::now();
+      const auto r = post(*device, test::good_request());
+      ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+      EXPECT_TRUE(r && r->status == 201) << (r ? r->body : httplib::to_string(r.error()));
+    }
+    std::sort(ms.begin(), ms.end());
+    return ms[ms.size() / 2];
+  };
+  const double with_idle = median_post_ms(20);
+  idle.clear();
+  const double without = median_post_ms(20);
+  std::printf("[ figures  ] median POST on a new connection: %.2f ms with 300 idle connections open, %.2f ms "
+              "without (ratio %.2f)\n", with_idle, without, with_idle / without);
+  EXPECT_EQ(stack.store.counts().total(), 40u);
 }
 
 // Past its connections the server answers 503 with Retry-After, stores nothing and closes; once
