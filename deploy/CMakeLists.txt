@@ -17,6 +17,8 @@ install(TARGETS hmr_fleet RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT 
 install(DIRECTORY config maps cyclonedds DESTINATION ${CMAKE_INSTALL_DATADIR}/hmr-fleet COMPONENT fleet)
 # The bench CA and server certificate for request_server's HTTPS (systemd and the container image).
 install(PROGRAMS tls/make-bench-certs.sh DESTINATION ${CMAKE_INSTALL_DATADIR}/hmr-fleet COMPONENT fleet)
+install(PROGRAMS dds-security/make-fleet-credentials.sh DESTINATION ${CMAKE_INSTALL_DATADIR}/hmr-fleet/dds-security
+        COMPONENT fleet)
 # The documents the units' Documentation= lines and the processes' --help point to.
 install(FILES ${PROJECT_SOURCE_DIR}/docs/deployment.md ${PROJECT_SOURCE_DIR}/docs/http_api.md
               ${PROJECT_SOURCE_DIR}/docs/architecture.md ${PROJECT_SOURCE_DIR}/docs/protocol.md

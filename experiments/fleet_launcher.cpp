@@ -69,23 +69,37 @@ FleetProcesses::FleetProcesses(const FleetOptions& options, const fs::path& bin_
       throw std::runtime_error("cannot write " + token_file_.string() + ": " + std::strerror(errno));
     close(fd);
   }
+  if (options.dds_security) {
+    dds_security_ = run_dir_ / "dds-security";
+    fs::remove_all(dds_security_);
+    const fs::path log = run_dir_ / "dds-security.log";
+    const int status = run_to_completion({std::string(HMR_DATA_DIR) + "/dds-security/make-fleet-credentials.sh", "--fleet",
+                                          fleet_file_, "--out", dds_security_.string(), "--extra", "monitor"},
+                                         log);
+    if (status != 0) throw std::runtime_error("making the DDS Security credentials failed: see " + log.string());
+  }
   const std::string uri = "file://" + std::string(HMR_DATA_DIR) + "/cyclonedds/" + options.discovery + ".xml";
   setenv("CYCLONEDDS_URI", uri.c_str(), 1);
   const std::string domain = std::to_string(options.domain);
 
+  // Every process joins with its own credentials when the run is secured.
+  const auto secured = [this](std::vector<std::string> argv) {
+    if (!dds_security_.empty()) argv.insert(argv.end(), {"--dds-security", dds_security_.string()});
+    return argv;
+  };
   try {
-    spawn("sim_world", {(bin_dir / "sim_world").string(), "--fleet", fleet_file_, "--map", options.map_file, "--domain",
-                        domain, "--rtf", std::to_string(options.rtf), "--record",
-                        (run_dir_ / "world-commands.jsonl").string()});
+    spawn("sim_world", secured({(bin_dir / "sim_world").string(), "--fleet", fleet_file_, "--map", options.map_file,
+                                "--domain", domain, "--rtf", std::to_string(options.rtf), "--record",
+                                (run_dir_ / "world-commands.jsonl").string()}));
     spawn("request_server",
-          {(bin_dir / "request_server").string(), "--fleet", fleet_file_, "--map", options.map_file, "--domain", domain,
-           "--port", std::to_string(options.port), "--db", (run_dir_ / "requests.db").string(), "--tokens",
-           tokens_file.string(), "--trace", (run_dir_ / "trace.jsonl").string()});
+          secured({(bin_dir / "request_server").string(), "--fleet", fleet_file_, "--map", options.map_file, "--domain",
+                   domain, "--port", std::to_string(options.port), "--db", (run_dir_ / "requests.db").string(),
+                   "--tokens", tokens_file.string(), "--trace", (run_dir_ / "trace.jsonl").string()}));
     for (const hmr::RobotId& id : fleet.robots()) {
       std::vector<std::string> command = {(bin_dir / "robot_agent").string(), "--robot", id.str(), "--fleet",
                                           fleet_file_, "--map", options.map_file, "--domain", domain};
       command.insert(command.end(), options.agent_args.begin(), options.agent_args.end());
-      spawn(id.str(), command);
+      spawn(id.str(), secured(command));
       ++agents_;
     }
   } catch (...) {
@@ -95,6 +109,29 @@ FleetProcesses::FleetProcesses(const FleetOptions& options, const fs::path& bin_
 }
 
 FleetProcesses::~FleetProcesses() { stop(); }
+
+int run_to_completion(const std::vector<std::string>& argv, const fs::path& log) {
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error("fork failed: " + std::string(std::strerror(errno)));
+  if (pid == 0) {
+    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) {
+      dup2(fd, STDOUT_FILENO);
+      dup2(fd, STDERR_FILENO);
+      close(fd);
+    }
+    std::vector<char*> args;
+    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    execv(args[0], args.data());
+    std::fprintf(stderr, "cannot start %s: %s\n", args[0], std::strerror(errno));
+    _exit(127);
+  }
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
 
 // Starts `argv` with stdout and stderr into its log, in the fleet's process group (founded by the
 // first child), so one signal to the group reaches every part and none gets the terminal's Ctrl-C.

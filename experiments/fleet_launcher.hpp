@@ -23,6 +23,11 @@ struct FleetOptions {
   std::string discovery = "multicast";  // a config of deploy/cyclonedds/
   std::filesystem::path run_dir = "hmr-run";  // logs, database, trace, the reduced fleet file
   std::vector<std::string> agent_args;        // given to every robot_agent too
+  // DDS Security: credentials made for the run's fleet (run_dir/dds-security, by
+  // deploy/dds-security/make-fleet-credentials.sh, with a read-only "monitor" for the caller's
+  // own participants) and every process joins with its own. Off by default for now: the secure
+  // discovery of the 80-robot fleet does not finish on two cores (docs/security.md).
+  bool dds_security = false;
 };
 
 struct Child {
@@ -40,6 +45,9 @@ bool stop_requested();
 // The folder of the running executable: the fleet's executables are built next to it.
 std::filesystem::path own_directory();
 
+// Runs `argv` to its end, its output into `log`; returns its exit code (128 + signal if killed).
+int run_to_completion(const std::vector<std::string>& argv, const std::filesystem::path& log);
+
 class FleetProcesses {
  public:
   // Sets CYCLONEDDS_URI in this process (so its own participants join the fleet's discovery too),
@@ -55,6 +63,9 @@ class FleetProcesses {
   // (hmr_load --token-file).
   const std::string& token() const { return token_; }
   const std::filesystem::path& token_file() const { return token_file_; }
+  // The run's DDS Security credentials folder, empty when the fleet runs plain DDS: the caller
+  // joins the domain as "monitor" with dds::join_domain(domain, dds_security(), "monitor").
+  const std::filesystem::path& dds_security() const { return dds_security_; }
   // The fleet file every process was given: the reduced one with robots_per_class.
   const std::string& fleet_file() const { return fleet_file_; }
   const std::vector<Child>& children() const { return children_; }
@@ -73,6 +84,7 @@ class FleetProcesses {
   std::string fleet_file_;
   std::string token_;
   std::filesystem::path token_file_;
+  std::filesystem::path dds_security_;
   std::vector<Child> children_;
   pid_t group_ = 0;  // the first child's pid, once it exists
   std::size_t agents_ = 0;

@@ -35,6 +35,7 @@ struct Options {
   std::string db = "hmr-requests.db";
   std::string tokens = "hmr-tokens.db";
   std::string tls_cert, tls_key;
+  std::string dds_security;
   bool no_auth = false;
   std::string fleet = std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json";
   std::string map = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
@@ -85,6 +86,8 @@ Options parse_options(int argc, char** argv) {
   cli.option("max-in-flight", "N", "Requests handled at once; past them 503 (Retry-After)", o.max_in_flight);
   cli.option("keep-alive", "SECONDS", "Idle time before a kept-alive connection is closed", o.keep_alive_s);
   cli.option("domain", "N", "DDS domain id of the fleet (CYCLONEDDS_URI selects the discovery config)", o.domain);
+  cli.option("dds-security", "DIR", "Join the domain with DDS Security: request_server's credentials in DIR",
+             o.dds_security);
   cli.flag("standalone", "Run without DDS: no robots", o.standalone);
   cli.parse_or_exit(argc, argv);
   if (o.port > 65535) cli.usage_error("--port must be from 0 to 65535");
@@ -202,7 +205,7 @@ int main(int argc, char** argv) {
       link = std::make_unique<hmr::server::StandaloneLink>(store.last_time());
     } else {
       auto fleet_link = std::make_unique<hmr::server::DdsFleetLink>(static_cast<std::uint32_t>(o.domain), fleet,
-                                                                    map.distances(), store.last_time());
+                                                                    map.distances(), store.last_time(), o.dds_security);
       dds_link = fleet_link.get();
       link = std::move(fleet_link);
     }

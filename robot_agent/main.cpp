@@ -23,6 +23,7 @@ struct Options {
   std::string map_file = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
   std::string capacity = "whole-list", penalty = "total", travel = "learned", idle_wait = "spread";
   std::string monitor = "on", urgent_legs = "on", bound_sum = "quadrature", allocator = "hmr-odta";
+  std::string dds_security;
   std::uint64_t domain = 0, bid_window = 500, reply_window = 1500, grace = 3000, state_period = 1000;
   bool no_world = false;
   double rtf = 1.0, energy_reserve = 0.1, hard_margin = -1, blocked_after = 120;
@@ -40,6 +41,10 @@ Options parse_options(int argc, char** argv) {
   cli.option("fleet", "FILE", "Fleet file", o.fleet_file);
   cli.option("map", "FILE", "Map file", o.map_file);
   cli.option("domain", "N", "DDS domain id (CYCLONEDDS_URI selects the discovery config)", o.domain);
+  cli.option("dds-security", "DIR",
+             "Join the domain with DDS Security: this robot's credentials in DIR\n"
+             "      (deploy/dds-security/make-fleet-credentials.sh; docs/security.md)",
+             o.dds_security);
   cli.choice("allocator", {"hmr-odta", "hmr-odta+"},
              "The paper's auction, or with hmr-odta+'s move: a request no robot would take (or only late) may\n"
              "      move one request not yet picked up from a robot that then takes it (docs/protocol.md, \"Hand-over\")",
@@ -90,6 +95,7 @@ Options parse_options(int argc, char** argv) {
 hmr::agent::NodeConfig node_config(const Options& o, hmr::RobotId id, const hmr::Fleet& fleet, const hmr::Map& map) {
   hmr::agent::NodeConfig node;
   node.domain = static_cast<std::uint32_t>(o.domain);
+  node.dds_security = o.dds_security;
   node.own_clock = o.no_world;
   node.own_clock_factor = o.rtf;
   hmr::agent::AgentConfig& config = node.agent;

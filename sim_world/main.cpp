@@ -31,6 +31,9 @@ int main(int argc, char** argv) {
   cli.option("fleet", "FILE", "Fleet file: every robot of it gets a body on its start dock", fleet_file);
   cli.option("map", "FILE", "Map file", map_file);
   cli.option("domain", "N", "DDS domain id", domain);
+  std::string dds_security;
+  cli.option("dds-security", "DIR",
+             "Join the domain with DDS Security: sim_world's credentials in DIR (docs/security.md)", dds_security);
   cli.option("rtf", "X", "Real-time factor: simulated seconds per wall second (1 = wall time)", rtf);
   cli.option("step-ms", "MS", "Simulated length of one integration step", step_ms);
   cli.option("publish-ms", "MS",
@@ -84,7 +87,7 @@ int main(int argc, char** argv) {
     }
     world::WorldNode node(sim, fleet,
                           {static_cast<std::uint32_t>(domain), rtf, std::chrono::milliseconds(publish_ms),
-                           std::chrono::milliseconds(clock_ms), stall_after, record ? &*record : nullptr});
+                           std::chrono::milliseconds(clock_ms), stall_after, record ? &*record : nullptr, dds_security});
     on_stop_signal([&node](const char*) { node.stop(); });
     node.run();
   } catch (const std::exception& e) {

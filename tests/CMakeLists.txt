@@ -100,6 +100,15 @@ target_link_libraries(test_server_executable PRIVATE SQLite::SQLite3)  # holds t
 
 # DDS
 hmr_add_test(test_dds dds_test.cpp LINK hmr::dds LABEL unit)
+# DDS Security with the deploy script's credentials (it runs openssl): an integration test.
+hmr_add_test(test_dds_security dds_security_test.cpp LINK hmr::dds LABEL integration TIMEOUT 180)
+add_executable(dds_security_probe dds_security_probe.cpp)
+target_link_libraries(dds_security_probe PRIVATE hmr::dds)
+hmr_warnings(dds_security_probe)
+add_dependencies(test_dds_security dds_security_probe)
+target_compile_definitions(test_dds_security PRIVATE
+                           MAKE_FLEET_CREDENTIALS="${PROJECT_SOURCE_DIR}/deploy/dds-security/make-fleet-credentials.sh"
+                           DDS_SECURITY_PROBE="$<TARGET_FILE:dds_security_probe>")
 # A process of the multi-process tests: joins a domain, waits to have seen its peers.
 add_executable(dds_peer dds_peer.cpp)
 target_link_libraries(dds_peer PRIVATE hmr::dds)

@@ -118,13 +118,12 @@ TEST(FleetFaults, MessagesNoRobotCouldSendAreDroppedAndTheFleetServesOn) {
   auto events = dds::make_writer<msg::TaskEvent>(participant);
   auto states = dds::make_writer<msg::RobotState>(participant);
   auto awards = dds::make_writer<msg::Award>(participant);
-  auto motion = dds::make_writer<msg::MotionCommand>(participant);
   const std::size_t robots = fleet.fleet().robot_count();
-  // Every agent and the server read events, states and awards; the world reads motion commands.
+  // Every agent and the server read events and awards; the server reads states.
   ASSERT_TRUE(test::eventually(
       [&] {
         return events.matched_readers() >= robots + 1 && awards.matched_readers() >= robots + 1 &&
-               states.matched_readers() >= 1 && motion.matched_readers() >= 1;
+               states.matched_readers() >= 1;
       },
       30s, 50ms));
 
@@ -137,6 +136,9 @@ TEST(FleetFaults, MessagesNoRobotCouldSendAreDroppedAndTheFleetServesOn) {
   const auto holder_class = RobotId::parse(holder)->cls;
   const double speed = fleet.fleet().robot_class(holder_class).speed_mps;
   const double nan = std::numeric_limits<double>::quiet_NaN();
+  // Motion commands travel in their robot's partition, where the world reads them.
+  auto motion = dds::make_writer<msg::MotionCommand>(participant, dds::robot_partition(holder));
+  ASSERT_TRUE(test::eventually([&] { return motion.matched_readers() >= 1; }, 30s, 50ms));
 
   events.write({holder, 1000, TaskEventKind::delivered, id, 1000, "GeneralWard2", nan, 0, 0});
   states.write({holder, 1000, nan, 0, 0, 1000, 0, RobotStatus::free, "Pharmacy", {}, 1, 1});

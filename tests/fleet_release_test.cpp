@@ -33,7 +33,7 @@ using json = nlohmann::json;
 class ScriptedWorld {
  public:
   ScriptedWorld(const Fleet& fleet, const Map& map, std::uint32_t domain, double rtf, bool hold_first_driver)
-      : fleet_(fleet), participant_(domain), commands_(dds::make_reader<msg::MotionCommand>(participant_)),
+      : fleet_(fleet), participant_(domain), commands_(dds::make_reader<msg::MotionCommand>(participant_, dds::robot_partition("*"))),
         clock_(dds::make_writer<msg::Clock>(participant_)), rtf_(rtf), hold_first_driver_(hold_first_driver) {
     for (const RobotId& id : fleet.robots()) {
       Body body;

@@ -17,10 +17,11 @@
 
 namespace hmr::server {
 
-DdsFleetLink::DdsFleetLink(std::uint32_t domain, const Fleet& fleet, const DistanceTable& map, Millis start)
+DdsFleetLink::DdsFleetLink(std::uint32_t domain, const Fleet& fleet, const DistanceTable& map, Millis start,
+                           const std::filesystem::path& dds_security)
     : fleet_(fleet),
       map_(map),
-      participant_(domain),
+      participant_(dds::join_domain(domain, dds_security, "request_server")),
       requests_(dds::make_writer<msg::ServiceRequest>(participant_)),
       notices_([&] {
         // Every partition a notice may go to, made up front: a writer made at the first request

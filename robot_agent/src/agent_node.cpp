@@ -61,7 +61,7 @@ AgentNode::AgentNode(NodeConfig config, const Fleet& fleet, const Map& map)
       map_(map),
       routing_(fleet, config_.agent.self),
       name_(config_.agent.self.str()),
-      participant_(config_.domain),
+      participant_(dds::join_domain(config_.domain, config_.dds_security, config_.agent.self.str())),
       requests_in_(dds::make_reader<msg::ServiceRequest>(participant_)),
       awards_in_(dds::make_reader<msg::Award>(participant_)),
       events_in_(dds::make_reader<msg::TaskEvent>(participant_)),  // every robot's
@@ -83,7 +83,8 @@ AgentNode::AgentNode(NodeConfig config, const Fleet& fleet, const Map& map)
       awards_out_(dds::make_writer<msg::Award>(participant_)),
       events_out_(dds::make_writer<msg::TaskEvent>(participant_)),
       state_out_(dds::make_writer<msg::RobotState>(participant_)),
-      motion_out_(dds::make_writer<msg::MotionCommand>(participant_)),
+      // In its own body's partition: DDS Security lets a robot write motion commands there only.
+      motion_out_(dds::make_writer<msg::MotionCommand>(participant_, dds::robot_partition(name_))),
       legs_out_(dds::make_writer<msg::LegRecord>(participant_, dds::auctioneer_partition(config_.agent.self.cls))),
       presence_out_(dds::make_writer<msg::RobotPresence>(participant_)),
       shutdown_(participant_),

@@ -15,8 +15,9 @@ WorldNode::WorldNode(World& world, const Fleet& fleet, const WorldNodeParams& pa
       fleet_(fleet),
       params_(params),
       stalls_(params.stall_after, stderr),
-      participant_(params.domain_id),
-      commands_(dds::make_reader<msg::MotionCommand>(participant_)),
+      participant_(dds::join_domain(params.domain_id, params.dds_security, "sim_world")),
+      // Every robot writes its commands in its body's partition (DDS Security allows no other).
+      commands_(dds::make_reader<msg::MotionCommand>(participant_, dds::robot_partition("*"))),
       bodies_([&] {
         std::map<RobotId, dds::Writer<msg::WorldRobot>> bodies;
         for (const auto& s : world.states())

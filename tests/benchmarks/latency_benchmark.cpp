@@ -636,7 +636,8 @@ int run(const Options& o) {
               static_cast<unsigned long long>(o.launch.port), o.run_dir.c_str());
 
   // After the launcher set CYCLONEDDS_URI: this participant discovers the fleet as its parts do.
-  hmr::dds::Participant participant(static_cast<std::uint32_t>(o.launch.domain));
+  hmr::dds::Participant participant =
+      hmr::dds::join_domain(static_cast<std::uint32_t>(o.launch.domain), fleet.dds_security(), "monitor");
   AwardWatch awards(participant);
   std::optional<Breakdown> breakdown;
   if (o.breakdown) breakdown.emplace(participant, hmr::Fleet::load(fleet.fleet_file()).classes.size());
@@ -707,6 +708,8 @@ int main(int argc, char** argv) {
   cli.option("port", "N", "HTTP port of the request server", o.launch.port);
   cli.choice("discovery", {"multicast", "unicast"}, "Cyclone DDS discovery config (deploy/cyclonedds)", o.launch.discovery);
   cli.option("run-dir", "DIR", "Folder for logs, the database and the trace", o.run_dir);
+  cli.flag("dds-security", "The fleet with DDS Security (hmr_fleet --dds-security); this process joins as its monitor",
+           o.launch.dds_security);
   cli.option("warmup-requests", "N",
              "Requests posted one at a time first, while the fleet's endpoint discovery settles; reported apart",
              o.warmup_requests);

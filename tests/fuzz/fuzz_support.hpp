@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstddef>
+#include <algorithm>
 #include <cstdint>
 #include <string>
 #include <string_view>
@@ -51,7 +52,8 @@ class Input {
   }
   // A short string: a length byte, then that many bytes.
   std::string text() {
-    const std::size_t n = std::min<std::size_t>(number<std::uint8_t>(), rest_.size());
+    const std::size_t wanted = number<std::uint8_t>();  // first: it takes a byte of rest_
+    const std::size_t n = std::min(wanted, rest_.size());
     std::string out(rest_.substr(0, n));
     rest_.remove_prefix(n);
     return out;

@@ -252,6 +252,67 @@ Participant::Participant(std::uint32_t domain_id)
   receive_only_joined_groups();
 }
 
+SecurityFiles SecurityFiles::of(const std::filesystem::path& dir, const std::string& name) {
+  SecurityFiles f{dir / "identity_ca.pem",   dir / name / "cert.pem",    dir / name / "key.pem",
+                  dir / "permissions_ca.pem", dir / "governance.p7s", dir / name / "permissions.p7s"};
+  for (const auto* file : {&f.identity_ca, &f.certificate, &f.private_key, &f.permissions_ca, &f.governance, &f.permissions})
+    if (!std::filesystem::exists(*file))
+      throw Error("DDS Security credentials of " + name + ": no " + file->string() +
+                      " (deploy/dds-security/make-fleet-credentials.sh makes them)",
+                  DDS_RETCODE_BAD_PARAMETER);
+  return f;
+}
+
+namespace {
+
+// The participant QoS of DDS Security, built explicitly: Cyclone's three built-in plugins (by
+// full path: Debian keeps them out of the loader's search path) and the participant's files.
+dds_qos_t* security_qos(const SecurityFiles& f) {
+  dds_qos_t* qos = dds_create_qos();
+  const auto file = [](const std::filesystem::path& p) { return "file:" + std::filesystem::absolute(p).string(); };
+  const std::string dir = HMR_DDS_SECURITY_PLUGIN_DIR;
+  const std::pair<const char*, std::string> properties[] = {
+      {"dds.sec.auth.library.path", dir + "/libdds_security_auth.so"},
+      {"dds.sec.auth.library.init", "init_authentication"},
+      {"dds.sec.auth.library.finalize", "finalize_authentication"},
+      {"dds.sec.crypto.library.path", dir + "/libdds_security_crypto.so"},
+      {"dds.sec.crypto.library.init", "init_crypto"},
+      {"dds.sec.crypto.library.finalize", "finalize_crypto"},
+      {"dds.sec.access.library.path", dir + "/libdds_security_ac.so"},
+      {"dds.sec.access.library.init", "init_access_control"},
+      {"dds.sec.access.library.finalize", "finalize_access_control"},
+      {"dds.sec.auth.identity_ca", file(f.identity_ca)},
+      {"dds.sec.auth.identity_certificate", file(f.certificate)},
+      {"dds.sec.auth.private_key", file(f.private_key)},
+      {"dds.sec.access.permissions_ca", file(f.permissions_ca)},
+      {"dds.sec.access.governance", file(f.governance)},
+      {"dds.sec.access.permissions", file(f.permissions)},
+  };
+  for (const auto& [name, value] : properties) dds_qset_prop(qos, name, value.c_str());
+  return qos;
+}
+
+dds_entity_t create_secured(std::uint32_t domain_id, const SecurityFiles& security) {
+  dds_qos_t* qos = security_qos(security);
+  const dds_entity_t participant = dds_create_participant(domain_id, qos, nullptr);
+  dds_delete_qos(qos);
+  return check(participant, ("dds_create_participant(domain " + std::to_string(domain_id) + ", secured as " +
+                             security.certificate.parent_path().filename().string() + ")")
+                                .c_str());
+}
+
+}  // namespace
+
+Participant::Participant(std::uint32_t domain_id, const SecurityFiles& security)
+    : detail::Entity(create_secured(domain_id, security)), domain_id_(domain_id) {
+  receive_only_joined_groups();
+}
+
+Participant join_domain(std::uint32_t domain, const std::filesystem::path& credentials, const std::string& name) {
+  if (credentials.empty()) return Participant(domain);
+  return Participant(domain, SecurityFiles::of(credentials, name));
+}
+
 // ---- Topic, Writer, Reader
 
 template <class M>

@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -27,7 +28,9 @@ class DdsFleetLink : public FleetLink {
  public:
   // `start`: the fleet time to count from until the world's clock is heard (the latest time in
   // the database, so arrival times never go backwards across a restart).
-  DdsFleetLink(std::uint32_t domain, const Fleet& fleet, const DistanceTable& map, Millis start);
+  // `dds_security`: the credentials folder of DDS Security (empty: plain DDS).
+  DdsFleetLink(std::uint32_t domain, const Fleet& fleet, const DistanceTable& map, Millis start,
+               const std::filesystem::path& dds_security = {});
   ~DdsFleetLink() override;
 
   // Starts delivering the fleet's messages to `service` (call once, after it exists).

@@ -11,6 +11,7 @@
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -26,6 +27,7 @@ namespace hmr::agent {
 struct NodeConfig {
   AgentConfig agent;            // the protocol core's; agent.self is this robot
   std::uint32_t domain = 0;     // DDS domain id (CYCLONEDDS_URI selects the discovery config)
+  std::filesystem::path dds_security;  // DDS Security credentials folder; empty: plain DDS
   // No sim_world: the agent's time is its own, wall time since start × own_clock_factor, and it
   // starts at once instead of waiting for the world's first clock.
   bool own_clock = false;

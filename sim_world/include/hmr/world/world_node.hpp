@@ -5,6 +5,7 @@
 #pragma once
 
 #include <chrono>
+#include <filesystem>
 #include <cstdint>
 #include <map>
 #include <ostream>
@@ -28,6 +29,7 @@ struct WorldNodeParams {
   // When set, every command applied is written to it as a JSON line (recording.hpp), flushed, so
   // a killed world keeps its log.
   std::ostream* record = nullptr;
+  std::filesystem::path dds_security;  // DDS Security credentials folder; empty: plain DDS
 };
 
 class WorldNode {

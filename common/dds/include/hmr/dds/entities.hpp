@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <optional>
 #include <stdexcept>
@@ -122,14 +123,33 @@ class Entity {
 
 // One domain participant. Cyclone configures the domain from CYCLONEDDS_URI (deploy/cyclonedds/,
 // docs/protocol.md) when the first participant on it is created in the process.
+// DDS Security (Cyclone's authentication, access control and crypto plugins): the files of one
+// participant's identity and permissions, as deploy/dds-security/make-fleet-credentials.sh
+// writes them. docs/security.md, "DDS Security".
+struct SecurityFiles {
+  std::filesystem::path identity_ca, certificate, private_key, permissions_ca, governance, permissions;
+  // The credentials of participant `name` (a robot id, "request_server", "sim_world") in `dir`.
+  // Throws Error naming the first file missing.
+  static SecurityFiles of(const std::filesystem::path& dir, const std::string& name);
+};
+
 class Participant : public detail::Entity {
  public:
   explicit Participant(std::uint32_t domain_id);  // Error names the domain; Cyclone logs why on stderr
+  // Authenticated with `security`: it meets only participants the same identity CA vouches for,
+  // and reads and writes only what its permissions allow (a forbidden writer or reader fails to
+  // be created, with Error).
+  Participant(std::uint32_t domain_id, const SecurityFiles& security);
   std::uint32_t domain_id() const noexcept { return domain_id_; }
 
  private:
   std::uint32_t domain_id_;
 };
+
+// The participant of process `name` (a robot id, "request_server", "sim_world") on `domain`:
+// secured with its credentials in `credentials` (a folder of make-fleet-credentials.sh), plain
+// when that is empty.
+Participant join_domain(std::uint32_t domain, const std::filesystem::path& credentials, const std::string& name);
 
 // A topic of message type M (any hmr::msg type with a topic, see hmr/dds/topics.hpp). Creating the
 // same topic again on a participant is allowed and cheap.
