@@ -261,7 +261,8 @@ TEST(ServerExecutable, ServesHttpsWithTheBenchCertificateAndPlainHttpOnlyOnLoopb
   ASSERT_GT(port, 0) << server.output();
   EXPECT_NE(server.output().find("listening on https://"), std::string::npos) << server.output();
 
-  httplib::SSLClient trusting("localhost", port);
+  // By address, as the certificate names it: "localhost" may resolve to ::1 first, where nothing listens.
+  httplib::SSLClient trusting("127.0.0.1", port);
   trusting.set_ca_cert_path((tls / "ca.crt").c_str());
   trusting.enable_server_certificate_verification(true);
   trusting.set_bearer_token_auth(token.c_str());
@@ -269,7 +270,7 @@ TEST(ServerExecutable, ServesHttpsWithTheBenchCertificateAndPlainHttpOnlyOnLoopb
   ASSERT_TRUE(posted) << httplib::to_string(posted.error());
   EXPECT_EQ(posted->status, 201) << posted->body;
 
-  httplib::SSLClient stranger("localhost", port);  // the system's CAs only: the bench CA is not among them
+  httplib::SSLClient stranger("127.0.0.1", port);  // the system's CAs only: the bench CA is not among them
   stranger.enable_server_certificate_verification(true);
   const auto refused = stranger.Get("/healthz");
   EXPECT_FALSE(refused) << "a client that does not trust the bench CA was answered";
