@@ -8,20 +8,14 @@
 
 #include <gtest/gtest.h>
 
-#include "hmr/map.hpp"
 #include "hmr/time.hpp"
+#include "shipped_data.hpp"
 
 namespace hmr::msg {
 namespace {
 
-const Fleet& fleet() {
-  static const Fleet f = Fleet::load(std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json");
-  return f;
-}
-const DistanceTable& map() {
-  static const Map m = Map::load(std::string(HMR_DATA_DIR) + "/maps/hospital.map");
-  return m.distances();
-}
+const Fleet& fleet() { return test::shipped_fleet(); }
+const DistanceTable& map() { return test::shipped_map().distances(); }
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 

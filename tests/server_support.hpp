@@ -24,6 +24,7 @@
 #include "hmr/server/http_server.hpp"
 #include "hmr/server/request_service.hpp"
 #include "hmr/server/request_store.hpp"
+#include "shipped_data.hpp"
 // After Eigen (via map.hpp): httplib.h pulls in <resolv.h>, whose `_res` macro breaks Eigen.
 #include <httplib.h>
 
@@ -31,14 +32,8 @@ namespace hmr::server::test {
 
 using nlohmann::json;
 
-inline const Fleet& fleet() {
-  static const Fleet f = Fleet::load(std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json");
-  return f;
-}
-inline const Map& map() {
-  static const Map m = Map::load(std::string(HMR_DATA_DIR) + "/maps/hospital.map");
-  return m;
-}
+inline const Fleet& fleet() { return hmr::test::shipped_fleet(); }
+inline const Map& map() { return hmr::test::shipped_map(); }
 
 // A folder of its own under the system temp dir, removed with everything in it.
 class TempDir {

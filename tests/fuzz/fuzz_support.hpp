@@ -9,19 +9,12 @@
 #include <string>
 #include <string_view>
 
-#include "hmr/fleet.hpp"
-#include "hmr/map.hpp"
+#include "../shipped_data.hpp"
 
 namespace hmr::fuzz {
 
-inline const Fleet& fleet() {
-  static const Fleet f = Fleet::load(std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json");
-  return f;
-}
-inline const Map& map() {
-  static const Map m = Map::load(std::string(HMR_DATA_DIR) + "/maps/hospital.map");
-  return m;
-}
+inline const Fleet& fleet() { return test::shipped_fleet(); }
+inline const Map& map() { return test::shipped_map(); }
 
 // Takes the input front to back: numbers of fixed width, then parts up to a separator.
 class Input {
