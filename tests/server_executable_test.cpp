@@ -56,11 +56,8 @@ TokenCommand token_command(const std::filesystem::path& tokens, std::vector<std:
   args.insert(args.begin() + 3, {"--tokens", tokens.string()});
   const auto log = tokens.parent_path() / "token-command.log";
   hmr::test::ChildProcess p(args, log);
-  TokenCommand out;
-  out.exit_code = p.wait(std::chrono::seconds(20)).value_or(-1);
-  std::ifstream in(log);
-  out.output.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  return out;
+  const int exit_code = p.wait(std::chrono::seconds(20)).value_or(-1);
+  return {exit_code, p.log()};
 }
 
 // Polls until /healthz answers and the server has logged its start line, which it writes just

@@ -5,6 +5,7 @@
 
 #include <cstddef>
 #include <algorithm>
+#include <bit>
 #include <cstdint>
 #include <string>
 #include <string_view>
@@ -36,13 +37,7 @@ class Input {
     }
     return value;
   }
-  double real() {
-    const auto bits = number<std::uint64_t>();
-    double out;
-    static_assert(sizeof out == sizeof bits);
-    __builtin_memcpy(&out, &bits, sizeof out);
-    return out;
-  }
+  double real() { return std::bit_cast<double>(number<std::uint64_t>()); }
   // A short string: a length byte, then that many bytes.
   std::string text() {
     const std::size_t wanted = number<std::uint8_t>();  // first: it takes a byte of rest_
