@@ -54,9 +54,10 @@ FleetProcesses::FleetProcesses(const FleetOptions& options, const fs::path& bin_
     std::ofstream(fleet_file_) << fleet.to_json().dump(2) << "\n";
   }
   // A fresh run: the server would resume an old queue, and it appends to an old trace only the
-  // lines whose seq exceeds that trace's last one, i.e. none of a new database's first ones.
+  // lines whose seq exceeds that trace's last one, i.e. none of a new database's first ones; the
+  // world would resume an old run's clock and bodies.
   for (const char* stale : {"requests.db", "requests.db-wal", "requests.db-shm", "trace.jsonl", "tokens.db",
-                            "tokens.db-wal", "tokens.db-shm", "operator.token"})
+                            "tokens.db-wal", "tokens.db-shm", "operator.token", "world-state.json"})
     fs::remove(run_dir_ / stale);
   // The server asks for tokens here as everywhere: one operator's, for this run's clients
   // (hmr_load reads the whole trace). Kept in an owner-only file, never on a command line.
@@ -69,7 +70,12 @@ FleetProcesses::FleetProcesses(const FleetOptions& options, const fs::path& bin_
       throw std::runtime_error("cannot write " + token_file_.string() + ": " + std::strerror(errno));
     close(fd);
   }
-  if (options.dds_security) {
+  if (!options.insecure) {
+    if (fleet.robot_count() > kMaxSecuredRobots)
+      throw std::invalid_argument(std::to_string(fleet.robot_count()) + " robots with DDS Security on one machine: more than " +
+                                  std::to_string(kMaxSecuredRobots) +
+                                  ", whose secure discovery does not finish here (docs/security.md, \"One machine\"); "
+                                  "give --insecure, or --robots-per-class 5");
     dds_security_ = run_dir_ / "dds-security";
     fs::remove_all(dds_security_);
     const fs::path log = run_dir_ / "dds-security.log";
@@ -82,15 +88,19 @@ FleetProcesses::FleetProcesses(const FleetOptions& options, const fs::path& bin_
   setenv("CYCLONEDDS_URI", uri.c_str(), 1);
   const std::string domain = std::to_string(options.domain);
 
-  // Every process joins with its own credentials when the run is secured.
+  // Every process joins with its own credentials when the run is secured, else says it joins plain.
   const auto secured = [this](std::vector<std::string> argv) {
-    if (!dds_security_.empty()) argv.insert(argv.end(), {"--dds-security", dds_security_.string()});
+    if (dds_security_.empty())
+      argv.push_back("--insecure");
+    else
+      argv.insert(argv.end(), {"--dds-security", dds_security_.string()});
     return argv;
   };
   try {
     spawn("sim_world", secured({(bin_dir / "sim_world").string(), "--fleet", fleet_file_, "--map", options.map_file,
                                 "--domain", domain, "--rtf", std::to_string(options.rtf), "--record",
-                                (run_dir_ / "world-commands.jsonl").string()}));
+                                (run_dir_ / "world-commands.jsonl").string(), "--state",
+                                (run_dir_ / "world-state.json").string()}));
     spawn("request_server",
           secured({(bin_dir / "request_server").string(), "--fleet", fleet_file_, "--map", options.map_file, "--domain",
                    domain, "--port", std::to_string(options.port), "--db", (run_dir_ / "requests.db").string(),

@@ -23,12 +23,20 @@ struct FleetOptions {
   std::string discovery = "multicast";  // a config of deploy/cyclonedds/
   std::filesystem::path run_dir = "hmr-run";  // logs, database, trace, the reduced fleet file
   std::vector<std::string> agent_args;        // given to every robot_agent too
-  // DDS Security: credentials made for the run's fleet (run_dir/dds-security, by
-  // deploy/dds-security/make-fleet-credentials.sh, with a read-only "monitor" for the caller's
-  // own participants) and every process joins with its own. Off by default for now: the secure
-  // discovery of the 80-robot fleet does not finish on two cores (docs/security.md).
-  bool dds_security = false;
+  // Unless `insecure`, DDS Security: credentials made for the run's fleet (run_dir/dds-security,
+  // by deploy/dds-security/make-fleet-credentials.sh, with a read-only "monitor" for the caller's
+  // own participants) and every process joins with its own. A secured fleet of more than
+  // kMaxSecuredRobots is refused: on one machine its secure discovery does not finish
+  // (docs/security.md, "One machine").
+  bool insecure = false;
 };
+
+// The most robots whose secured fleet this launcher starts on one machine. Every pair of DDS
+// participants runs an authentication handshake, so one machine carries n² of them; with
+// Debian's Cyclone DDS 0.10.2 a handshake still unfinished after 100 s crashes its process
+// (upstream issue 1548, fixed after 0.10.2). Measured on 2 cores: 20 robots up in 3 s; 40 in
+// 100-120 s, or not within 300 s on a busy machine; 80 never, with crashes.
+inline constexpr std::size_t kMaxSecuredRobots = 20;
 
 struct Child {
   std::string name;  // "sim_world", "request_server" or the robot id

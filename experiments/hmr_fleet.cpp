@@ -49,11 +49,11 @@ Options parse_options(int argc, char** argv) {
   cli.option("domain", "N", "DDS domain id", launch.domain);
   cli.option("port", "N", "HTTP port of the request server", launch.port);
   cli.choice("discovery", {"multicast", "unicast"}, "Cyclone DDS discovery config (deploy/cyclonedds)", launch.discovery);
-  cli.flag("dds-security",
-           "DDS Security: credentials made for the run, every process joins authenticated, data encrypted,\n"
-           "      writes access-controlled (docs/security.md; the 80-robot fleet's secure discovery does not yet\n"
-           "      finish on two cores: use it with --robots-per-class 10 or fewer)",
-           launch.dds_security);
+  cli.flag("insecure",
+           "Plain DDS. Without it the fleet runs with DDS Security: credentials made for the run, every process\n"
+           "      joins authenticated, data encrypted, writes access-controlled (docs/security.md); on one machine\n"
+           "      only up to 20 robots (--robots-per-class 5), as more do not finish their secure discovery",
+           launch.insecure);
   cli.choice("allocator", {"hmr-odta", "hmr-odta+"}, "The agents' allocator (robot_agent --allocator)", o.allocator);
   cli.choice("travel", {"learned", "fleet", "nominal"}, "The agents' leg times (robot_agent --travel)", o.travel);
   cli.choice("idle-wait", {"stay", "spread"}, "Where free robots wait (robot_agent --idle-wait)", o.idle_wait);

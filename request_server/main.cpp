@@ -19,6 +19,7 @@
 #include "hmr/fleet.hpp"
 #include "hmr/map.hpp"
 #include "hmr/process/command_line.hpp"
+#include "hmr/process/dds_security_option.hpp"
 #include "hmr/process/stop_signals.hpp"
 #include "hmr/server/access.hpp"
 #include "hmr/server/dds_fleet_link.hpp"
@@ -35,7 +36,7 @@ struct Options {
   std::string db = "hmr-requests.db";
   std::string tokens = "hmr-tokens.db";
   std::string tls_cert, tls_key;
-  std::string dds_security;
+  hmr::DdsJoin dds;
   bool no_auth = false;
   std::string fleet = std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json";
   std::string map = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
@@ -86,10 +87,10 @@ Options parse_options(int argc, char** argv) {
   cli.option("max-in-flight", "N", "Requests handled at once; past them 503 (Retry-After)", o.max_in_flight);
   cli.option("keep-alive", "SECONDS", "Idle time before a kept-alive connection is closed", o.keep_alive_s);
   cli.option("domain", "N", "DDS domain id of the fleet (CYCLONEDDS_URI selects the discovery config)", o.domain);
-  cli.option("dds-security", "DIR", "Join the domain with DDS Security: request_server's credentials in DIR",
-             o.dds_security);
+  hmr::add_dds_join_options(cli, "request_server", o.dds);
   cli.flag("standalone", "Run without DDS: no robots", o.standalone);
   cli.parse_or_exit(argc, argv);
+  if (!o.standalone) hmr::require_dds_join_choice(cli, o.dds);  // --standalone joins no domain
   if (o.port > 65535) cli.usage_error("--port must be from 0 to 65535");
   // Debian's cpp-httplib waits on sockets with select(), which takes descriptors below 1024 only.
   if (o.max_connections < 1 || o.max_connections > 900) cli.usage_error("--max-connections must be from 1 to 900");
@@ -205,7 +206,7 @@ int main(int argc, char** argv) {
       link = std::make_unique<hmr::server::StandaloneLink>(store.last_time());
     } else {
       auto fleet_link = std::make_unique<hmr::server::DdsFleetLink>(static_cast<std::uint32_t>(o.domain), fleet,
-                                                                    map.distances(), store.last_time(), o.dds_security);
+                                                                    map.distances(), store.last_time(), o.dds.security_dir);
       dds_link = fleet_link.get();
       link = std::move(fleet_link);
     }

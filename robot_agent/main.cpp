@@ -13,6 +13,7 @@
 
 #include "hmr/agent/agent_node.hpp"
 #include "hmr/process/command_line.hpp"
+#include "hmr/process/dds_security_option.hpp"
 #include "hmr/process/stop_signals.hpp"
 #include "hmr/waiting_places.hpp"
 
@@ -23,7 +24,7 @@ struct Options {
   std::string map_file = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
   std::string capacity = "whole-list", penalty = "total", travel = "learned", idle_wait = "spread";
   std::string monitor = "on", urgent_legs = "on", bound_sum = "quadrature", allocator = "hmr-odta";
-  std::string dds_security;
+  hmr::DdsJoin dds;
   std::uint64_t domain = 0, bid_window = 500, reply_window = 1500, grace = 3000, state_period = 1000;
   bool no_world = false;
   double rtf = 1.0, energy_reserve = 0.1, hard_margin = -1, blocked_after = 120;
@@ -41,10 +42,7 @@ Options parse_options(int argc, char** argv) {
   cli.option("fleet", "FILE", "Fleet file", o.fleet_file);
   cli.option("map", "FILE", "Map file", o.map_file);
   cli.option("domain", "N", "DDS domain id (CYCLONEDDS_URI selects the discovery config)", o.domain);
-  cli.option("dds-security", "DIR",
-             "Join the domain with DDS Security: this robot's credentials in DIR\n"
-             "      (deploy/dds-security/make-fleet-credentials.sh; docs/security.md)",
-             o.dds_security);
+  hmr::add_dds_join_options(cli, "this robot", o.dds);
   cli.choice("allocator", {"hmr-odta", "hmr-odta+"},
              "The paper's auction, or with hmr-odta+'s move: a request no robot would take (or only late) may\n"
              "      move one request not yet picked up from a robot that then takes it (docs/protocol.md, \"Hand-over\")",
@@ -85,6 +83,7 @@ Options parse_options(int argc, char** argv) {
   cli.flag("no-world", "Run without sim_world: the plan's times are the robot's (simulated on the spot)", o.no_world);
   cli.option("rtf", "X", "With --no-world: real-time factor of the agent's own clock", o.rtf);
   cli.parse_or_exit(argc, argv);
+  hmr::require_dds_join_choice(cli, o.dds);
   const auto id = hmr::RobotId::parse(o.robot);
   if (!id) cli.usage_error("--robot needs an id like R0_3, not '" + o.robot + "'");
   o.id = *id;
@@ -95,7 +94,7 @@ Options parse_options(int argc, char** argv) {
 hmr::agent::NodeConfig node_config(const Options& o, hmr::RobotId id, const hmr::Fleet& fleet, const hmr::Map& map) {
   hmr::agent::NodeConfig node;
   node.domain = static_cast<std::uint32_t>(o.domain);
-  node.dds_security = o.dds_security;
+  node.dds_security = o.dds.security_dir;
   node.own_clock = o.no_world;
   node.own_clock_factor = o.rtf;
   hmr::agent::AgentConfig& config = node.agent;

@@ -21,6 +21,7 @@ add_library(hmr_world STATIC
   src/recording.cpp
   src/stall_watch.cpp
   src/replay.cpp
+  src/snapshot.cpp
 )
 add_library(hmr::world ALIAS hmr_world)
 target_include_directories(hmr_world PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

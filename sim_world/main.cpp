@@ -10,9 +10,11 @@
 #include "hmr/fleet.hpp"
 #include "hmr/map.hpp"
 #include "hmr/process/command_line.hpp"
+#include "hmr/process/dds_security_option.hpp"
 #include "hmr/process/stop_signals.hpp"
 #include "hmr/world/recording.hpp"
 #include "hmr/world/replay.hpp"
+#include "hmr/world/snapshot.hpp"
 #include "hmr/world/world.hpp"
 #include "hmr/world/world_node.hpp"
 
@@ -23,7 +25,7 @@ int main(int argc, char** argv) {
   std::string map_file = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
   std::uint64_t domain = 0, step_ms = 50, publish_ms = 1000, clock_ms = 200, robots_per_class = 0;
   double rtf = 1.0, stall_report_s = 60.0, replay_extra_s = 120.0;
-  std::string record_file, replay_file, watch, overtaking = "on";
+  std::string record_file, replay_file, watch, overtaking = "on", state_file;
   CommandLine cli("sim_world",
                   "The simulated world: clock, robot bodies (unicycle), collision avoidance between robots\n"
                   "from shared positions and with the map, energy metering and charging. Publishes the\n"
@@ -31,9 +33,8 @@ int main(int argc, char** argv) {
   cli.option("fleet", "FILE", "Fleet file: every robot of it gets a body on its start dock", fleet_file);
   cli.option("map", "FILE", "Map file", map_file);
   cli.option("domain", "N", "DDS domain id", domain);
-  std::string dds_security;
-  cli.option("dds-security", "DIR",
-             "Join the domain with DDS Security: sim_world's credentials in DIR (docs/security.md)", dds_security);
+  DdsJoin dds;
+  add_dds_join_options(cli, "sim_world", dds);
   cli.option("rtf", "X", "Real-time factor: simulated seconds per wall second (1 = wall time)", rtf);
   cli.option("step-ms", "MS", "Simulated length of one integration step", step_ms);
   cli.option("publish-ms", "MS",
@@ -46,6 +47,11 @@ int main(int argc, char** argv) {
   cli.option("stall-report-s", "S",
              "Log a robot that got no closer to its goal for this many simulated seconds (with its neighbours)",
              stall_report_s);
+  cli.option("state", "FILE",
+             "Keep the world's state in FILE (clock, every body's pose, battery and load; rewritten with each\n"
+             "      clock message) and resume from it when FILE exists: a world killed and started again carries on\n"
+             "      where it stopped (docs/world.md, \"Restarts\")",
+             state_file);
   cli.option("record", "FILE", "Write every command applied, with its world time, to FILE (JSON Lines) for --replay",
              record_file);
   cli.option("replay", "FILE",
@@ -54,6 +60,7 @@ int main(int argc, char** argv) {
   cli.option("replay-extra-s", "S", "With --replay: simulated seconds to go on after the last command", replay_extra_s);
   cli.option("watch", "ROBOT", "With --replay: print this robot's (or 'all' robots') state every simulated second", watch);
   cli.parse_or_exit(argc, argv);
+  if (replay_file.empty()) require_dds_join_choice(cli, dds);  // a replay joins no domain
   block_stop_signals();
   if (rtf <= 0 || step_ms == 0 || stall_report_s <= 0) cli.usage_error("--rtf, --step-ms and --stall-report-s must be positive");
   const auto stall_after = static_cast<Millis>(stall_report_s * 1000.0);
@@ -76,9 +83,22 @@ int main(int argc, char** argv) {
     params.step_ms = static_cast<Millis>(step_ms);
     if (overtaking == "off") params.pass_offset_m = 0.0;
     world::World sim(std::move(map), fleet.energy, params);
-    world::add_fleet(sim, fleet, robots_per_class);
+    const std::optional<world::WorldSnapshot> resumed =
+        state_file.empty() ? std::nullopt : world::read_snapshot(state_file);
+    if (resumed) {
+      world::restore(sim, fleet, *resumed, robots_per_class);
+      std::fprintf(stderr, "sim_world: resuming from %s at %.1f s with %zu bodies where they stood\n", state_file.c_str(),
+                   static_cast<double>(resumed->time) / 1000.0, resumed->bodies.size());
+    } else {
+      world::add_fleet(sim, fleet, robots_per_class);
+    }
     std::optional<std::ofstream> record;
-    if (!record_file.empty()) {
+    if (!record_file.empty() && resumed) {
+      // A replay starts from a fresh world (replay.hpp): the commands of a resumed one would not
+      // reproduce it. The previous world's recording stays as it was.
+      std::fprintf(stderr, "sim_world: not recording to %s: a resumed world's commands do not replay\n",
+                   record_file.c_str());
+    } else if (!record_file.empty()) {
       record.emplace(record_file);
       if (!*record) throw std::runtime_error("cannot write " + record_file);
       *record << world::to_json_line(world::RecordingHeader{fleet_file, map_file, params.step_ms, robots_per_class,
@@ -87,7 +107,7 @@ int main(int argc, char** argv) {
     }
     world::WorldNode node(sim, fleet,
                           {static_cast<std::uint32_t>(domain), rtf, std::chrono::milliseconds(publish_ms),
-                           std::chrono::milliseconds(clock_ms), stall_after, record ? &*record : nullptr, dds_security});
+                           std::chrono::milliseconds(clock_ms), stall_after, record ? &*record : nullptr, dds.security_dir, state_file});
     on_stop_signal([&node](const char*) { node.stop(); });
     node.run();
   } catch (const std::exception& e) {

@@ -118,7 +118,7 @@ target_compile_definitions(test_dds_multiprocess PRIVATE HMR_DDS_PEER="$<TARGET_
 add_dependencies(test_dds_multiprocess dds_peer)
 
 # World
-foreach(suite body orca motion rules fleet recording replay)
+foreach(suite body orca motion rules fleet recording replay snapshot)
   hmr_add_test(test_world_${suite} world_${suite}_test.cpp LINK hmr_world LABEL unit)
 endforeach()
 hmr_add_test(test_world_traffic world_traffic_test.cpp LINK hmr_world LABEL unit TIMEOUT 180)  # 80 robots, many seeds: 31 s
@@ -174,6 +174,15 @@ set_tests_properties(sim_world.replay_reports_stalls PROPERTIES LABELS integrati
   PASS_REGULAR_EXPRESSION "t=[0-9.]+ s R[0-9]_[0-9]+ has not got closer to its goal for 3 s: command [0-9]+ \\(follow, [0-9.]+ m left\\)")
 add_test(NAME sim_world.replay_refuses_a_missing_log COMMAND sim_world --replay ${CMAKE_CURRENT_BINARY_DIR}/no-such-log.jsonl)
 set_tests_properties(sim_world.replay_refuses_a_missing_log PROPERTIES LABELS integration PASS_REGULAR_EXPRESSION "cannot read .*no-such-log.jsonl")
+
+# DDS Security by default: a fleet process joins the domain plain only when told --insecure; with
+# neither that nor --dds-security DIR it says what it needs (and exits 2).
+set(dds_choice_args_robot_agent --robot R0_0)
+foreach(process robot_agent request_server sim_world)
+  add_test(NAME ${process}.joins_dds_only_secured_or_told_insecure COMMAND ${process} ${dds_choice_args_${process}})
+  set_tests_properties(${process}.joins_dds_only_secured_or_told_insecure PROPERTIES LABELS integration
+    PASS_REGULAR_EXPRESSION "give --dds-security DIR \\(the fleet's DDS Security credentials, docs/security.md\\) or, to join the domain with plain DDS, --insecure")
+endforeach()
 
 # The layers' boundary: the allocation core builds alone with Cyclone DDS unfindable and its
 # headers shadowed by failing ones, and a program on it links no DDS library. A build with -j2 of

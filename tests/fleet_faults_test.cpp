@@ -3,6 +3,9 @@
 #include <signal.h>
 
 #include <chrono>
+#include <cmath>
+#include <fstream>
+#include <thread>
 #include <cstdlib>
 #include <limits>
 #include <mutex>
@@ -103,6 +106,92 @@ TEST(FleetFaults, AnAuctioneerKilledMidAuctionLeavesTheRequestServedOnce) {
   EXPECT_EQ(awarded_to.back(), delivered_by.front()) << "the robot that delivered it held the last award";
   const json final_request = fleet.get("/api/v1/requests/" + std::to_string(id));
   EXPECT_EQ(final_request["robot"], delivered_by.front());
+}
+
+// sim_world killed (SIGKILL) while a robot drives a request, and started again: while it is away
+// the fleet's time stands (every process extrapolates the world's clock by at most 500 ms) and
+// the agents hold, dropping nothing; the new world resumes from its state file, at the time and
+// with the bodies where the old one left them (not on their start docks at time 0), receives the
+// agents' last motion commands (transient-local), and the request is delivered once, by the
+// robot that held it.
+TEST(FleetFaults, SimWorldKilledAndRestartedResumesWhereItStoppedAndTheFleetCarriesOn) {
+  test::RunningFleet fleet("world_restart", 1, 10.0);
+  ASSERT_TRUE(fleet.up(90s)) << fleet.logs();
+  const auto robots = [&] { return fleet.get("/api/v1/robots"); };
+  const json at_start = robots();
+  const std::int64_t id = post_soft_request(fleet);
+  ASSERT_GT(id, 0);
+  const auto request = [&] { return fleet.get("/api/v1/requests/" + std::to_string(id)); };
+  const auto robot_of = [](const json& r) { return r.contains("robot") && r["robot"].is_string() ? r["robot"].get<std::string>() : ""; };
+  std::string holder;
+  const auto driven_m = [&](const std::string& robot) {
+    const json now = robots();
+    if (!now.contains(robot) || !at_start.contains(robot)) return 0.0;
+    return std::hypot(now[robot]["x"].get<double>() - at_start[robot]["x"].get<double>(),
+                      now[robot]["y"].get<double>() - at_start[robot]["y"].get<double>());
+  };
+  // Well on its way: 10 m from where it started.
+  ASSERT_TRUE(test::eventually(
+      [&] {
+        holder = robot_of(request());
+        return !holder.empty() && driven_m(holder) > 10.0;
+      },
+      120s, 200ms))
+      << request().dump() << "\n" << fleet.logs();
+
+  fleet.kill_world();
+  const json left = json::parse(std::ifstream(fleet.world_state_file()));
+  json left_body;
+  for (const json& b : left["bodies"])
+    if (b["robot"] == holder) left_body = b;
+  ASSERT_TRUE(left_body.is_object()) << left.dump();
+
+  // The fleet's time stands: two readings a second apart agree.
+  const auto fleet_time = [&] { return fleet.get("/healthz").value("time_s", -1.0); };
+  double stood_at = -1;
+  ASSERT_TRUE(test::eventually(
+      [&] {
+        const double before = fleet_time();
+        std::this_thread::sleep_for(1s);  // the interval measured, not a wait for an event
+        stood_at = fleet_time();
+        return before == stood_at;
+      },
+      10s, 0ms))
+      << "the fleet's time went on without its world";
+  // Held, not given up: after 5 s of wall time without a world the request is where it was.
+  std::this_thread::sleep_for(5s);  // the outage itself
+  EXPECT_EQ(request().value("status", ""), "in_progress");
+  EXPECT_EQ(robot_of(request()), holder);
+  EXPECT_EQ(fleet_time(), stood_at);
+  EXPECT_TRUE(fleet.exited().size() == 1 && fleet.exited().front() == "sim_world") << ::testing::PrintToString(fleet.exited());
+
+  fleet.start_world();
+  // Resumed: the clock and the bodies carry on from the old one's last state (read within a
+  // fraction of a simulated second of the restart, before the holder can have driven far).
+  ASSERT_TRUE(test::eventually([&] { return fleet_time() > stood_at; }, 30s, 100ms)) << fleet.logs();
+  const json resumed = json::parse(std::ifstream(fleet.world_state_file()));
+  EXPECT_GE(resumed["time_ms"].get<double>(), left["time_ms"].get<double>());
+  EXPECT_LT(resumed["time_ms"].get<double>(), left["time_ms"].get<double>() + 60000) << "the clock jumped";
+  for (const json& b : resumed["bodies"]) {
+    if (b["robot"] != holder) continue;
+    EXPECT_LT(std::hypot(b["x"].get<double>() - left_body["x"].get<double>(),
+                           b["y"].get<double>() - left_body["y"].get<double>()),
+                5.0)
+        << "the body did not resume where it stood: " << b.dump() << " after " << left_body.dump();
+  }
+
+  ASSERT_TRUE(test::eventually([&] { return request().value("status", "") == "completed"; }, 180s, 500ms))
+      << request().dump() << "\n" << fleet.logs();
+  std::vector<std::string> delivered_by;
+  for (const json& e : fleet.http_trace()) {
+    if (!e["request"].is_number() || e["request"].get<std::int64_t>() != id) continue;
+    const std::string event = e.value("event", "");
+    if (event == "delivered") delivered_by.push_back(e["robot"]);
+    EXPECT_NE(event, "dropped") << e.dump();
+    EXPECT_NE(event, "robot_failed") << e.dump();
+  }
+  EXPECT_EQ(delivered_by, std::vector<std::string>{holder});
+  EXPECT_TRUE(fleet.exited().empty()) << ::testing::PrintToString(fleet.exited());
 }
 
 // Messages no robot of the fleet could send, written on the fleet's topics while a robot serves

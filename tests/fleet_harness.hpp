@@ -1,5 +1,5 @@
 // A whole fleet for tests: sim_world, request_server and one robot_agent process per robot, over
-// real Cyclone DDS (the domain of the test process's slot, test_slot.hpp; unicast discovery on
+// real Cyclone DDS (plain: --insecure; the DDS Security tests start their own processes) (the domain of the test process's slot, test_slot.hpp; unicast discovery on
 // loopback, or multicast where it works) and real HTTP (the slot's first port). Shared by the
 // fleet test suites so that they start the fleet one way; one fleet at a time per process.
 #pragma once
@@ -80,7 +80,7 @@ class RunningFleet {
     fleet_ = Fleet::load(fleet_file_);
     for (const RobotId& id : fleet_.robots()) {
       std::vector<std::string> argv{(bin / "robot_agent").string(), "--robot", id.str(), "--fleet", fleet_file_.string(),
-                                    "--domain", domain_};
+                                    "--domain", domain_, "--insecure"};
       argv.insert(argv.end(), options.agent_args.begin(), options.agent_args.end());
       agents_.push_back(std::make_unique<ChildProcess>(argv, dir_ / (id.str() + ".log"), env_));
     }
@@ -107,13 +107,22 @@ class RunningFleet {
     return pids;
   }
 
-  // Called by the constructor unless FleetOptions::world_later.
+  // Called by the constructor unless FleetOptions::world_later; again after kill_world(), when
+  // the world resumes from its state file (world_state_file()). Each start logs to its own file
+  // (sim_world.log, sim_world.2.log, ...).
   void start_world() {
+    const auto log = dir_ / (world_starts_ == 0 ? std::string("sim_world.log")
+                                                : "sim_world." + std::to_string(world_starts_ + 1) + ".log");
+    ++world_starts_;
     world_ = std::make_unique<ChildProcess>(
         std::vector<std::string>{(bin_dir() / "sim_world").string(), "--fleet", fleet_file_.string(), "--domain",
-                                 domain_, "--rtf", std::to_string(rtf_)},
-        dir_ / "sim_world.log", env_);
+                                 domain_, "--rtf", std::to_string(rtf_), "--state", world_state_file().string(),
+                                 "--insecure"},
+        log, env_);
   }
+  // SIGKILL, as a crash of the world's process.
+  void kill_world() { world_->kill_hard(); }
+  std::filesystem::path world_state_file() const { return dir_ / "world-state.json"; }
 
   // (Re)starts the request server on this fleet's database, trace file and port. Each start
   // logs to its own file (request_server.log, request_server.2.log, ...), so a restart keeps
@@ -125,7 +134,8 @@ class RunningFleet {
     server_ = std::make_unique<ChildProcess>(
         std::vector<std::string>{(bin_dir() / "request_server").string(), "--fleet", fleet_file_.string(), "--domain",
                                  domain_, "--port", std::to_string(port_), "--db", (dir_ / "requests.db").string(),
-                                 "--tokens", (dir_ / "tokens.db").string(), "--trace", (dir_ / "trace.jsonl").string()},
+                                 "--tokens", (dir_ / "tokens.db").string(), "--trace", (dir_ / "trace.jsonl").string(),
+                                 "--insecure"},
         log, env_);
   }
   // SIGKILL: the server gets no chance to finish a request, flush or close anything, as in a
@@ -222,6 +232,7 @@ class RunningFleet {
   Fleet fleet_;
   std::unique_ptr<ChildProcess> world_, server_;
   std::vector<std::filesystem::path> server_logs_;
+  int world_starts_ = 0;
   std::vector<std::unique_ptr<ChildProcess>> agents_;
 };
 

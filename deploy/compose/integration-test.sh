@@ -113,6 +113,14 @@ wait_for "request server /healthz" 60 healthy
   fail "the server answered plain HTTP on its published port"
 step "request server healthy: $(cat "$work/healthz.json")"
 
+# DDS Security: every fleet process runs with the credentials the first entrypoint made.
+for service in sim-world request-server agent-r0-0; do
+  joined=$(compose exec -T "$service" sh -c 'tr "\0" " " < /proc/1/cmdline' 2>/dev/null || true)
+  [[ $joined == *"--dds-security /var/lib/hmr-fleet-dds"* ]] || fail "$service does not join DDS with DDS Security: $joined"
+done
+compose exec -T agent-r0-0 test -s /var/lib/hmr-fleet-dds/governance.p7s || fail "no signed governance in the dds-security volume"
+step "every process joined DDS with DDS Security (credentials in the dds-security volume)"
+
 # Credentials as an operator issues them: the server refuses the API without one.
 [[ $(curl -s -o /dev/null -w '%{http_code}' --max-time 5 "$server/api/v1/robots") == 401 ]] ||
   fail "GET /api/v1/robots without a token was not refused with 401"

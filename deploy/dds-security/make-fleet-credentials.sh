@@ -16,7 +16,8 @@
 # Usage: make-fleet-credentials.sh --fleet FILE --out DIR [--extra NAME]... [--domain-max N]
 # Writes DIR/identity_ca.pem, DIR/permissions_ca.pem, DIR/governance.p7s and, per participant,
 # DIR/NAME/{key.pem,cert.pem,permissions.p7s}. Keys are 0600. The CAs' keys go to DIR/ca/: keep
-# them off the robots.
+# them off the robots. Run again on the same DIR, it keeps the CAs and every identity there and
+# makes those missing (a robot added, a folder removed to rotate its key).
 set -euo pipefail
 fleet='' out='' extras=() domain_max=230
 usage() { sed -n '2,20p' "$0" | sed 's/^# \{0,1\}//'; }
@@ -109,7 +110,8 @@ permissions() {
 XML
   sign "$out/$name/permissions.xml" "$out/$name/permissions.p7s"
 }
-identity() {  # NAME
+identity() {  # NAME; one that has its certificate already keeps it (rotation: docs/security.md)
+  [[ -s $out/$1/cert.pem && -s $out/$1/key.pem ]] && return 0
   mkdir -p "$out/$1"
   ssl req -new -newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes -sha256 -subj "/O=hmr-fleet/CN=$1" \
     -keyout "$out/$1/key.pem" -out "$out/$1/request.csr"

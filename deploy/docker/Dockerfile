@@ -25,17 +25,17 @@ RUN apt-get update \
 COPY --from=build /install/ /
 COPY deploy/docker/entrypoint.sh /usr/local/bin/hmr-fleet-entrypoint
 # Every installed executable finds all its libraries; a service account; the server's state and
-# TLS dirs (a named volume mounted there starts out owned by that account). openssl: the
-# entrypoint's bench certificate (HMR_TLS_DIR).
+# TLS and DDS Security dirs (a named volume mounted there starts out owned by that account).
+# openssl: the entrypoint's bench certificate (HMR_TLS_DIR) and DDS credentials (HMR_DDS_SECURITY_DIR).
 RUN for exe in /usr/local/bin/*; do \
       [ "$exe" = /usr/local/bin/hmr-fleet-entrypoint ] && continue; \
       if ldd "$exe" | grep 'not found'; then echo "$exe: missing libraries" >&2; exit 1; fi; \
     done \
  && useradd --system --no-create-home --home-dir /var/lib/hmr-fleet --shell /usr/sbin/nologin hmr \
- && install -d -o hmr -g hmr /var/lib/hmr-fleet /var/lib/hmr-fleet-tls
+ && install -d -o hmr -g hmr /var/lib/hmr-fleet /var/lib/hmr-fleet-tls /var/lib/hmr-fleet-dds
 USER hmr
 WORKDIR /var/lib/hmr-fleet
 ENV CYCLONEDDS_URI=file:///usr/local/share/hmr-fleet/cyclonedds/multicast.xml
 ENTRYPOINT ["/usr/local/bin/hmr-fleet-entrypoint"]
-ENV HMR_TLS_DIR=/var/lib/hmr-fleet-tls
+ENV HMR_TLS_DIR=/var/lib/hmr-fleet-tls HMR_DDS_SECURITY_DIR=/var/lib/hmr-fleet-dds
 CMD ["request_server", "--bind", "0.0.0.0", "--port", "8080", "--db", "/var/lib/hmr-fleet/requests.db", "--tokens", "/var/lib/hmr-fleet/tokens.db"]

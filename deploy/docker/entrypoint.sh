@@ -12,6 +12,10 @@
 #   HMR_TLS_DIR           request_server serves HTTPS with DIR/server.crt and server.key, made on
 #                         its first start with a bench CA (DIR/ca.crt) when missing; hmr_load
 #                         checks the server against DIR/ca.crt (docs/security.md)
+#   HMR_DDS_SECURITY_DIR  sim_world, request_server and robot_agent join DDS with DDS Security,
+#                         with the fleet's credentials in DIR, made by the first entrypoint to
+#                         find none (make-fleet-credentials.sh; DIR is a volume they share)
+#   HMR_DDS_INSECURE      1: they join with plain DDS instead (--insecure)
 # sim_world, request_server and robot_agent get `--fleet F --map M --domain D`, hmr_load
 # `--fleet F --map M`, before the command's own arguments (a later option wins). Any other
 # command runs as given.
@@ -38,6 +42,20 @@ elif [ "$n" != 0 ]; then
   exit 2
 fi
 
+# How the fleet's processes join the domain: `--insecure`, `--dds-security DIR`, or nothing when
+# neither is set (the process then says what it needs). The credentials are made once per
+# volume: the first container to take the lock makes them, the others wait for it.
+dds_join() {
+  if [ "${HMR_DDS_INSECURE:-0}" = 1 ]; then echo --insecure; return; fi
+  dir=${HMR_DDS_SECURITY_DIR:-}
+  [ -n "$dir" ] || return 0
+  (
+    flock 9
+    [ -s "$dir/governance.p7s" ] || $share/dds-security/make-fleet-credentials.sh --fleet "$fleet" --out "$dir" >&2
+  ) 9> "$dir/.lock"
+  echo "--dds-security $dir"
+}
+
 [ $# -gt 0 ] || set -- bash
 cmd=$1
 shift
@@ -50,8 +68,13 @@ case $cmd in
       set -- --tls-cert "$tls/server.crt" --tls-key "$tls/server.key" "$@"
     fi
     [ "${1:-}" = token ] && exec "$cmd" "$@"
-    exec "$cmd" --fleet "$fleet" --map "$map" --domain "$domain" "$@" ;;
-  sim_world|robot_agent) exec "$cmd" --fleet "$fleet" --map "$map" --domain "$domain" "$@" ;;
+    join=$(dds_join)
+    # shellcheck disable=SC2086  # $join is zero to two words
+    exec "$cmd" --fleet "$fleet" --map "$map" --domain "$domain" $join "$@" ;;
+  sim_world|robot_agent)
+    join=$(dds_join)
+    # shellcheck disable=SC2086
+    exec "$cmd" --fleet "$fleet" --map "$map" --domain "$domain" $join "$@" ;;
   hmr_load)
     [ -n "$tls" ] && set -- --ca-cert "$tls/ca.crt" "$@"
     exec "$cmd" --fleet "$fleet" --map "$map" "$@" ;;

@@ -98,13 +98,16 @@ std::vector<Eigen::Vector2d> World::start_positions(const Eigen::Vector2d& point
   return off_lanes;
 }
 
+void add_on_start_dock(World& world, RobotId id, const RobotClass& cls) {
+  const auto place = world.start_positions(world.map().location(world.map().find(cls.start_dock)).position, 1);
+  if (place.empty()) throw std::runtime_error("no room left near " + cls.start_dock + " for " + id.str());
+  world.add_robot(id, cls, {place.front(), 0.0});
+}
+
 void add_fleet(World& world, const Fleet& fleet, std::uint64_t robots_per_class) {
   for (const RobotId& id : fleet.robots()) {
     if (robots_per_class > 0 && static_cast<std::uint64_t>(id.index) >= robots_per_class) continue;
-    const RobotClass& cls = fleet.robot_class(id.cls);
-    const auto place = world.start_positions(world.map().location(world.map().find(cls.start_dock)).position, 1);
-    if (place.empty()) throw std::runtime_error("no room left near " + cls.start_dock + " for " + id.str());
-    world.add_robot(id, cls, {place.front(), 0.0});
+    add_on_start_dock(world, id, fleet.robot_class(id.cls));
   }
 }
 
@@ -166,6 +169,11 @@ void World::charge(RobotId id, const std::vector<Eigen::Vector2d>& path, std::ui
   r.dock_cruise = r.class_speed;
   ask_slot(f, index_[id], dock);
   report(r, states_[index_[id]]);
+}
+
+void World::resume_at(Millis time) {
+  if (stats_.steps > 0) throw std::logic_error("world: resume_at after the first step");
+  time_ = time;
 }
 
 void World::set_load(RobotId id, double kg) {

@@ -7,6 +7,7 @@
 #include "hmr/msg/checks.hpp"
 #include "hmr/world/motion_command.hpp"
 #include "hmr/world/recording.hpp"
+#include "hmr/world/snapshot.hpp"
 
 namespace hmr::world {
 
@@ -67,6 +68,7 @@ void WorldNode::run() {
     if (now - last_clock >= params_.clock_interval) {
       clock_.write({world_.time(), params_.real_time_factor});
       last_clock = now;
+      if (!params_.state_file.empty()) write_snapshot(params_.state_file.string(), snapshot(world_));
     }
   }
   const auto& stats = world_.stats();

@@ -24,3 +24,7 @@ configure_file(promise_benchmark.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/hmr_promis
 add_executable(hmr_world_legs_benchmark world_legs_benchmark.cpp)
 target_link_libraries(hmr_world_legs_benchmark PRIVATE hmr::world hmr::process)
 hmr_warnings(hmr_world_legs_benchmark)
+
+# The live fleet over two simulated hours: memory flat, nothing unresolved (a script over
+# hmr_fleet, which its run needs built).
+configure_file(soak_benchmark.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/hmr_soak_benchmark COPYONLY)

@@ -708,8 +708,9 @@ int main(int argc, char** argv) {
   cli.option("port", "N", "HTTP port of the request server", o.launch.port);
   cli.choice("discovery", {"multicast", "unicast"}, "Cyclone DDS discovery config (deploy/cyclonedds)", o.launch.discovery);
   cli.option("run-dir", "DIR", "Folder for logs, the database and the trace", o.run_dir);
-  cli.flag("dds-security", "The fleet with DDS Security (hmr_fleet --dds-security); this process joins as its monitor",
-           o.launch.dds_security);
+  cli.flag("insecure", "The fleet with plain DDS (hmr_fleet --insecure); else with DDS Security, this process joining as\n"
+           "      its monitor (up to 20 robots on one machine: docs/security.md)",
+           o.launch.insecure);
   cli.option("warmup-requests", "N",
              "Requests posted one at a time first, while the fleet's endpoint discovery settles; reported apart",
              o.warmup_requests);

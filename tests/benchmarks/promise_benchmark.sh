@@ -67,7 +67,7 @@ for fleet in $fleets; do
       dir="$out/$fleet-$deadlines-seed$seed-x$rtf-run$run"
       rm -rf "$dir"
       echo "  running $fleet seed $seed ($deadlines, x$rtf, run $run of $repeat): $dir" >&2
-      if ! "$bin/hmr_fleet" --allocator "$allocator" --fleet "$fleet_file" --seed "$seed" --deadlines "$deadlines" --rtf "$rtf" \
+      if ! "$bin/hmr_fleet" --insecure --allocator "$allocator" --fleet "$fleet_file" --seed "$seed" --deadlines "$deadlines" --rtf "$rtf" \
            --run-dir "$dir" > "$dir.out" 2>&1; then
         failed=$((failed + 1))
         echo "  hmr_fleet failed (see $dir.out)" >&2

@@ -253,8 +253,11 @@ Participant::Participant(std::uint32_t domain_id)
 }
 
 SecurityFiles SecurityFiles::of(const std::filesystem::path& dir, const std::string& name) {
-  SecurityFiles f{dir / "identity_ca.pem",   dir / name / "cert.pem",    dir / name / "key.pem",
-                  dir / "permissions_ca.pem", dir / "governance.p7s", dir / name / "permissions.p7s"};
+  // A folder holding only this participant's files, flat, is one too (systemd's credentials
+  // directory, where each file is passed by LoadCredential=: deploy/systemd).
+  const std::filesystem::path own = std::filesystem::exists(dir / name) || !std::filesystem::exists(dir / "key.pem") ? dir / name : dir;
+  SecurityFiles f{dir / "identity_ca.pem",   own / "cert.pem",    own / "key.pem",
+                  dir / "permissions_ca.pem", dir / "governance.p7s", own / "permissions.p7s"};
   for (const auto* file : {&f.identity_ca, &f.certificate, &f.private_key, &f.permissions_ca, &f.governance, &f.permissions})
     if (!std::filesystem::exists(*file))
       throw Error("DDS Security credentials of " + name + ": no " + file->string() +

@@ -100,7 +100,10 @@ class World {
   // Advances every robot by one step.
   void step();
 
-  Millis time() const { return time_; }  // steps × step, from 0
+  // Starts the clock at `time` instead of 0 (a world resuming from a snapshot.hpp); only before
+  // the first step. Throws std::logic_error after it.
+  void resume_at(Millis time);
+  Millis time() const { return time_; }  // steps × step, from 0 or the resumed time
   double step_seconds() const { return dt_; }
   const RobotState& state(RobotId id) const;
   const std::vector<RobotState>& states() const { return states_; }  // in the order added
@@ -152,6 +155,10 @@ class World {
   std::vector<Eigen::Vector2d> wall_points_;
   std::vector<std::pair<double, std::size_t>> neighbours_;
 };
+
+// Adds a body for `id` at the nearest free start position around its class's start dock.
+// Throws std::runtime_error when no room is left.
+void add_on_start_dock(World& world, RobotId id, const RobotClass& cls);
 
 // Adds a body for every robot of `fleet` (only the first `robots_per_class` of each class; 0: all)
 // around its class's start dock (start_positions(): up to 40 robots start at one dock in the

@@ -30,6 +30,9 @@ struct WorldNodeParams {
   // a killed world keeps its log.
   std::ostream* record = nullptr;
   std::filesystem::path dds_security;  // DDS Security credentials folder; empty: plain DDS
+  // When set, the world's snapshot (snapshot.hpp) is rewritten here with each clock message,
+  // for a restarted world to resume from.
+  std::filesystem::path state_file;
 };
 
 class WorldNode {

@@ -128,7 +128,9 @@ class Entity {
 // writes them. docs/security.md, "DDS Security".
 struct SecurityFiles {
   std::filesystem::path identity_ca, certificate, private_key, permissions_ca, governance, permissions;
-  // The credentials of participant `name` (a robot id, "request_server", "sim_world") in `dir`.
+  // The credentials of participant `name` (a robot id, "request_server", "sim_world") in `dir`
+  // (make-fleet-credentials.sh's layout: the CAs' certificates and the governance in `dir`, the
+  // participant's certificate, key and permissions in dir/name/; or all six flat in `dir`).
   // Throws Error naming the first file missing.
   static SecurityFiles of(const std::filesystem::path& dir, const std::string& name);
 };
