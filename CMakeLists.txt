@@ -68,4 +68,7 @@ if(BUILD_TESTING)
 endif()
 
 add_subdirectory(tests/benchmarks)
-add_subdirectory(tests/fuzz)
+# Test-only: the container image's build context leaves tests/ out (deploy/docker: .dockerignore).
+if(BUILD_TESTING OR HMR_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()

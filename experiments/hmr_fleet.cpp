@@ -151,9 +151,9 @@ int main(int argc, char** argv) {
   try {
     const fs::path bin = hmr::launch::own_directory();
     fleet.emplace(o.launch, bin);
-    std::printf("started sim_world, request_server and %zu robot agents (domain %llu, %s discovery, x%.0f); logs in %s\n",
+    std::printf("started sim_world, request_server and %zu robot agents (domain %llu, %s discovery, %s, x%.0f); logs in %s\n",
                 fleet->agent_count(), static_cast<unsigned long long>(o.launch.domain), o.launch.discovery.c_str(),
-                o.launch.rtf, o.run_dir.c_str());
+                o.launch.insecure ? "plain DDS" : "DDS Security", o.launch.rtf, o.run_dir.c_str());
     std::fflush(stdout);  // before hmr_load's output, also into a file or pipe
 
     const std::optional<int> loaded = wait_for_loader(start_loader(loader_command(o, bin, *fleet)), *fleet);
