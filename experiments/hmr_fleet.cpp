@@ -27,6 +27,7 @@ struct Options {
   std::string bound_sum = "quadrature", allocator = "hmr-odta", floor;
   double hard_margin = -1, bound_quantile = hmr::TravelEstimator::Options{}.bound_quantile;
   std::uint64_t requests = 120, seed = 1;
+  std::string max_gap_s;  // empty: hmr_load's default
   bool keep_running = false;
 };
 
@@ -43,6 +44,8 @@ Options parse_options(int argc, char** argv) {
   cli.option("robots-per-class", "N", "Start only the first N robots of each class (0: all)", launch.robots_per_class);
   cli.option("scenario", "FILE", "Scenario to play; else requests are generated", o.scenario);
   cli.option("requests", "N", "Generated requests", o.requests);
+  cli.option("max-gap-s", "S", "Generated requests arrive with uniform gaps in [0, S] seconds of fleet time (hmr_load --max-gap-s;\n"
+             "      default 10)", o.max_gap_s);
   cli.option("seed", "N", "Seed of the generated requests", o.seed);
   cli.choice("deadlines", {"E", "2E", "5E-10E", "E-10E"}, "Deadline configuration of generated requests", o.deadlines);
   cli.option("rtf", "X", "Real-time factor of the simulated world", launch.rtf);
@@ -102,6 +105,7 @@ std::vector<std::string> loader_command(const Options& o, const fs::path& bin,
   } else {
     load.insert(load.end(), {"--requests", std::to_string(o.requests), "--seed", std::to_string(o.seed),
                              "--deadlines", o.deadlines});
+    if (!o.max_gap_s.empty()) load.insert(load.end(), {"--max-gap-s", o.max_gap_s});
   }
   return load;
 }

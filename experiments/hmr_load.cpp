@@ -38,6 +38,7 @@ struct Options {
   std::string fleet = std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json";
   std::string map = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
   std::uint64_t requests = 120, seed = 1;
+  double max_gap_s = hmr::ScenarioParams{}.max_interarrival_s;
   std::string deadlines = "E-10E";
   double timeout_s = 600;
   double up_timeout_s = 300;
@@ -134,6 +135,7 @@ Options parse_options(int argc, char** argv) {
   cli.option("fleet", "FILE", "Fleet file, to generate or check the scenario", o.fleet);
   cli.option("map", "FILE", "Map file, to generate or check the scenario", o.map);
   cli.option("requests", "N", "Generated requests", o.requests);
+  cli.option("max-gap-s", "S", "Generated requests arrive with uniform gaps in [0, S] seconds of fleet time", o.max_gap_s);
   cli.option("seed", "N", "Seed of the generated requests", o.seed);
   cli.choice("deadlines", {"E", "2E", "5E-10E", "E-10E"}, "Deadline configuration of generated requests", o.deadlines);
   cli.option("timeout", "S", "Give up waiting for outcomes after this many wall seconds", o.timeout_s);
@@ -149,6 +151,7 @@ Options parse_options(int argc, char** argv) {
   cli.choice("idle-wait", {"stay", "spread"}, "With --floor: where the agents' free robots wait", o.idle_wait);
   cli.choice("bound-sum", {"linear", "quadrature"}, "With --floor: how the agents add leg bounds up", o.bound_sum);
   cli.parse_or_exit(argc, argv);
+  if (!(o.max_gap_s > 0 && o.max_gap_s <= 86400)) cli.usage_error("--max-gap-s must be from 0 (excluded) to 86400 seconds");
   return o;
 }
 
@@ -157,6 +160,7 @@ hmr::Scenario scenario_to_play(const Options& o, const hmr::Fleet& fleet, const 
   if (!o.scenario.empty()) return hmr::load_scenario(o.scenario, fleet, map.distances());
   hmr::ScenarioParams p;
   p.requests = o.requests;
+  p.max_interarrival_s = o.max_gap_s;
   p.seed = o.seed;
   p.deadlines = *hmr::parse_deadline_config(o.deadlines);
   return hmr::generate_scenario(p, fleet, map.distances());

@@ -7,11 +7,11 @@
 set -euo pipefail
 
 bin=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
-hours=2 rtf=20 seed=1 out="hmr-soak-run" domain=47 port=8087 sample_s=15 warmup_min=20 tolerance=10
+hours=2 gap=10 rtf=20 seed=1 out="hmr-soak-run" domain=47 port=8087 sample_s=15 warmup_min=20 tolerance=10
 usage() {
   cat <<USAGE
 Usage: hmr_soak_benchmark [options]
-Plays generated requests (one every 5 s on average, E-10E deadlines) on the live 80-robot fleet
+Plays generated requests (gaps uniform in [0, --max-gap-s], E-10E deadlines) on the live 80-robot fleet
 (plain DDS: hmr_fleet --insecure, as README command 1)
 for the simulated hours asked, sampling the resident memory (VmRSS) of every robot_agent, the
 request_server and sim_world every few seconds of wall time. Prints a progress line per sample,
@@ -22,6 +22,8 @@ of wall time at x20 on 2 cores, plus the fleet's start.
 
 Options:
   --hours H          simulated hours of requests (default: $hours)
+  --max-gap-s S      gaps between requests uniform in [0, S] s: one every S/2 s (default: $gap,
+                     README command 1's rate)
   --rtf X            real-time factor asked of the world (default: $rtf)
   --seed N           seed of the generated requests (default: $seed)
   --warmup-min M     simulated minutes before the reference sample (default: $warmup_min)
@@ -36,6 +38,7 @@ USAGE
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --hours) hours="$2"; shift 2 ;;
+    --max-gap-s) gap="$2"; shift 2 ;;
     --rtf) rtf="$2"; shift 2 ;;
     --seed) seed="$2"; shift 2 ;;
     --warmup-min) warmup_min="$2"; shift 2 ;;
@@ -48,12 +51,12 @@ while [[ $# -gt 0 ]]; do
     *) echo "hmr_soak_benchmark: unknown option '$1' (--help lists them)" >&2; exit 2 ;;
   esac
 done
-for n in "$hours" "$rtf" "$warmup_min" "$tolerance" "$sample_s"; do
+for n in "$hours" "$gap" "$rtf" "$warmup_min" "$tolerance" "$sample_s"; do
   [[ "$n" =~ ^[0-9]+([.][0-9]+)?$ ]] || { echo "hmr_soak_benchmark: '$n' is not a positive number" >&2; exit 2; }
 done
 [[ "$seed$domain$port" =~ ^[0-9]+$ ]] || { echo "hmr_soak_benchmark: --seed, --domain and --port take integers" >&2; exit 2; }
-# One request every 5 s on average (ScenarioParams: uniform gaps in [0, 10 s]).
-requests=$(awk -v h="$hours" 'BEGIN { printf "%d", h * 3600 / 5 }')
+# One request every gap/2 s on average (uniform gaps in [0, gap]).
+requests=$(awk -v h="$hours" -v g="$gap" 'BEGIN { printf "%d", h * 3600 / (g / 2) }')
 mkdir -p "$out"
 samples="$out/memory.csv"
 
@@ -71,8 +74,8 @@ rss_mb() { awk '/^VmRSS:/ { printf "%.1f\n", $2 / 1024 }' "/proc/$1/status" 2> /
 # The fleet's processes, by their domain (hmr_fleet gives every one of them --domain).
 pids_of() { pgrep -f "/$1 .*--domain $domain( |\$)" || true; }
 
-echo "hmr_soak_benchmark: $hours simulated hour(s), $requests requests, x$rtf, domain $domain, port $port; run folder $out"
-"$bin/hmr_fleet" --insecure --requests "$requests" --seed "$seed" --rtf "$rtf" --domain "$domain" --port "$port" \
+echo "hmr_soak_benchmark: $hours simulated hour(s), $requests requests (gaps up to $gap s), x$rtf, domain $domain, port $port; run folder $out"
+"$bin/hmr_fleet" --insecure --requests "$requests" --max-gap-s "$gap" --seed "$seed" --rtf "$rtf" --domain "$domain" --port "$port" \
   --run-dir "$out/fleet" > "$out/hmr_fleet.out" 2>&1 &
 fleet=$!
 trap 'kill -INT $fleet 2> /dev/null; wait $fleet 2> /dev/null; echo "hmr_soak_benchmark: interrupted" >&2; exit 130' INT TERM
@@ -99,7 +102,10 @@ trap - INT TERM
 tail -n 12 "$out/hmr_fleet.out"
 
 table="$out/soak.md"
-awk -F, -v warm="$warmup_min" -v tol="$tolerance" -v rc="$fleet_rc" -v table="$table" '
+# What was left unresolved once hmr_load stopped waiting: its "live fleet" row (the server is gone
+# by now, and the last sample may be from before the last outcomes).
+unresolved=$(awk '$1 == "live" && $2 == "fleet" { print $6 }' "$out/hmr_fleet.out")
+awk -F, -v warm="$warmup_min" -v tol="$tolerance" -v rc="$fleet_rc" -v table="$table" -v open="${unresolved:--1}" '
   NR == 1 { next }
   { minute = $2 + 0; bucket = int(minute / 10) * 10
     if (!(bucket in seen)) { order[++n] = bucket; seen[bucket] = 1 }
@@ -118,10 +124,10 @@ awk -F, -v warm="$warmup_min" -v tol="$tolerance" -v rc="$fleet_rc" -v table="$t
     if (ref == "") { printf "hmr_soak_benchmark: the run ended before %s simulated minutes: no reference\n", warm; exit 1 }
     split(ref, r, ","); split(end, e, ",")
     agents = 100 * (e[9] / r[9] - 1); server = 100 * (e[11] / r[11] - 1)
-    open = e[4] + e[5]
     flat = agents <= tol && server <= tol
     printf "\nmemory from %.0f to %.0f simulated minutes: agents median %.1f -> %.1f MB (%+.1f %%), server %.1f -> %.1f MB (%+.1f %%): %s (within %s %%)\n",
       r[2], e[2], r[9], e[9], agents, r[11], e[11], server, flat ? "flat" : "GROWING", tol
-    printf "requests unresolved at the end: %d (%s); hmr_fleet exited %d\n", open, open == 0 ? "none" : "SOME LEFT", rc
+    if (open < 0) printf "requests unresolved at the end: unknown (hmr_fleet printed no outcome); hmr_fleet exited %d\n", rc
+    else printf "requests unresolved at the end: %d (%s); hmr_fleet exited %d\n", open, open == 0 ? "none" : "SOME LEFT", rc
     exit (flat && open == 0 && rc == 0) ? 0 : 1
   }' "$samples"
