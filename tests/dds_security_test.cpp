@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <memory>
 #include <string>
 #include <vector>
@@ -15,6 +16,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "hmr/dds/entities.hpp"
 #include "hmr/dds/topics.hpp"
 #include "hmr/fleet.hpp"
 #include "process_harness.hpp"
@@ -49,11 +51,13 @@ const std::filesystem::path& credentials() {
   return dir;
 }
 
-// A probe process as NAME ("" for one without credentials), its output in the credentials' folder.
-std::unique_ptr<test::ChildProcess> probe(const std::string& name, std::vector<std::string> args) {
+// A probe process as NAME ("" for one without credentials), with the credentials in `dir`
+// (default: the fleet's), its output in the credentials' folder.
+std::unique_ptr<test::ChildProcess> probe(const std::string& name, std::vector<std::string> args,
+                                          const std::filesystem::path& dir = credentials()) {
   static int count = 0;
   args.insert(args.begin(), {DDS_SECURITY_PROBE, std::to_string(test::test_slot().domain()),
-                             name.empty() ? "-" : credentials().string(), name.empty() ? "stranger" : name});
+                             name.empty() ? "-" : dir.string(), name.empty() ? "stranger" : name});
   const auto log = credentials().parent_path() / ("probe-" + std::to_string(count++) + "-" + (name.empty() ? "stranger" : name) + ".log");
   return std::make_unique<test::ChildProcess>(args, log,
                                               std::vector<std::string>{"CYCLONEDDS_URI=" + std::string(kLoopbackOnly)});
@@ -101,6 +105,47 @@ TEST(DdsSecurity, EachParticipantMayWriteOnlyWhatItsRoleWrites) {
   check("sim_world", {"hmr/clock", "hmr/world_robots@robot/R0_0"},
         {"hmr/task_events", "hmr/awards", "hmr/motion_commands@robot/R0_0"});
   check("monitor", {}, {"hmr/awards", "hmr/requests", "hmr/clock"});
+}
+
+// One participant's six files flat in one folder, as systemd's LoadCredential= hands them over
+// (deploy/systemd): they are its credentials, and its permissions hold as from the fleet's folder.
+TEST(DdsSecurity, AParticipantsFilesFlatInOneFolderAreItsCredentials) {
+  const auto flat = credentials().parent_path() / "flat-R0_0";
+  std::filesystem::create_directories(flat);
+  for (const char* shared : {"identity_ca.pem", "permissions_ca.pem", "governance.p7s"})
+    std::filesystem::copy_file(credentials() / shared, flat / shared, std::filesystem::copy_options::overwrite_existing);
+  for (const char* own : {"cert.pem", "key.pem", "permissions.p7s"})
+    std::filesystem::copy_file(credentials() / "R0_0" / own, flat / own, std::filesystem::copy_options::overwrite_existing);
+  const dds::SecurityFiles files = dds::SecurityFiles::of(flat, "R0_0");
+  EXPECT_EQ(files.private_key, flat / "key.pem");
+  EXPECT_EQ(files.governance, flat / "governance.p7s");
+  auto p = probe("R0_0", {"writers", "hmr/awards", "hmr/requests"}, flat);
+  ASSERT_EQ(p->wait(60s), 0) << p->log();
+  EXPECT_NE(p->log().find("hmr/awards allowed"), std::string::npos) << p->log();
+  EXPECT_NE(p->log().find("hmr/requests denied"), std::string::npos) << p->log();
+}
+
+// Made again on the same folder, the credentials keep every identity there and make those
+// missing: a key is rotated by removing its participant's folder (docs/security.md).
+TEST(DdsSecurity, CredentialsMadeAgainKeepTheIdentitiesThereAndMakeTheMissingOnes) {
+  const auto read = [](const std::filesystem::path& f) {
+    std::ifstream in(f);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  const std::string kept = read(credentials() / "R0_0" / "cert.pem");
+  const std::string rotated = read(credentials() / "R1_0" / "cert.pem");
+  std::filesystem::remove_all(credentials() / "R1_0");
+  test::ChildProcess again({MAKE_FLEET_CREDENTIALS, "--fleet", (credentials().parent_path() / "fleet.json").string(), "--out",
+                            credentials().string(), "--extra", "monitor"},
+                           credentials().parent_path() / "make-again.log");
+  ASSERT_EQ(again.wait(120s), 0) << again.log();
+  EXPECT_EQ(read(credentials() / "R0_0" / "cert.pem"), kept);
+  const std::string remade = read(credentials() / "R1_0" / "cert.pem");
+  EXPECT_FALSE(remade.empty());
+  EXPECT_NE(remade, rotated);
+  auto p = probe("R1_0", {"writers", "hmr/awards"});
+  ASSERT_EQ(p->wait(60s), 0) << p->log();
+  EXPECT_NE(p->log().find("hmr/awards allowed"), std::string::npos) << p->log();
 }
 
 }  // namespace
