@@ -6,6 +6,8 @@
 #include <fstream>
 #include <iostream>
 #include <optional>
+#include <stdexcept>
+#include <utility>
 
 #include "hmr/fleet.hpp"
 #include "hmr/map.hpp"
@@ -19,6 +21,41 @@
 #include "hmr/world/world_node.hpp"
 
 using namespace hmr;
+
+namespace {
+
+// Every robot's body: where the state file left it when there is one (a restarted world), else
+// on its start dock. True when resumed.
+bool add_bodies(world::World& sim, const Fleet& fleet, const std::string& state_file, std::uint64_t robots_per_class) {
+  const std::optional<world::WorldSnapshot> resumed = state_file.empty() ? std::nullopt : world::read_snapshot(state_file);
+  if (!resumed) {
+    world::add_fleet(sim, fleet, robots_per_class);
+    return false;
+  }
+  world::restore(sim, fleet, *resumed, robots_per_class);
+  std::fprintf(stderr, "sim_world: resuming from %s at %.1f s with %zu bodies where they stood\n", state_file.c_str(),
+               static_cast<double>(resumed->time) / 1000.0, resumed->bodies.size());
+  return true;
+}
+
+// --record's file with its header, or nothing. A replay starts from a fresh world (replay.hpp):
+// the commands of a resumed one would not reproduce it, so it is not recorded, and the previous
+// world's recording stays as it was.
+std::optional<std::ofstream> open_recording(const std::string& record_file, bool resumed,
+                                            const world::RecordingHeader& header) {
+  if (record_file.empty()) return std::nullopt;
+  if (resumed) {
+    std::fprintf(stderr, "sim_world: not recording to %s: a resumed world's commands do not replay\n",
+                 record_file.c_str());
+    return std::nullopt;
+  }
+  std::optional<std::ofstream> record(std::in_place, record_file);
+  if (!*record) throw std::runtime_error("cannot write " + record_file);
+  *record << world::to_json_line(header) << "\n";
+  return record;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   std::string fleet_file = std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json";
@@ -83,28 +120,10 @@ int main(int argc, char** argv) {
     params.step_ms = static_cast<Millis>(step_ms);
     if (overtaking == "off") params.pass_offset_m = 0.0;
     world::World sim(std::move(map), fleet.energy, params);
-    const std::optional<world::WorldSnapshot> resumed =
-        state_file.empty() ? std::nullopt : world::read_snapshot(state_file);
-    if (resumed) {
-      world::restore(sim, fleet, *resumed, robots_per_class);
-      std::fprintf(stderr, "sim_world: resuming from %s at %.1f s with %zu bodies where they stood\n", state_file.c_str(),
-                   static_cast<double>(resumed->time) / 1000.0, resumed->bodies.size());
-    } else {
-      world::add_fleet(sim, fleet, robots_per_class);
-    }
-    std::optional<std::ofstream> record;
-    if (!record_file.empty() && resumed) {
-      // A replay starts from a fresh world (replay.hpp): the commands of a resumed one would not
-      // reproduce it. The previous world's recording stays as it was.
-      std::fprintf(stderr, "sim_world: not recording to %s: a resumed world's commands do not replay\n",
-                   record_file.c_str());
-    } else if (!record_file.empty()) {
-      record.emplace(record_file);
-      if (!*record) throw std::runtime_error("cannot write " + record_file);
-      *record << world::to_json_line(world::RecordingHeader{fleet_file, map_file, params.step_ms, robots_per_class,
-                                                                 overtaking == "on"})
-              << "\n";
-    }
+    const bool resumed = add_bodies(sim, fleet, state_file, robots_per_class);
+    std::optional<std::ofstream> record =
+        open_recording(record_file, resumed,
+                       {fleet_file, map_file, params.step_ms, robots_per_class, overtaking == "on"});
     world::WorldNode node(sim, fleet,
                           {static_cast<std::uint32_t>(domain), rtf, std::chrono::milliseconds(publish_ms),
                            std::chrono::milliseconds(clock_ms), stall_after, record ? &*record : nullptr, dds.security_dir, state_file});
