@@ -10,6 +10,7 @@ packages=(
   libgtest-dev libgmock-dev
   clang libclang-rt-14-dev           # libFuzzer and its sanitizers: the fuzz targets (tests/fuzz)
   libcairo2-dev fonts-dejavu-core    # hmr_report's PNG figures: drawing, and the font of their text
+  iproute2                           # ip netns and bridges: the network-partition test (tests/faults)
 )
 as_root=()
 [[ $(id -u) -eq 0 ]] || as_root=(sudo)

@@ -221,9 +221,10 @@ target_compile_definitions(test_fleet_release PRIVATE HMR_BIN_DIR="${CMAKE_RUNTI
 add_dependencies(test_fleet_release request_server robot_agent)
 # Faults across the processes, with the test on the fleet's topics (issue 14, item 8).
 hmr_add_test(test_fleet_faults fleet_faults_test.cpp LINK hmr::dds PkgConfig::TEST_HTTPLIB
-             LABEL integration TIMEOUT 300 PROPERTIES RESOURCE_LOCK cores)
+             LABEL integration TIMEOUT 420 PROPERTIES RESOURCE_LOCK cores)
 target_compile_definitions(test_fleet_faults PRIVATE HMR_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
-                                                     HMR_TEST_RUN_DIR="${CMAKE_CURRENT_BINARY_DIR}/runs")
+                                                     HMR_TEST_RUN_DIR="${CMAKE_CURRENT_BINARY_DIR}/runs"
+                                                     HMR_SPLIT_NETWORK="${CMAKE_CURRENT_SOURCE_DIR}/faults/split_network.sh")
 add_dependencies(test_fleet_faults sim_world request_server robot_agent)
 # The distributed fleet against the in-process simulator on one scenario (issue 4's cross-check).
 hmr_add_test(test_fleet_crosscheck fleet_crosscheck_test.cpp LINK hmr::eval PkgConfig::TEST_HTTPLIB LABEL fleet)

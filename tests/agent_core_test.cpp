@@ -58,15 +58,16 @@ class Fleetlet {
 
   void post(const msg::ServiceRequest& r) {
     for (auto& a : agents_) {
-      if (dead_.contains(a->id())) continue;
+      if (dead_.contains(a->id()) || (partitioned_ && !side_.contains(a->id()))) continue;
       Outbox out;
       a->on_request(r, sim_, wall_, out);
       collect(*a, out);
     }
   }
   void broadcast(const msg::TaskEvent& e) {
+    const auto sender = RobotId::parse(e.robot);
     for (auto& a : agents_) {
-      if (dead_.contains(a->id())) continue;
+      if (dead_.contains(a->id()) || (partitioned_ && sender && !same_side(a->id(), *sender))) continue;
       Outbox out;
       a->on_task_event(e, sim_, wall_, out);
       collect(*a, out);
@@ -90,6 +91,25 @@ class Fleetlet {
       collect(*a, out);
     }
   }
+  // The network splits: the robots of `side` and the rest no longer hear each other, and each
+  // sees the other side's robots gone. Requests posted meanwhile reach `side` alone (where the
+  // server is). Awards across the split are kept, to be heard on healing (transient-local).
+  void partition(const std::set<RobotId>& side) {
+    side_ = side;
+    partitioned_ = true;
+    tell_across(false);
+  }
+  void heal() {
+    partitioned_ = false;
+    tell_across(true);
+    for (auto& [to, award] : held_back_) {
+      Outbox out;
+      agent(to).on_award(award, sim_, wall_, out);
+      collect(agent(to), out);
+    }
+    held_back_.clear();
+  }
+  bool same_side(RobotId a, RobotId b) const { return side_.contains(a) == side_.contains(b); }
   // Delivers everything queued (in random order), advancing the wall clock a little per message.
   void settle(int max_messages = 200000) {
     for (int n = 0; n < max_messages && !queue_.empty(); ++n) {
@@ -100,6 +120,10 @@ class Fleetlet {
       wall_ += 1ms;
       for (auto& a : agents_) {
         if (a->id() == sender || dead_.contains(a->id())) continue;
+        if (partitioned_ && !same_side(a->id(), sender)) {
+          if (const auto* award = std::get_if<msg::Award>(&message)) held_back_.push_back({a->id(), *award});
+          continue;
+        }
         Outbox out;
         std::visit([&](const auto& m) { deliver(*a, m, out); }, message);
         collect(*a, out);
@@ -144,6 +168,16 @@ class Fleetlet {
   void deliver(AgentCore& a, const msg::Award& m, Outbox& out) { a.on_award(m, sim_, wall_, out); }
   void deliver(AgentCore& a, const msg::AwardReply& m, Outbox& out) { a.on_reply(m, sim_, wall_, out); }
 
+  // Each robot learns that every robot across the split is gone (or back).
+  void tell_across(bool alive) {
+    for (auto& a : agents_)
+      for (auto& b : agents_) {
+        if (a == b || dead_.contains(a->id()) || same_side(a->id(), b->id())) continue;
+        Outbox out;
+        a->on_peer(b->id(), alive, sim_, wall_, out);
+        collect(*a, out);
+      }
+  }
   void tick_all() {
     for (auto& a : agents_) {
       if (dead_.contains(a->id())) continue;
@@ -181,6 +215,9 @@ class Fleetlet {
   std::vector<std::unique_ptr<AgentCore>> agents_;
   std::deque<std::pair<RobotId, Message>> queue_;
   std::set<RobotId> dead_;
+  std::set<RobotId> side_;  // while partitioned_: one side (the other is everyone else)
+  bool partitioned_ = false;
+  std::vector<std::pair<RobotId, msg::Award>> held_back_;
   Millis sim_ = 0;
   WallTime wall_;
 };
@@ -981,6 +1018,110 @@ TEST_F(AgentCoreTest, ARobotTakenForFailedLetsGoWhatTheFleetGaveAnother) {
   EXPECT_NE(f.awards.back().robot, holder.str());
   EXPECT_EQ(holders_of(f, requests[0].id), 1u) << "the old holder let go of it";
   EXPECT_TRUE(f.agent(holder).execution().srl().empty());
+}
+
+// The side of a split network that sees a majority takes over what the other side held and had
+// not picked up; the smaller side sets it aside and takes no work; on healing the later round
+// stands and the old holder lets go: one holder per request throughout, none held twice.
+TEST_F(AgentCoreTest, ASplitFleetsMajorityTakesOverTheMinoritysRequestsAndTheMinorityLetsGoOnHealing) {
+  Fleetlet f(fleet, map, eight(), 21);
+  const auto requests = stream(3, 22, DeadlineConfig::five_to_ten_e);
+  f.post(wire(requests[0]));
+  f.settle();
+  ASSERT_EQ(f.awards.back().state, msg::AwardState::ASSIGNED);
+  const RequestId taken = requests[0].id;
+  const RobotId holder = *RobotId::parse(f.awards.back().robot);
+  // The holder and two others end up on the smaller side; the request server is on the larger.
+  std::set<RobotId> majority, minority{holder};
+  for (const RobotId& r : eight())
+    if (r != holder) (minority.size() < 3 ? minority : majority).insert(r);
+  f.partition(majority);
+  for (const RobotId& r : minority) {
+    EXPECT_FALSE(f.agent(r).has_quorum()) << r.str();
+    EXPECT_TRUE(f.agent(r).execution().srl().empty()) << r.str() << " holds nothing it could pick up";
+  }
+  EXPECT_EQ(f.agent(holder).set_aside(), 1u);
+  for (const RobotId& r : majority) EXPECT_TRUE(f.agent(r).has_quorum()) << r.str();
+  f.settle();
+  f.run_timers(600ms, 6);
+  ASSERT_EQ(f.awards.back().request_id, taken);
+  ASSERT_EQ(f.awards.back().state, msg::AwardState::ASSIGNED);
+  const RobotId taker = *RobotId::parse(f.awards.back().robot);
+  EXPECT_TRUE(majority.contains(taker)) << taker.str();
+  EXPECT_GE(f.awards.back().round, 1u);
+  // The larger side keeps serving: a request posted meanwhile (it reaches that side alone) is
+  // assigned there.
+  f.post(wire(requests[1]));
+  f.settle();
+  f.run_timers(600ms, 6);
+  EXPECT_EQ(holders_of(f, requests[1].id, minority), 1u);
+  EXPECT_EQ(holders_of(f, taken), 1u);
+
+  f.heal();
+  f.settle();
+  f.run_timers(1s, 5);  // past discovery_grace: the set-aside request is settled
+  EXPECT_TRUE(f.agent(holder).has_quorum());
+  EXPECT_EQ(f.agent(holder).set_aside(), 0u);
+  EXPECT_EQ(holders_of(f, taken), 1u);
+  EXPECT_EQ(holders_of(f, taken, {taker}), 0u) << "the old holder let it go";
+  expect_settled(f, {requests[0], requests[1]});
+}
+
+// Split in halves, neither side sees a majority: nobody takes over, nobody picks up what it held;
+// on healing each holder takes its request back.
+TEST_F(AgentCoreTest, AFleetSplitInHalvesTakesNothingOverAndTakesItsRequestsBackOnHealing) {
+  Fleetlet f(fleet, map, eight(), 23);
+  const auto requests = stream(1, 24, DeadlineConfig::five_to_ten_e);
+  f.post(wire(requests[0]));
+  f.settle();
+  ASSERT_EQ(f.awards.back().state, msg::AwardState::ASSIGNED);
+  const RobotId holder = *RobotId::parse(f.awards.back().robot);
+  std::set<RobotId> half{holder};
+  for (const RobotId& r : eight())
+    if (half.size() < 4 && r != holder) half.insert(r);
+  const std::size_t awards_before = f.awards.size(), calls_before = f.calls.size();
+  f.partition(half);
+  f.settle();
+  f.run_timers(600ms, 6);
+  for (const RobotId& r : eight()) EXPECT_FALSE(f.agent(r).has_quorum()) << r.str();
+  EXPECT_EQ(f.awards.size(), awards_before) << "nothing was awarded again";
+  EXPECT_EQ(f.calls.size(), calls_before) << "nothing was auctioned again";
+  EXPECT_EQ(holders_of(f, requests[0].id), 0u) << "set aside, not picked up";
+  f.heal();
+  f.settle();
+  f.run_timers(1s, 5);
+  EXPECT_EQ(holders_of(f, requests[0].id), 1u);
+  EXPECT_EQ(holders_of(f, requests[0].id, {holder}), 0u) << "its holder took it back";
+}
+
+// A request two robots hold (two auctioneers gave it out in one round, as the two sides of a
+// split may): the holder whose auctioneer comes first keeps it, until it hears that the other,
+// whom the fleet's latest award names, picked it up; then it lets go. A pickup claimed by a robot
+// no award names changes nothing.
+TEST_F(AgentCoreTest, ARobotLetsGoARequestTheRobotOfItsLatestAwardPickedUp) {
+  Fleetlet f(fleet, map, eight(), 25);
+  const auto requests = stream(1, 26, DeadlineConfig::five_to_ten_e);
+  const RequestId id = requests[0].id;
+  f.post(wire(requests[0]));
+  f.settle();
+  ASSERT_EQ(f.awards.back().state, msg::AwardState::ASSIGNED);
+  const msg::Award first = f.awards.back();
+  const RobotId holder = *RobotId::parse(first.robot);
+  std::vector<RobotId> others;
+  for (const RobotId& r : eight())
+    if (r != holder && r.cls < 3 && r.cls != holder.cls) others.push_back(r);
+  ASSERT_GE(others.size(), 2u);
+  f.broadcast({others[1].str(), 1, TaskEventKind::picked_up, id, 0, "", 0, 0, 0});
+  EXPECT_EQ(holders_of(f, id), 1u) << "no award names " << others[1].str();
+  // The same round from an auctioneer later in the succession, to another robot.
+  msg::Award rival = first;
+  rival.auctioneer = auctioneer_succession(id, fleet).back().str();
+  rival.robot = others[0].str();
+  Outbox out;
+  f.agent(holder).on_award(rival, 0, WallTime{}, out);
+  EXPECT_EQ(holders_of(f, id), 1u) << holder.str() << " keeps it: its auctioneer comes first";
+  f.broadcast({others[0].str(), 2, TaskEventKind::picked_up, id, 0, "", 0, 0, 0});
+  EXPECT_EQ(holders_of(f, id), 0u) << holder.str() << " let it go";
 }
 
 // hmr-odta+'s move over the protocol. R0_0 (CL0, at Dock2) wins k (T1, Radiology to

@@ -1,6 +1,12 @@
 // Faults of the live fleet, each across the real processes (robot_agent, request_server,
 // sim_world over Cyclone DDS and HTTP), with this test watching the fleet's topics.
 #include <signal.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <map>
+#include <vector>
 
 #include <chrono>
 #include <cmath>
@@ -191,6 +197,172 @@ TEST(FleetFaults, SimWorldKilledAndRestartedResumesWhereItStoppedAndTheFleetCarr
     EXPECT_NE(event, "robot_failed") << e.dump();
   }
   EXPECT_EQ(delivered_by, std::vector<std::string>{holder});
+  EXPECT_TRUE(fleet.exited().empty()) << ::testing::PrintToString(fleet.exited());
+}
+
+// tests/faults/split_network.sh's namespaces for one test, removed when it ends.
+class SplitNetwork {
+ public:
+  // Empty `why_not()` once made; else why it could not be (not root, no iproute2, no netns).
+  SplitNetwork(std::string prefix, const std::vector<std::string>& nodes) : prefix_(std::move(prefix)) {
+    if (::geteuid() != 0 || test::ip_command().empty()) {
+      why_not_ = "needs root and iproute2 (ip netns)";
+      return;
+    }
+    run("down");  // a run killed before it could clean up
+    std::string names;
+    for (const auto& n : nodes) names += " " + n;
+    if (!run("up", names)) why_not_ = "split_network.sh up failed: " + output_;
+  }
+  ~SplitNetwork() { run("down"); }
+  const std::string& why_not() const { return why_not_; }
+  const std::string& prefix() const { return prefix_; }
+  bool split(const std::set<std::string>& side) {
+    std::string names;
+    for (const auto& n : side) names += " " + n;
+    return run("split", names);
+  }
+  bool heal() { return run("heal"); }
+  const std::string& output() const { return output_; }
+
+ private:
+  bool run(const std::string& command, const std::string& args = "") {
+    const std::string line = std::string(HMR_SPLIT_NETWORK) + " " + command + " " + prefix_ + args + " 2>&1";
+    output_.clear();
+    FILE* pipe = ::popen(line.c_str(), "r");
+    if (!pipe) return false;
+    char buffer[256];
+    while (std::fgets(buffer, sizeof buffer, pipe)) output_ += buffer;
+    return ::pclose(pipe) == 0;
+  }
+  std::string prefix_, why_not_, output_;
+};
+
+// The fleet split in two by the network (namespaces on bridges, tests/faults/split_network.sh),
+// the request server with the larger side, the world reaching both (it stands for physics), and
+// healed. The larger side keeps serving: new requests, and the one the smaller side held and had
+// not picked up (taken over once the cut-off robots' leases lapse). The smaller side delivers
+// what it had on board and starts no pickup. Healed, no request was picked up twice and each
+// has one record, which says what happened: the requests delivered on the cut-off side too.
+// The request the cut-off side holds cannot be picked up before its earliest time, well after the
+// split is noticed: a pickup in the lease's seconds before then is what this rule cannot cover
+// (docs/protocol.md, "Network partition").
+TEST(FleetFaults, AFleetSplitInTwoKeepsServingGivesNoRequestTwiceAndHasOneRecordPerRequestWhenHealed) {
+  constexpr double kRtf = 2.0;
+  std::vector<std::string> nodes{"world", "server"};
+  for (int c = 0; c < 4; ++c)
+    for (int i = 0; i < 2; ++i) nodes.push_back(RobotId{c, i}.str());
+  SplitNetwork network("hmrsplit" + std::to_string(test::test_slot().domain()), nodes);
+  if (!network.why_not().empty()) GTEST_SKIP() << network.why_not();
+  test::FleetOptions options;
+  options.discovery = test::Discovery::multicast;
+  options.netns_prefix = network.prefix();
+  test::RunningFleet fleet("split_network", 2, kRtf, options);
+  ASSERT_EQ(fleet.fleet().robot_count(), nodes.size() - 2);
+  ASSERT_TRUE(fleet.up(120s)) << fleet.logs();
+
+  const auto post = [&](double earliest_in_s) {
+    const double now = fleet.get("/healthz").value("time_s", 0.0);
+    const json body = {{"pickup", "Pharmacy"},       {"dropoff", "GeneralWard2"},       {"type", "T1"},
+                       {"demand_kg", 5},             {"earliest_time", now + earliest_in_s}, {"deadline", now + 3600},
+                       {"constraint", "soft"}};
+    std::int64_t id = 0;
+    fleet.in_server_network([&] {
+      auto http = fleet.client();
+      const auto r = http.Post("/api/v1/requests", body.dump(), "application/json");
+      if (r && r->status == 201) id = json::parse(r->body)["id"].get<std::int64_t>();
+      else ADD_FAILURE() << (r ? r->body : "no answer");
+    });
+    return id;
+  };
+  const auto request = [&](std::int64_t id) { return fleet.get("/api/v1/requests/" + std::to_string(id)); };
+  const auto robot_of = [](const json& r) { return r.contains("robot") && r["robot"].is_string() ? r["robot"].get<std::string>() : ""; };
+  const auto picked_up = [](const json& r) { return r.contains("picked_up_time") && r["picked_up_time"].is_number(); };
+  const auto status = [](const json& r) { return r.value("status", ""); };
+
+  // Two to be picked up at once; once on board, one that cannot be picked up for two simulated
+  // minutes.
+  std::vector<std::int64_t> now_ids{post(0), post(0)};
+  ASSERT_TRUE(now_ids[0] > 0 && now_ids[1] > 0);
+  ASSERT_TRUE(test::eventually([&] { return picked_up(request(now_ids[0])) && picked_up(request(now_ids[1])); }, 90s,
+                               200ms))
+      << request(now_ids[0]).dump() << "\n" << request(now_ids[1]).dump() << "\n" << fleet.logs();
+  const std::int64_t later = post(120);
+  ASSERT_GT(later, 0);
+  std::string later_holder;
+  ASSERT_TRUE(test::eventually(
+      [&] {
+        later_holder = robot_of(request(later));
+        return !later_holder.empty();
+      },
+      30s, 100ms))
+      << request(later).dump() << "\n" << fleet.logs();
+  // The smaller side: the later request's holder, a robot with a request on board if one still
+  // has it, and others up to three robots of eight; the server stays with the other five.
+  std::set<std::string> cut_off{later_holder};
+  std::optional<std::int64_t> carried_across;
+  for (const std::int64_t id : now_ids) {
+    const json r = request(id);
+    if (status(r) != "in_progress" || carried_across) continue;
+    if (cut_off.size() < 3 || cut_off.contains(robot_of(r))) {
+      cut_off.insert(robot_of(r));
+      carried_across = id;
+    }
+  }
+  for (const auto& n : nodes)
+    if (cut_off.size() < 3 && n != "world" && n != "server" && n.rfind("R3_", 0) != 0) cut_off.insert(n);
+  ASSERT_TRUE(network.split(cut_off)) << network.output();
+  std::cout << "cut off: " << ::testing::PrintToString(cut_off) << ", request " << later << " held there"
+            << (carried_across ? ", request " + std::to_string(*carried_across) + " on board there" : "") << "\n";
+
+  // The server's side sees the cut-off robots gone, takes the held request over and keeps serving.
+  ASSERT_TRUE(test::eventually([&] { return fleet.get("/healthz").value("robots_alive", 0) == 5; }, 60s, 200ms))
+      << fleet.get("/healthz").dump() << "\n" << fleet.logs();
+  std::vector<std::int64_t> during{post(0), post(0)};
+  const auto served_here = [&](std::int64_t id) {
+    const json r = request(id);
+    return status(r) == "completed" && !cut_off.contains(robot_of(r));
+  };
+  ASSERT_TRUE(test::eventually(
+      [&] { return served_here(during[0]) && served_here(during[1]) && served_here(later); }, 150s, 500ms))
+      << request(later).dump() << "\n" << request(during[0]).dump() << "\n" << request(during[1]).dump() << "\n"
+      << fleet.logs();
+
+  ASSERT_TRUE(network.heal()) << network.output();
+  ASSERT_TRUE(fleet.up(60s)) << fleet.get("/healthz").dump() << "\n" << fleet.logs();
+  std::vector<std::int64_t> all{now_ids[0], now_ids[1], later, during[0], during[1]};
+  ASSERT_TRUE(test::eventually(
+      [&] {
+        return std::all_of(all.begin(), all.end(), [&](std::int64_t id) { return status(request(id)) == "completed"; });
+      },
+      60s, 500ms))
+      << [&] {
+           std::string all_requests;
+           for (const auto id : all) all_requests += request(id).dump() + "\n";
+           return all_requests;
+         }() << fleet.logs();
+
+  // One record per request, each picked up and delivered once, by the robot its record names.
+  const json listed = fleet.get("/api/v1/requests?limit=100");
+  ASSERT_TRUE(listed.contains("requests")) << listed.dump();
+  std::map<std::int64_t, int> records;
+  for (const json& r : listed["requests"]) ++records[r["id"].get<std::int64_t>()];
+  EXPECT_EQ(records.size(), all.size());
+  for (const auto& [id, n] : records) EXPECT_EQ(n, 1) << "request " << id;
+  std::map<std::int64_t, std::vector<std::string>> pickups, deliveries;
+  for (const json& e : fleet.trace()) {
+    if (!e.contains("request") || !e["request"].is_number()) continue;
+    const auto id = e["request"].get<std::int64_t>();
+    if (e.value("event", "") == "picked_up") pickups[id].push_back(e["robot"]);
+    if (e.value("event", "") == "delivered") deliveries[id].push_back(e["robot"]);
+  }
+  for (const auto id : all) {
+    EXPECT_EQ(pickups[id].size(), 1u) << "request " << id << " picked up by " << ::testing::PrintToString(pickups[id]);
+    EXPECT_EQ(deliveries[id], pickups[id]) << "request " << id;
+    EXPECT_EQ(deliveries[id], std::vector<std::string>{robot_of(request(id))}) << "request " << id;
+  }
+  EXPECT_FALSE(cut_off.contains(robot_of(request(later)))) << "taken over by the server's side";
+  if (carried_across) EXPECT_TRUE(cut_off.contains(robot_of(request(*carried_across))));
   EXPECT_TRUE(fleet.exited().empty()) << ::testing::PrintToString(fleet.exited());
 }
 

@@ -4,15 +4,24 @@
 // fleet test suites so that they start the fleet one way; one fleet at a time per process.
 #pragma once
 
+#include <fcntl.h>
+#include <sched.h>
+#include <unistd.h>
+
 #include <nlohmann/json.hpp>
 
+#include <cerrno>
 #include <chrono>
+#include <cstring>
+#include <exception>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <iostream>
 #include <memory>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "hmr/fleet.hpp"
@@ -44,6 +53,8 @@ enum class Discovery {
   // other by multicast in about a minute, by unicast in under two (every announcement, heartbeat
   // and acknowledgement goes to each peer apart; docs/protocol.md, "Discovery configs").
   multicast_where_it_works,
+  // multicast.xml, always: for fleets on a network of namespaces of their own (netns_prefix).
+  multicast,
 };
 
 // How a test fleet starts, beyond its size and clock.
@@ -51,7 +62,37 @@ struct FleetOptions {
   std::vector<std::string> agent_args = {};  // more options for every robot_agent (its planning settings, say)
   Discovery discovery = Discovery::unicast;
   bool world_later = false;  // sim_world only on start_world(): the agents wait for its clock
+  // Each process in a network namespace of its own, <netns_prefix>-<name> (names: world,
+  // server, and each robot's id), made beforehand (tests/faults/split_network.sh). This test
+  // process reaches the server's HTTP from within its namespace (in_server_network).
+  std::string netns_prefix = {};
 };
+
+// Runs `fn` on a thread of its own in network namespace `name` (/run/netns/<name>): sockets it
+// opens are that namespace's. Throws if the namespace cannot be entered.
+inline void in_netns(const std::string& name, const std::function<void()>& fn) {
+  std::exception_ptr failure;
+  std::thread thread([&] {
+    try {
+      const int fd = ::open(("/run/netns/" + name).c_str(), O_RDONLY | O_CLOEXEC);
+      if (fd < 0 || ::setns(fd, CLONE_NEWNET) != 0)
+        throw std::runtime_error("cannot enter network namespace " + name + ": " + std::strerror(errno));
+      ::close(fd);
+      fn();
+    } catch (...) {
+      failure = std::current_exception();
+    }
+  });
+  thread.join();
+  if (failure) std::rethrow_exception(failure);
+}
+
+// Where `ip` (iproute2) is, or "".
+inline std::string ip_command() {
+  for (const char* path : {"/usr/sbin/ip", "/sbin/ip", "/usr/bin/ip", "/bin/ip"})
+    if (::access(path, X_OK) == 0) return path;
+  return {};
+}
 
 class RunningFleet {
  public:
@@ -62,7 +103,9 @@ class RunningFleet {
     dir_ = test_dir(name);
     fleet_file_ = small_fleet(dir_, per_class);
     discovery_config_ = "unicast.xml";
-    if (options.discovery == Discovery::multicast_where_it_works) {
+    if (options.discovery == Discovery::multicast) {
+      discovery_config_ = "multicast.xml";
+    } else if (options.discovery == Discovery::multicast_where_it_works) {
       if (const std::string why = multicast_unavailable(); why.empty())
         discovery_config_ = "multicast.xml";
       else
@@ -70,6 +113,7 @@ class RunningFleet {
     }
     env_ = {"CYCLONEDDS_URI=file://" + std::string(HMR_DATA_DIR) + "/cyclonedds/" + discovery_config_};
     const auto bin = bin_dir();
+    netns_prefix_ = options.netns_prefix;
     // Tokens on, as in every deployment: one operator's, for the tests' client and any hmr_load
     // started with env() ($HMR_TOKEN).
     token_ = issue_token(bin / "request_server", dir_ / "tokens.db", "operator", "fleet-test", dir_ / "token-add.log");
@@ -82,7 +126,7 @@ class RunningFleet {
       std::vector<std::string> argv{(bin / "robot_agent").string(), "--robot", id.str(), "--fleet", fleet_file_.string(),
                                     "--domain", domain_, "--insecure"};
       argv.insert(argv.end(), options.agent_args.begin(), options.agent_args.end());
-      agents_.push_back(std::make_unique<ChildProcess>(argv, dir_ / (id.str() + ".log"), env_));
+      agents_.push_back(std::make_unique<ChildProcess>(in_own_netns(id.str(), argv), dir_ / (id.str() + ".log"), env_));
     }
   }
 
@@ -115,9 +159,8 @@ class RunningFleet {
                                                 : "sim_world." + std::to_string(world_starts_ + 1) + ".log");
     ++world_starts_;
     world_ = std::make_unique<ChildProcess>(
-        std::vector<std::string>{(bin_dir() / "sim_world").string(), "--fleet", fleet_file_.string(), "--domain",
-                                 domain_, "--rtf", std::to_string(rtf_), "--state", world_state_file().string(),
-                                 "--insecure"},
+        in_own_netns("world", {(bin_dir() / "sim_world").string(), "--fleet", fleet_file_.string(), "--domain", domain_,
+                               "--rtf", std::to_string(rtf_), "--state", world_state_file().string(), "--insecure"}),
         log, env_);
   }
   // SIGKILL, as a crash of the world's process.
@@ -132,10 +175,10 @@ class RunningFleet {
                                                   : "request_server." + std::to_string(server_logs_.size() + 1) + ".log");
     server_logs_.push_back(log);
     server_ = std::make_unique<ChildProcess>(
-        std::vector<std::string>{(bin_dir() / "request_server").string(), "--fleet", fleet_file_.string(), "--domain",
-                                 domain_, "--port", std::to_string(port_), "--db", (dir_ / "requests.db").string(),
-                                 "--tokens", (dir_ / "tokens.db").string(), "--trace", (dir_ / "trace.jsonl").string(),
-                                 "--insecure"},
+        in_own_netns("server", {(bin_dir() / "request_server").string(), "--fleet", fleet_file_.string(), "--domain",
+                                domain_, "--port", std::to_string(port_), "--db", (dir_ / "requests.db").string(),
+                                "--tokens", (dir_ / "tokens.db").string(), "--trace", (dir_ / "trace.jsonl").string(),
+                                "--insecure"}),
         log, env_);
   }
   // SIGKILL: the server gets no chance to finish a request, flush or close anything, as in a
@@ -143,13 +186,22 @@ class RunningFleet {
   void kill_server() { server_->kill_hard(); }
   // The server answers HTTP (after a start or restart) within the deadline.
   bool server_ready(std::chrono::milliseconds timeout) const {
-    auto http = client();
-    return eventually(
-        [&] {
-          const auto r = http.Get("/healthz");
-          return r && r->status == 200;
-        },
-        timeout, std::chrono::milliseconds(100));
+    bool ready = false;
+    in_server_network([&] {
+      auto http = client();
+      ready = eventually(
+          [&] {
+            const auto r = http.Get("/healthz");
+            return r && r->status == 200;
+          },
+          timeout, std::chrono::milliseconds(100));
+    });
+    return ready;
+  }
+  // Runs `fn` where the server's port is reached: here, or in its namespace (netns_prefix).
+  void in_server_network(const std::function<void()>& fn) const {
+    if (netns_prefix_.empty()) fn();
+    else in_netns(netns_prefix_ + "-server", fn);
   }
 
   httplib::Client client() const {
@@ -162,31 +214,34 @@ class RunningFleet {
   // Every robot is alive at the server and sees every other (the fleet has discovered itself:
   // /healthz) within the deadline.
   bool up(std::chrono::milliseconds timeout) {
-    auto http = client();
     return eventually(
         [&] {
-          const auto r = http.Get("/healthz");
-          if (!r || r->status != 200) return false;
-          const json health = json::parse(r->body);
-          return health.value("robots_alive", std::size_t{0}) == fleet_.robot_count() &&
+          const json health = get("/healthz");
+          return !health.is_null() && health.value("robots_alive", std::size_t{0}) == fleet_.robot_count() &&
                  health.value("robots_seeing_all", std::size_t{0}) == fleet_.robot_count();
         },
         timeout, std::chrono::milliseconds(200));
   }
   // The body of a 200 answer, or null.
   json get(const std::string& path) {
-    auto http = client();
-    const auto r = http.Get(path);
-    return r && r->status == 200 ? json::parse(r->body) : json();
+    json body;
+    in_server_network([&] {
+      auto http = client();
+      const auto r = http.Get(path);
+      if (r && r->status == 200) body = json::parse(r->body);
+    });
+    return body;
   }
   // The server's whole trace (GET /api/v1/trace), in seq order.
   std::vector<json> http_trace() {
-    auto http = client();
-    const auto r = http.Get("/api/v1/trace?limit=100000");
     std::vector<json> lines;
-    if (!r || r->status != 200) return lines;
-    std::istringstream in(r->body);
-    for (std::string line; std::getline(in, line);) lines.push_back(json::parse(line));
+    in_server_network([&] {
+      auto http = client();
+      const auto r = http.Get("/api/v1/trace?limit=100000");
+      if (!r || r->status != 200) return;
+      std::istringstream in(r->body);
+      for (std::string line; std::getline(in, line);) lines.push_back(json::parse(line));
+    });
     return lines;
   }
   // The --trace file's lines. A crash may cut the last line it was writing (docs/trace.md): with
@@ -222,6 +277,15 @@ class RunningFleet {
   }
 
  private:
+  // `argv` as run in the process's own network namespace, when the fleet has them.
+  std::vector<std::string> in_own_netns(const std::string& name, std::vector<std::string> argv) const {
+    if (netns_prefix_.empty()) return argv;
+    std::vector<std::string> wrapped{ip_command(), "netns", "exec", netns_prefix_ + "-" + name};
+    wrapped.insert(wrapped.end(), argv.begin(), argv.end());
+    return wrapped;
+  }
+
+  std::string netns_prefix_;
   int port_;
   std::string domain_;
   std::string token_;  // an operator's, issued before the server starts

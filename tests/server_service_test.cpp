@@ -292,6 +292,27 @@ TEST(ServerService, ARobotThatIsGoneIsTracedAndWhatItHadOnBoardRejected) {
   EXPECT_EQ(core.service.trace(0, 20).back().record.event, "reassigned");
 }
 
+// A robot taken for gone was cut off (a network partition) and delivers what it had on board:
+// the delivery is what happened, and the request ends completed.
+TEST(ServerService, ARequestLostWithARobotThatComesBackAndDeliversItIsCompleted) {
+  TempDir dir;
+  RecordingLink link;
+  Core core(dir / "q.db", link);
+  core.service.submit(test::good_request());
+  core.service.on_awarded(1, R1, 3000);
+  core.service.on_task_event(event(TaskEvent::Kind::picked_up, R1, 1, 8000));
+  core.service.on_robot_state({{"robot", "R1_0"}, {"alive", true}, {"time_s", 9.0}});
+  core.service.on_robot_state({{"robot", "R1_0"}, {"alive", false}});
+  ASSERT_EQ(core.store.get(1)->state.status, RequestStatus::rejected);
+  EXPECT_FALSE(core.service.on_task_event(event(TaskEvent::Kind::delivered, R2, 1, 20000))) << "not its robot";
+  EXPECT_TRUE(core.service.on_task_event(event(TaskEvent::Kind::delivered, R1, 1, 20000)));
+  const auto state = core.store.get(1)->state;
+  EXPECT_EQ(state.status, RequestStatus::completed);
+  EXPECT_EQ(state.robot, R1);
+  EXPECT_FALSE(state.reason);
+  EXPECT_EQ(core.service.trace(0, 20).back().record.event, "delivered");
+}
+
 TEST(ServerService, RobotStatesKeepTheLatest) {
   TempDir dir;
   RecordingLink link;

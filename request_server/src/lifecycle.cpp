@@ -138,19 +138,24 @@ std::optional<Transition> task_event(const RequestState& s, const TaskEvent& e) 
       next.picked_up = e.t;
       return Transition{next, r};
 
-    case TaskEvent::Kind::delivered:
+    case TaskEvent::Kind::delivered: {
       if (!may_act(s, e.robot)) return std::nullopt;
       if (s.status == RequestStatus::pending && e.t < s.fleet_time) return std::nullopt;
       // Cancelled: the robot had it on board before the cancel reached it, so it was delivered
-      // anyway. The delivery is what happened, so it wins; cancelled_time stays on record.
+      // anyway. Rejected as lost with its robot (lost_with): the robot was cut off, not gone (a
+      // network partition), and delivered it meanwhile. The delivery is what happened, so it
+      // wins; cancelled_time and the loss stay in the trace.
+      const bool lost_with_it = s.status == RequestStatus::rejected && s.picked_up && s.robot == e.robot;
       if (s.status != RequestStatus::pending && s.status != RequestStatus::in_progress &&
-          s.status != RequestStatus::cancelled)
+          s.status != RequestStatus::cancelled && !lost_with_it)
         return std::nullopt;
+      if (lost_with_it) next.reason.reset();
       next.status = RequestStatus::completed;
       next.robot = e.robot;
       next.delivered = e.t;
       next.penalty = e.penalty;
       return Transition{next, r};
+    }
 
     case TaskEvent::Kind::dropped:
       // The robot let it go: back in the queue, to be offered again.

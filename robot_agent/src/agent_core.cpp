@@ -190,7 +190,7 @@ void AgentCore::answer(const KnownRequest& known, unsigned round, const std::str
 
 std::optional<AgentCore::SwapProposal> AgentCore::own_swap(Millis sim, const ServiceRequest& request,
                                                            const Bid& bid) const {
-  if (!config_.hmr_odta_plus || blocked_ || (bid.feasible() && bid.marginal_penalty == 0)) return std::nullopt;
+  if (!config_.hmr_odta_plus || !takes_work() || (bid.feasible() && bid.marginal_penalty == 0)) return std::nullopt;
   std::vector<RequestId> keep;  // a reservation is not this robot's to give
   for (const auto& [id, reservation] : reserved_) keep.push_back(id);
   const auto swap = execution_.best_swap(sim, request, BidMethod::fast, keep);
@@ -465,7 +465,7 @@ void AgentCore::offer_swap(const msg::Offer& offer, Millis sim, WallTime wall, O
   const auto known = requests_.find(id);
   const auto taker = RobotId::parse(offer.give_up_to);
   std::optional<RobotExecution::SwapBid> swap;
-  if (known != requests_.end() && known->second.resolution == Resolution::open && taker && !blocked_ &&
+  if (known != requests_.end() && known->second.resolution == Resolution::open && taker && takes_work() &&
       held_from_.contains(give_up) && !reserved_.contains(give_up))
     swap = execution_.bid_without(sim, known->second.request, give_up);  // none once picked up
   if (!swap) {
@@ -748,7 +748,21 @@ void AgentCore::publish_dropped(RequestId id, Millis sim, Outbox& out) {
 void AgentCore::on_task_event(const msg::TaskEvent& event, Millis sim, WallTime wall, Outbox& out) {
   const auto it = requests_.find(event.request_id);
   if (it == requests_.end()) return;
-  if (event.kind == TaskEventKind::picked_up) it->second.picked_up = true;
+  if (event.kind == TaskEventKind::picked_up) {
+    it->second.picked_up = true;
+    // The robot the fleet's latest award names has it on board (both sides of a partition gave
+    // it out): not ours any more.
+    if (event.robot != config_.self.str() && it->second.robot == event.robot) {
+      set_aside_.erase(event.request_id);
+      if (const auto held = held_from_.find(event.request_id);
+          held != held_from_.end() && execution_.cancel(sim, event.request_id)) {
+        held_from_.erase(held);
+        out.notes.push_back("request " + std::to_string(event.request_id) + " picked up by " + event.robot +
+                            ": let go");
+        command_body(sim, out);
+      }
+    }
+  }
   if (event.kind == TaskEventKind::delivered) it->second.resolution = Resolution::delivered;
   if (event.kind != TaskEventKind::dropped) return;
   const bool own = event.robot == config_.self.str();  // already reopened when we dropped it
@@ -768,7 +782,9 @@ void AgentCore::on_peer(RobotId robot, bool alive, Millis sim, WallTime wall, Ou
   // The view's changes after start-up are logged: a fleet whose robots do not all see each other
   // holds README command 1 at its start (seen once: 48 of 80 robots seeing all for 300 s).
   const auto view = [&] { return std::to_string(alive_.size()) + " of " + std::to_string(fleet_.robot_count()); };
+  const bool had_quorum = has_quorum();
   if (alive) {
+    lost_.erase(robot);
     if (alive_.insert(robot).second) {
       view_grew_wall_ = wall;
       if (discovered_) out.notes.push_back("peer " + robot.str() + " back: sees " + view());
@@ -777,17 +793,24 @@ void AgentCore::on_peer(RobotId robot, bool alive, Millis sim, WallTime wall, Ou
       discovered_ = true;
       out.notes.push_back("sees the whole fleet: " + view());
     }
+    if (!had_quorum && has_quorum()) {
+      quorum_back_wall_ = wall;
+      if (discovered_) out.notes.push_back("quorum back: sees " + view());
+    }
     return;
   }
-  if (alive_.erase(robot)) out.notes.push_back("peer " + robot.str() + " gone: sees " + view());
+  if (alive_.erase(robot)) {
+    lost_.insert(robot);
+    out.notes.push_back("peer " + robot.str() + " gone: sees " + view());
+  }
+  if (had_quorum && !has_quorum()) {
+    out.notes.push_back("quorum lost: sees " + view() + "; takes no work and starts no pickup until it sees a majority");
+    quorum_back_wall_.reset();
+    set_aside_unpicked(sim, out);
+  }
   // What it held and had not picked up goes back to the fleet (the responsible auctioneer among
   // the living opens it below, in a new round); what it had on board is lost with it.
-  for (auto& [id, known] : requests_) {
-    if (known.resolution != Resolution::assigned || known.robot != robot.str() || known.picked_up) continue;
-    known.resolution = Resolution::open;
-    known.robot.clear();
-    out.notes.push_back("request " + std::to_string(id) + " of " + robot.str() + ", gone: auctioned again");
-  }
+  if (has_quorum()) reopen_requests_of_lost(sim, wall, out);
   // Auctions waiting on it: stop waiting; an offer to it is as good as declined. A hand-over
   // from it, or to it, is given up (what it held goes back to the fleet above).
   std::vector<RequestId> to_close, to_reopen, hand_overs_off;
@@ -810,7 +833,63 @@ void AgentCore::on_peer(RobotId robot, bool alive, Millis sim, WallTime wall, Ou
     if (auctions_.contains(id)) open_auction(id, sim, wall, out);
   for (RequestId id : to_close)
     if (auctions_.contains(id) && !auctions_.at(id).offered_to) end_stage(id, sim, wall, out);
+  if (discovered_ && has_quorum()) take_over_orphans(sim, wall, out);
+}
+
+void AgentCore::reopen_requests_of_lost(Millis sim, WallTime wall, Outbox& out) {
+  for (auto& [id, known] : requests_) {
+    if (known.resolution != Resolution::assigned || known.picked_up) continue;
+    const auto holder = RobotId::parse(known.robot);
+    if (!holder || !lost_.contains(*holder)) continue;
+    known.resolution = Resolution::open;
+    known.robot.clear();
+    out.notes.push_back("request " + std::to_string(id) + " of " + holder->str() + ", gone: auctioned again");
+  }
   if (discovered_) take_over_orphans(sim, wall, out);
+}
+
+void AgentCore::set_aside_unpicked(Millis sim, Outbox& out) {
+  std::vector<RequestId> unpicked;
+  for (const auto& [id, held] : held_from_)
+    if (!reserved_.contains(id)) unpicked.push_back(id);
+  bool changed = false;
+  for (RequestId id : unpicked) {
+    if (!execution_.cancel(sim, id)) continue;  // on board: delivered as planned
+    changed = true;
+    set_aside_[id] = held_from_.at(id);
+    held_from_.erase(id);
+    out.notes.push_back("request " + std::to_string(id) + " set aside until a majority is seen again");
+  }
+  if (changed) command_body(sim, out);
+}
+
+void AgentCore::settle_quorum_back(Millis sim, WallTime wall, Outbox& out) {
+  quorum_back_wall_.reset();
+  const auto aside = std::exchange(set_aside_, {});
+  for (const auto& [id, held] : aside) {
+    const auto it = requests_.find(id);
+    if (it == requests_.end()) continue;
+    const KnownRequest& known = it->second;
+    const bool another = !known.robot.empty() && known.robot != config_.self.str();
+    // The other side gave it to another robot in a later round while we were cut off: theirs.
+    if (another && known.award_round > held.round) {
+      out.notes.push_back("request " + std::to_string(id) + " set aside went to " + known.robot + " meanwhile: let go");
+      continue;
+    }
+    if (known.resolution != Resolution::assigned && known.resolution != Resolution::open) continue;  // settled
+    const Bid bid = own_bid(sim, known.request);
+    if (!another && bid.feasible()) {
+      execution_.assign(sim, known.request, bid);
+      held_from_[id] = held;
+      out.notes.push_back("request " + std::to_string(id) + " taken back into the plan");
+      continue;
+    }
+    // It no longer fits (or whose it is is unclear): let go (DROPPED), and the fleet auctions it again.
+    out.notes.push_back("request " + std::to_string(id) + " set aside no longer fits: let go");
+    publish_dropped(id, sim, out);
+  }
+  reopen_requests_of_lost(sim, wall, out);
+  command_body(sim, out);
 }
 
 void AgentCore::take_over_orphans(Millis sim, WallTime wall, Outbox& out) {
@@ -821,7 +900,7 @@ void AgentCore::take_over_orphans(Millis sim, WallTime wall, Outbox& out) {
 }
 
 Bid AgentCore::own_bid(Millis sim, const ServiceRequest& request) const {
-  if (!blocked_) return execution_.bid(sim, request);
+  if (takes_work()) return execution_.bid(sim, request);
   Bid none;
   none.robot = config_.self;
   none.status = Infeasibility::type;  // the least reason: never the one a rejection names
@@ -1061,10 +1140,12 @@ void AgentCore::replan_with(PlanningOptions options, Millis sim, Outbox& out) {
 void AgentCore::tick(Millis sim, WallTime wall, Outbox& out) {
   if (!view_grew_wall_) view_grew_wall_ = wall;
   if (!discovered_ && wall - *view_grew_wall_ >= config_.discovery_grace) discovered_ = true;
-  if (discovered_ && !took_over_) {
+  if (discovered_ && !took_over_ && has_quorum()) {
     took_over_ = true;
     take_over_orphans(sim, wall, out);
   }
+  if (quorum_back_wall_ && has_quorum() && wall - *quorum_back_wall_ >= config_.discovery_grace)
+    settle_quorum_back(sim, wall, out);
   publish_events(config_.driven_by_body ? execution_.finish_waits(sim) : execution_.advance_to(sim), out);
   command_body(sim, out);
 
@@ -1125,6 +1206,7 @@ WallTime AgentCore::next_timer(WallTime wall) const {
       next = std::min(next, auction.offered_to ? auction.offered_wall + config_.reply_window
                                                : auction.opened_wall + config_.bid_window);
   for (const auto& [id, reservation] : reserved_) next = std::min(next, reservation.since + config_.reservation_window);
+  if (quorum_back_wall_) next = std::min(next, *quorum_back_wall_ + config_.discovery_grace);
   return std::max(next, wall);
 }
 

@@ -90,7 +90,9 @@ std::optional<Transition> reject(const RequestState& s, RequestId id, const std:
 // picked_up, delivered or dropped; std::nullopt for the robot-only kinds.
 std::optional<Transition> task_event(const RequestState& s, const TaskEvent& e);
 // `robot` failed (its process gone) at `t` with the request on board: nobody can deliver it.
-// What it held and had not picked up the fleet auctions again (traced `reassigned`).
+// What it held and had not picked up the fleet auctions again (traced `reassigned`). Should the
+// robot deliver it after all (it was cut off by a network partition, not gone), task_event
+// makes the request completed.
 std::optional<Transition> lost_with(const RequestState& s, RequestId id, RobotId robot, Millis t);
 
 // A user's cancel: allowed while pending, or in progress and not yet picked up.

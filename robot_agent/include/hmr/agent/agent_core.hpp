@@ -109,6 +109,13 @@ class AgentCore {
   // so (DROPPED) and the fleet auctions it again. False if it does not hold it or has it on board.
   bool drop(RequestId id, Millis sim, Outbox& out);
   bool blocked() const { return blocked_; }
+  // A strict majority of the robots it has seen alive, itself included, is alive in its view
+  // (the fleet file may list robots switched off). Without one (a network partition may have
+  // put it on the smaller side) it takes no work, starts no pickup and takes over no lost
+  // robot's requests (docs/protocol.md, "Network partition").
+  bool has_quorum() const { return alive_.size() > lost_.size(); }
+  // Requests this robot holds but set aside while it has no quorum (out of its plan).
+  std::size_t set_aside() const { return set_aside_.size(); }
   // A robot let a request go (DROPPED): it is auctioned again. Pickups and deliveries tell
   // which requests a robot that fails takes with it.
   void on_task_event(const msg::TaskEvent& event, Millis sim, WallTime wall, Outbox& out);
@@ -228,6 +235,14 @@ class AgentCore {
   void accept(RequestId id, const RobotId& robot, Millis sim, Outbox& out);  // writes the award, then ends
   void end_assigned(RequestId id, const RobotId& robot);  // our auction of `id` ended with `robot` holding it
   void take_over_orphans(Millis sim, WallTime wall, Outbox& out);
+  // The requests lost robots held and had not picked up go back to the fleet (with a quorum only).
+  void reopen_requests_of_lost(Millis sim, WallTime wall, Outbox& out);
+  // Quorum lost: the requests held and not picked up leave the plan, set aside (on-board ones
+  // are still delivered). Quorum back, for discovery_grace (the other side's awards and
+  // pickups heard meanwhile): each is taken back if still ours and it fits, else let go.
+  void set_aside_unpicked(Millis sim, Outbox& out);
+  void settle_quorum_back(Millis sim, WallTime wall, Outbox& out);
+  bool takes_work() const { return !blocked_ && has_quorum(); }
   void publish_events(const std::vector<ExecutionEvent>& events, Outbox& out);
   // Tells the body to drive the plan's front segment, once per segment; `renew` tells it again
   // (the leg turned urgent).
@@ -251,6 +266,8 @@ class AgentCore {
   FloorEnergyEstimator floor_energy_;
   std::uint64_t leg_sequence_ = 0;
   std::set<RobotId> alive_;
+  std::set<RobotId> lost_;  // seen alive, then gone: what they held may be auctioned again
+  std::optional<WallTime> quorum_back_wall_;  // quorum regained then, not yet settled
   std::map<RequestId, KnownRequest> requests_;
   std::map<RequestId, Auction> auctions_;  // the ones this robot runs
   // Bids that came before their auction opened here (a robot bids on a request as soon as it
@@ -266,6 +283,7 @@ class AgentCore {
     unsigned round = 0;      // in which round
   };
   std::map<RequestId, Held> held_from_;  // the requests this robot holds
+  std::map<RequestId, Held> set_aside_;  // held, but out of the plan while without quorum
   // Requests reserved here for a hand-over (held_from_ names the auctioneer and round too): in
   // the plan, never picked up until the holder's award hands them over.
   struct Reservation {
