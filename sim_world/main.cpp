@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <filesystem>
 #include <optional>
 #include <stdexcept>
 #include <utility>
@@ -121,9 +122,16 @@ int main(int argc, char** argv) {
     if (overtaking == "off") params.pass_offset_m = 0.0;
     world::World sim(std::move(map), fleet.energy, params);
     const bool resumed = add_bodies(sim, fleet, state_file, robots_per_class);
+    // The replay reads the fleet and map files beside the recording (a folder moved keeps working):
+    // their paths are written relative to it, whatever this process's working folder.
+    const auto beside_record = [&](const std::string& file) {
+      if (record_file.empty()) return file;
+      return std::filesystem::absolute(file).lexically_relative(std::filesystem::absolute(record_file).parent_path()).string();
+    };
     std::optional<std::ofstream> record =
         open_recording(record_file, resumed,
-                       {fleet_file, map_file, params.step_ms, robots_per_class, overtaking == "on"});
+                       {beside_record(fleet_file), beside_record(map_file), params.step_ms, robots_per_class,
+                        overtaking == "on"});
     world::WorldNode node(sim, fleet,
                           {static_cast<std::uint32_t>(domain), rtf, std::chrono::milliseconds(publish_ms),
                            std::chrono::milliseconds(clock_ms), stall_after, record ? &*record : nullptr, dds.security_dir, state_file});

@@ -172,6 +172,12 @@ add_test(NAME sim_world.replay_reports_stalls
          COMMAND sim_world --replay ${CMAKE_CURRENT_SOURCE_DIR}/data/washroom1-jam.world.jsonl --stall-report-s 3)
 set_tests_properties(sim_world.replay_reports_stalls PROPERTIES LABELS integration
   PASS_REGULAR_EXPRESSION "t=[0-9.]+ s R[0-9]_[0-9]+ has not got closer to its goal for 3 s: command [0-9]+ \\(follow, [0-9.]+ m left\\)")
+# A recording names the fleet and map files relative to itself, whatever the recorder's working
+# folder (hmr_fleet's runs passed hmr-run/fleet.json): replayed from another folder, it finds them.
+add_test(NAME sim_world.recording_replays_from_another_folder
+         COMMAND with_test_slot sh -c "rm -rf ${CMAKE_CURRENT_BINARY_DIR}/recorded && mkdir ${CMAKE_CURRENT_BINARY_DIR}/recorded && cd ${PROJECT_SOURCE_DIR} && timeout -s INT 3 $<TARGET_FILE:sim_world> --insecure --domain {domain} --fleet deploy/config/fleet-er-ua.json --map deploy/maps/hospital.map --record ${CMAKE_CURRENT_BINARY_DIR}/recorded/world.jsonl; cd / && $<TARGET_FILE:sim_world> --replay ${CMAKE_CURRENT_BINARY_DIR}/recorded/world.jsonl --replay-extra-s 1")
+set_tests_properties(sim_world.recording_replays_from_another_folder PROPERTIES LABELS integration TIMEOUT 60
+  PASS_REGULAR_EXPRESSION "replay over at t=[0-9.]+ s: 0 stalls")
 add_test(NAME sim_world.replay_refuses_a_missing_log COMMAND sim_world --replay ${CMAKE_CURRENT_BINARY_DIR}/no-such-log.jsonl)
 set_tests_properties(sim_world.replay_refuses_a_missing_log PROPERTIES LABELS integration PASS_REGULAR_EXPRESSION "cannot read .*no-such-log.jsonl")
 
