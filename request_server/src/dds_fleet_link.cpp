@@ -75,10 +75,10 @@ void DdsFleetLink::announce_request(const ServiceRequest& request) {
     held_[request.id] = {message, std::chrono::steady_clock::now() + kAnnounceDelay};
   }
   const std::vector<int> first = bidding_classes(fleet_, request.type, 0);
-  for (int c : first) notices_.at(dds::auctioneer_partition(c)).write({request.id, message});
+  for (int c : first) notices_.at(dds::auctioneer_partition(c)).write_once({request.id, message});
   const RobotId chosen = auctioneer(request.id, fleet_);
   if (std::find(first.begin(), first.end(), chosen.cls) == first.end())
-    notices_.at(dds::auctioneer_partition(chosen.cls, dds::auctioneer_group(chosen.index))).write({request.id, message});
+    notices_.at(dds::auctioneer_partition(chosen.cls, dds::auctioneer_group(chosen.index))).write_once({request.id, message});
 }
 
 void DdsFleetLink::publish_held(std::optional<RequestId> id) {

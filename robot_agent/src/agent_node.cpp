@@ -244,7 +244,7 @@ void AgentNode::note_peers(Millis sim, WallTime wall, Outbox& out) {
 }
 
 void AgentNode::publish(const Outbox& out, Millis sim) {
-  for (const auto& m : out.calls) calls_out_.write(m);
+  for (const auto& m : out.calls) calls_out_.write_once(m);
   for (const auto& m : out.bids) send(bids_out_, m);
   for (const auto& m : out.offers) send(offers_out_, m);
   for (const auto& m : out.awards) awards_out_.write(m);
@@ -269,7 +269,7 @@ std::vector<M> AgentNode::plausible(std::vector<M> taken) const {
 template <class M>
 void AgentNode::send(std::map<std::string, dds::Writer<M>>& writers, const M& message) {
   if (const auto route = routing_.route(message))
-    writers.at(partition(*route)).write(message);
+    writers.at(partition(*route)).write_once(message);
   else
     std::fprintf(stderr, "%s: not answering %s, not in the fleet\n", name_.c_str(), addressee(message).c_str());
 }

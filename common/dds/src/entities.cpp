@@ -337,6 +337,13 @@ void Writer<M>::write(const M& message) {
 }
 
 template <class M>
+void Writer<M>::write_once(const M& message) {
+  const CSample<M> sample(message);
+  check(dds_write(Access::handle(*this), sample.get()), "dds_write");
+  check(dds_unregister_instance(Access::handle(*this), sample.get()), "dds_unregister_instance");
+}
+
+template <class M>
 void Writer<M>::dispose(const M& message) {
   check(dds_dispose(Access::handle(*this), CSample<M>(message).get()), "dds_dispose");
 }

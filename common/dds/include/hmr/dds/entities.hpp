@@ -171,6 +171,10 @@ class Writer : public detail::Entity {
   Writer(Participant& participant, Topic<M>& topic, const Qos& qos);
 
   void write(const M& message);
+  // write, then unregister: for a message of an instance that is not written again (a bid, a
+  // call), so that neither this writer nor any reader keeps the instance once the sample is
+  // taken; else every key ever written stays in every matched reader for the writer's life.
+  void write_once(const M& message);
   void dispose(const M& message);     // the instance of message's key: readers see disposed
   void unregister(const M& message);  // this writer stops updating the instance (no_writers once no writer is left)
   std::size_t matched_readers() const;
