@@ -362,7 +362,9 @@ TEST(FleetFaults, AFleetSplitInTwoKeepsServingGivesNoRequestTwiceAndHasOneRecord
     EXPECT_EQ(deliveries[id], std::vector<std::string>{robot_of(request(id))}) << "request " << id;
   }
   EXPECT_FALSE(cut_off.contains(robot_of(request(later)))) << "taken over by the server's side";
-  if (carried_across) EXPECT_TRUE(cut_off.contains(robot_of(request(*carried_across))));
+  if (carried_across) {
+    EXPECT_TRUE(cut_off.contains(robot_of(request(*carried_across))));
+  }
   EXPECT_TRUE(fleet.exited().empty()) << ::testing::PrintToString(fleet.exited());
 }
 
