@@ -205,8 +205,8 @@ class SplitNetwork {
  public:
   // Empty `why_not()` once made; else why it could not be (not root, no iproute2, no netns).
   SplitNetwork(std::string prefix, const std::vector<std::string>& nodes) : prefix_(std::move(prefix)) {
-    if (::geteuid() != 0 || test::ip_command().empty()) {
-      why_not_ = "needs root and iproute2 (ip netns)";
+    if (::geteuid() != 0 || test::system_program("ip").empty() || test::system_program("nsenter").empty()) {
+      why_not_ = "needs root, iproute2 (ip netns, bridge) and nsenter";
       return;
     }
     run("down");  // a run killed before it could clean up

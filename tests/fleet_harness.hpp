@@ -87,10 +87,11 @@ inline void in_netns(const std::string& name, const std::function<void()>& fn) {
   if (failure) std::rethrow_exception(failure);
 }
 
-// Where `ip` (iproute2) is, or "".
-inline std::string ip_command() {
-  for (const char* path : {"/usr/sbin/ip", "/sbin/ip", "/usr/bin/ip", "/bin/ip"})
-    if (::access(path, X_OK) == 0) return path;
+// Where program `name` is among the system's folders (ip and bridge of iproute2, nsenter of
+// util-linux), or "".
+inline std::string system_program(const std::string& name) {
+  for (const char* dir : {"/usr/sbin/", "/sbin/", "/usr/bin/", "/bin/"})
+    if (const std::string path = dir + name; ::access(path.c_str(), X_OK) == 0) return path;
   return {};
 }
 
@@ -280,7 +281,8 @@ class RunningFleet {
   // `argv` as run in the process's own network namespace, when the fleet has them.
   std::vector<std::string> in_own_netns(const std::string& name, std::vector<std::string> argv) const {
     if (netns_prefix_.empty()) return argv;
-    std::vector<std::string> wrapped{ip_command(), "netns", "exec", netns_prefix_ + "-" + name};
+    // nsenter enters the namespace's network alone; `ip netns exec` also remounts / (not in a chroot).
+    std::vector<std::string> wrapped{system_program("nsenter"), "--net=/run/netns/" + netns_prefix_ + "-" + name};
     wrapped.insert(wrapped.end(), argv.begin(), argv.end());
     return wrapped;
   }

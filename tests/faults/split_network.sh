@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # A network that a test can split in two and heal, of Linux network namespaces (root only):
 #
-#   split_network.sh up PREFIX WORLD NODE...   a namespace PREFIX-<name> per node, each on one
+#   split_network.sh up PREFIX WORLD NODE...   a namespace PREFIX-<name> per node (a process joins
+#                                              one with nsenter --net=/run/netns/PREFIX-<name>), each on one
 #                                              link (eth0, 10.77.0.x/24, multicast routed)
 #   split_network.sh split PREFIX NODE...      the named nodes on one side, the others on the other
 #   split_network.sh heal PREFIX               one network again
@@ -12,19 +13,22 @@
 # only through bridge W, where WORLD's link ends. Splitting isolates W's ports to A and B from
 # each other (a bridge forwards between isolated ports never), so both sides still reach WORLD:
 # the simulated world stands for physics, which a network partition does not split.
+# Inside a namespace by nsenter, which enters its network alone: `ip -n` and `ip netns exec` also
+# remount / in a mount namespace of their own, which fails in a chroot (no mount at its /).
 set -euo pipefail
 cmd=${1:?usage: split_network.sh up|split|heal|down PREFIX ...}
 P=${2:?a namespace prefix}
 shift 2
 hub="$P-hub"
-in_hub() { ip -n "$hub" "$@"; }
+in_ns() { local ns=$1; shift; nsenter --net="/run/netns/$ns" "$@"; }
+in_hub() { in_ns "$hub" ip "$@"; }
 node_link() {  # NAME IP BRIDGE
   ip netns add "$P-$1"
-  ip -n "$P-$1" link set lo up
-  ip -n "$P-$1" link add eth0 type veth peer name "p-$1" netns "$hub"
-  ip -n "$P-$1" addr add "$2/24" dev eth0
-  ip -n "$P-$1" link set eth0 up
-  ip -n "$P-$1" route add 224.0.0.0/4 dev eth0
+  in_ns "$P-$1" ip link set lo up
+  in_ns "$P-$1" ip link add eth0 type veth peer name "p-$1" netns "$hub"
+  in_ns "$P-$1" ip addr add "$2/24" dev eth0
+  in_ns "$P-$1" ip link set eth0 up
+  in_ns "$P-$1" ip route add 224.0.0.0/4 dev eth0
   in_hub link set "p-$1" master "$3" up
 }
 case $cmd in
@@ -50,9 +54,9 @@ case $cmd in
     done ;;
   split)
     for n in "$@"; do in_hub link set "p-$n" master brB; done
-    for side in A B; do bridge -n "$hub" link set dev "w-$side" isolated on; done ;;
+    for side in A B; do in_ns "$hub" bridge link set dev "w-$side" isolated on; done ;;
   heal)
-    for side in A B; do bridge -n "$hub" link set dev "w-$side" isolated off; done ;;
+    for side in A B; do in_ns "$hub" bridge link set dev "w-$side" isolated off; done ;;
   down)
     for ns in $(ip netns list | awk '{print $1}' | grep "^$P-" || true); do ip netns del "$ns"; done ;;
   *) echo "split_network.sh: unknown command '$cmd' (up, split, heal, down)" >&2; exit 2 ;;
