@@ -211,6 +211,9 @@ Pgm read_pgm(const std::filesystem::path& file) {
   if (*maxval < 1 || *maxval > 255) return fail("only 8-bit PGM images are supported (maxval 1..255)");
   Pgm pgm{static_cast<int>(*w), static_cast<int>(*h), {}};
   const std::size_t n = static_cast<std::size_t>(*w * *h);
+  // Every pixel takes a byte at least: a short file declaring a huge image is refused before
+  // anything is allocated for it (a 60-byte P2 file asked for 3.2 GB).
+  if (data.size() < pos || data.size() - pos < n) return fail("image data is truncated");
   pgm.gray.reserve(n);
   const double scale = 255.0 / static_cast<double>(*maxval);
   if (binary) {
@@ -340,7 +343,21 @@ std::vector<NamedLocation> read_ros_locations(const std::filesystem::path& json_
   return locations;
 }
 
+Map load_ros_checked(const std::filesystem::path& yaml_file);
+
+// Whatever goes wrong reading outside files is the input's fault: said as a MapError, never an
+// exception of another kind that a caller does not expect (fuzz.short_runs once ended with one).
 Map load_ros(const std::filesystem::path& yaml_file) {
+  try {
+    return load_ros_checked(yaml_file);
+  } catch (const MapError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw MapError(yaml_file.string() + ": " + e.what());
+  }
+}
+
+Map load_ros_checked(const std::filesystem::path& yaml_file) {
   const RosMapYaml yaml = read_ros_yaml(yaml_file);
   const std::filesystem::path dir = yaml_file.parent_path();
   OccupancyGrid grid = ros_grid(read_pgm(dir / yaml.image), yaml);  // an absolute path replaces dir
