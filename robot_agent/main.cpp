@@ -27,7 +27,7 @@ struct Options {
   hmr::DdsJoin dds;
   std::uint64_t domain = 0, bid_window = 500, reply_window = 1500, grace = 3000, state_period = 1000;
   bool no_world = false;
-  double rtf = 1.0, energy_reserve = 0.1, hard_margin = -1, blocked_after = 120;
+  double rtf = 1.0, energy_reserve = 0.1, energy_floor = 0.03, hard_margin = -1, blocked_after = 120;
   double bound_quantile = hmr::TravelEstimator::Options{}.bound_quantile;
   hmr::RobotId id;  // parsed from `robot`
 };
@@ -52,6 +52,9 @@ Options parse_options(int argc, char** argv) {
   cli.option("energy-reserve", "SHARE",
              "Battery share kept beyond the minimum energy ME at every stop: the body's motion costs more than\n"
              "      the plan's estimate (dodging, corners)", o.energy_reserve);
+  cli.option("energy-floor", "SHARE",
+             "Battery share beyond ME a plan keeps even when it spends the reserve (the body used more than\n"
+             "      planned; at most the reserve): the leg to the dock costs more than its estimate too", o.energy_floor);
   cli.choice("travel", {"learned", "fleet", "nominal"},
              "Leg times and energy to plan with: learned from the legs of the robot's class (from the fleet\n"
              "      file's travel model and energy_factor until enough are driven), the fleet file's alone, or\n"
@@ -107,6 +110,8 @@ hmr::agent::NodeConfig node_config(const Options& o, hmr::RobotId id, const hmr:
   config.driven_by_body = !o.no_world;
   config.planning.capacity = o.capacity == "on-board" ? hmr::CapacityRule::on_board : hmr::CapacityRule::whole_list;
   config.planning.energy_reserve = o.energy_reserve;
+  if (!(o.energy_floor >= 0.0 && o.energy_floor < 1.0)) throw std::runtime_error("--energy-floor must be in [0, 1)");
+  config.execution.energy_floor = o.energy_floor;
   config.planning.travel = o.travel == "nominal" ? hmr::TravelModel{} : fleet.robot_class(id.cls).travel;
   config.learn_travel = o.travel == "learned";
   config.energy_factor = o.travel == "nominal" ? 1.0 : fleet.robot_class(id.cls).energy_factor;

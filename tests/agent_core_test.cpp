@@ -610,6 +610,51 @@ TEST_F(AgentCoreTest, ABlockedRobotHandsBackWhatItHasNotPickedUpAndBidsOnNothing
   EXPECT_FALSE(holder.blocked());
 }
 
+TEST_F(AgentCoreTest, ARobotWhoseBatteryRunsFlatReportsItselfFailedAndHandsBackWhatItHasNotPickedUp) {
+  AgentConfig base;
+  base.driven_by_body = true;
+  Fleetlet f(fleet, map, eight(), 6, base);
+  const auto requests = stream(2, 4, DeadlineConfig::five_to_ten_e);
+  f.post(wire(requests[0]));
+  f.settle();
+  ASSERT_EQ(f.awards.back().state, msg::AwardState::ASSIGNED);
+  const RobotId flat = *RobotId::parse(f.awards.back().robot);
+  AgentCore& holder = f.agent(flat);
+  const msg::MotionCommand command = f.motions.at(flat);
+  const auto body = [&](Millis t, double energy_j, bool charging = false) {
+    return msg::WorldRobot{flat.str(), t, 10.0, 5.0, 0.0, 0.0, energy_j, charging, static_cast<std::uint32_t>(command.command_id), false};
+  };
+  Outbox out;
+  holder.on_body(body(0, 0.0, true), 0, out);       // on a slot at 0 J, charging: not flat
+  holder.on_body(body(1000, 0.0), 1000, out);       // empty, for under 30 s
+  holder.on_body(body(30000, 0.5), 30000, out);
+  EXPECT_FALSE(holder.flat());
+  EXPECT_TRUE(out.events.empty());
+  holder.on_body(body(31000, 0.5), 31000, out);     // empty for 30 s, away from a charge
+  EXPECT_TRUE(holder.flat());
+  ASSERT_EQ(out.events.size(), 2u);
+  EXPECT_EQ(out.events[0].kind, TaskEventKind::dropped);
+  EXPECT_EQ(out.events[0].request_id, requests[0].id);
+  EXPECT_EQ(out.events[1].kind, TaskEventKind::robot_failed);
+  EXPECT_EQ(out.events[1].robot, flat.str());
+  EXPECT_TRUE(holder.execution().srl().empty());
+  Outbox state;
+  holder.tick(31000, WallTime{} + std::chrono::hours(1), state);
+  ASSERT_TRUE(state.state.has_value());
+  EXPECT_EQ(state.state->status, RobotStatus::failed);
+  // The fleet gives its request to another robot, and a new one does not go to the flat robot.
+  f.broadcast(out.events[0]);
+  f.settle();
+  EXPECT_NE(f.awards.back().robot, flat.str());
+  f.post(wire(requests[1]));
+  f.settle();
+  EXPECT_NE(f.awards.back().robot, flat.str());
+  // Charged again (brought to a dock by hand), it takes work again.
+  Outbox later;
+  holder.on_body(body(900000, 4000.0), 900000, later);
+  EXPECT_FALSE(holder.flat());
+}
+
 // Monitoring tests: a fleetlet whose bodies drive (no blocked hand-back in the way), one request
 // of `constraint` due at `deadline_s` awarded, and the robot holding it.
 struct Monitored {

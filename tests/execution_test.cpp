@@ -375,6 +375,25 @@ TEST_F(DrivenExecutionTest, OnTheWayTheReserveIsSpentRatherThanChargingWithARequ
   EXPECT_EQ(delivered[0].penalty, 0);
 }
 
+// Spending the reserve stops at the floor: the leg to the dock costs more than planned too (a plan
+// that spent it down to ME ran flat 0.9 m short of Dock3 on the live fleet).
+TEST_F(DrivenExecutionTest, SpendingTheReserveKeepsTheEnergyFloor) {
+  PlanningOptions options;
+  options.energy_reserve = 0.1;
+  const RobotPlanner careful(cls, 1.0, map, energy, options);
+  const ServiceRequest r = request(1, a, c, 1, 0, 100, TimeConstraint::hard);
+  // At A with what reaches C and then a dock with ME, plus 250 J: within a 500 J floor.
+  const double at_a = 612 + energy.minimum_energy(cls, map, c, 0) + 250;
+  const auto first_leg_after_a = [&](double floor) {
+    RobotExecution robot({0, 0}, careful, dock1, 0, 10000, {.energy_floor = floor});
+    robot.assign(0, r, robot.bid(0, r));
+    robot.complete_front(5000, at_a);
+    return robot.plan().at(0).to;
+  };
+  EXPECT_EQ(first_leg_after_a(0.0), c);       // down to ME: straight on
+  EXPECT_NE(first_leg_after_a(0.05), c);      // keeps 500 J: charges first
+}
+
 TEST_F(DrivenExecutionTest, WaitsEndByTime) {
   RobotExecution robot = robot_with(request(1, a, b, 1, 20, 100));
   robot.complete_front(5000, 9800);  // at A at 5 s; the pickup is not before 20 s

@@ -292,6 +292,25 @@ TEST(ServerService, ARobotThatIsGoneIsTracedAndWhatItHadOnBoardRejected) {
   EXPECT_EQ(core.service.trace(0, 20).back().record.event, "reassigned");
 }
 
+// A robot whose battery ran flat says so: what it has on board is lost with it, what it has not
+// picked up it hands back (the fleet auctions that again).
+TEST(ServerService, ARobotReportedFailedLosesWhatItHasOnBoard) {
+  TempDir dir;
+  RecordingLink link;
+  Core core(dir / "q.db", link);
+  core.service.submit(test::good_request());
+  core.service.on_awarded(1, R1, 3000);
+  core.service.on_task_event(event(TaskEvent::Kind::picked_up, R1, 1, 8000));
+  TaskEvent flat = event(TaskEvent::Kind::robot_failed, R1, -1, 9000);
+  flat.location = "Pharmacy";
+  EXPECT_TRUE(core.service.on_task_event(flat));
+  EXPECT_FALSE(core.service.on_task_event(flat));  // heard twice, recorded once
+  EXPECT_EQ(core.store.get(1)->state.status, RequestStatus::rejected);
+  EXPECT_EQ(core.store.get(1)->state.reason, "robot R1_0 failed with it on board");
+  const auto trace = core.service.trace(0, 20);
+  EXPECT_EQ(std::count_if(trace.begin(), trace.end(), [](const auto& e) { return e.record.event == "robot_failed"; }), 1);
+}
+
 // A robot taken for gone was cut off (a network partition) and delivers what it had on board:
 // the delivery is what happened, and the request ends completed.
 TEST(ServerService, ARequestLostWithARobotThatComesBackAndDeliversItIsCompleted) {

@@ -261,6 +261,38 @@ TEST(WorldMotion, SeveralRobotsChargeAtOneDockOnTheirOwnSlots) {
   EXPECT_EQ(moved_off, 2);  // for the two that waited
 }
 
+TEST(WorldMotion, ARobotWaitingForASlotParksOnlyWhereItCanDriveBackFrom) {
+  // Dock2's five slots are taken; two more robots wait for one on ways by their rooms. The one
+  // with a full battery pulls over to a parking place; the one with 300 J stays where it stands:
+  // there and back would cost more than half of it (a CL0 with 355 J, parked 10 m away, ran flat
+  // driving back to its slot and blocked the dock).
+  const Map& map = hospital();
+  World world(map, er_ua().energy);
+  const LocationId dock = map.find("Dock2");
+  const RobotClass& cls = er_ua().classes[0];
+  const std::vector<std::string> on_slots{"Lab", "Sterilisation", "Radiology", "OperationTheatre", "Washroom1"};
+  for (std::size_t i = 0; i < on_slots.size(); ++i) {
+    const RobotId id{0, static_cast<int>(i)};
+    world.add_robot(id, cls, at(map.location(map.find(on_slots[i])).position), 0.25 * cls.initial_energy_j);
+    world.charge(id, map.path(map.find(on_slots[i]), dock), 1);
+  }
+  const RobotId full{0, 5}, low{0, 6};
+  const Eigen::Vector2d full_from = map.location(map.find("ICU")).position;
+  const Eigen::Vector2d low_from = map.location(map.find("Pharmacy")).position;
+  world.add_robot(full, cls, at(full_from), cls.initial_energy_j);
+  world.add_robot(low, cls, at(low_from), 300.0);
+  world.charge(full, map.path(map.find("ICU"), dock), 1);
+  world.charge(low, map.path(map.find("Pharmacy"), dock), 1);
+  ASSERT_TRUE(world.state(full).waiting_for_slot);
+  ASSERT_TRUE(world.state(low).waiting_for_slot);
+  while (world.time() < seconds_to_millis(90.0)) world.step();
+  ASSERT_TRUE(world.state(full).waiting_for_slot);
+  ASSERT_TRUE(world.state(low).waiting_for_slot);
+  EXPECT_GT((world.state(full).pose.position - full_from).norm(), 1.0);
+  EXPECT_LT((world.state(low).pose.position - low_from).norm(), 0.5);
+  EXPECT_GT(world.state(low).energy_j, 250.0);
+}
+
 TEST(WorldMotion, ARobotStayingOnItsSlotKeepsItTaken) {
   // Charged, a robot told to hold stays on its slot (an idle robot does, in the live fleet): the
   // next robot to charge there gets another slot, and both are done. (The slot used to be given

@@ -202,8 +202,6 @@ bool RequestService::on_task_event(const TaskEvent& e) {
   }
   if (about_request(e.kind))
     return change(e.request, to_string(e.kind), [&](const StoredRequest& r) { return lifecycle::task_event(r.state, e); });
-  // Charging and failures: trace only.
-  const std::lock_guard lock(change_mutex_);
   TraceRecord r;
   r.t = e.t;
   r.event = to_string(e.kind);
@@ -211,6 +209,11 @@ bool RequestService::on_task_event(const TaskEvent& e) {
   if (!e.location.empty()) r.location = e.location;
   r.energy_j = e.energy_j;
   r.load_kg = e.load_kg;
+  if (e.kind == TaskEvent::Kind::robot_failed) {
+    return robot_failed(e.robot, e.t, r, "its battery is flat away from a charge");
+  }
+  // Charging: trace only.
+  const std::lock_guard lock(change_mutex_);
   const auto entry = store_.record(r);
   if (!entry) return false;
   append_trace(*entry);
@@ -246,31 +249,37 @@ bool RequestService::on_robot_state(const json& state) {
     else held.update(state);
     if (was_alive && !held.value("alive", true)) failed_state = held;
   }
-  if (!failed_state.is_null()) robot_failed(*id, failed_state);  // outside the robots lock
+  if (!failed_state.is_null()) {  // outside the robots lock
+    TraceRecord last;
+    last.robot = *id;
+    if (const auto it = failed_state.find("location"); it != failed_state.end() && it->is_string() && !it->get<std::string>().empty())
+      last.location = it->get<std::string>();
+    if (const auto it = failed_state.find("energy_j"); it != failed_state.end() && it->is_number()) last.energy_j = it->get<double>();
+    if (const auto it = failed_state.find("load_kg"); it != failed_state.end() && it->is_number()) last.load_kg = it->get<double>();
+    robot_failed(*id, link_.now(), last, "is gone (liveliness lost)");
+  }
   return true;
 }
 
-void RequestService::robot_failed(RobotId robot, const json& last) {
-  const Millis t = link_.now();
+bool RequestService::robot_failed(RobotId robot, Millis t, const TraceRecord& last, const std::string& why) {
   std::vector<RequestId> on_board;
   {
     const std::lock_guard lock(change_mutex_);
-    TraceRecord r;
+    TraceRecord r = last;
     r.t = t;
     r.event = "robot_failed";
     r.robot = robot;
-    if (const auto it = last.find("location"); it != last.end() && it->is_string() && !it->get<std::string>().empty())
-      r.location = it->get<std::string>();
-    if (const auto it = last.find("energy_j"); it != last.end() && it->is_number()) r.energy_j = it->get<double>();
-    if (const auto it = last.find("load_kg"); it != last.end() && it->is_number()) r.load_kg = it->get<double>();
-    if (const auto entry = store_.record(r)) append_trace(*entry);
+    const auto entry = store_.record(r);
+    if (!entry) return false;  // heard before
+    append_trace(*entry);
     for (const StoredRequest& s : store_.unresolved())
       if (s.state.robot == robot && s.state.picked_up) on_board.push_back(s.request.id);
   }
-  log("robot " + robot.str() + " is gone (liveliness lost): " + std::to_string(on_board.size()) +
+  log("robot " + robot.str() + " " + why + ": " + std::to_string(on_board.size()) +
       " request(s) on board lost with it; the fleet auctions what it had not picked up");
   for (RequestId id : on_board)
     change(id, "loss", [&](const StoredRequest& s) { return lifecycle::lost_with(s.state, id, robot, t); });
+  return true;
 }
 
 }  // namespace hmr::server

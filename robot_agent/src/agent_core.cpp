@@ -907,6 +907,42 @@ Bid AgentCore::own_bid(Millis sim, const ServiceRequest& request) const {
   return none;
 }
 
+void AgentCore::watch_battery(const msg::WorldRobot& body, Millis sim, Outbox& out) {
+  // A body at 0 J on a dock's slot starts charging within a step of the world: flat is an empty
+  // battery for longer than that, away from a charge.
+  constexpr double kFlatJ = 1.0;
+  constexpr Millis kFlatAfter = 30000;
+  const bool empty = body.energy_j <= kFlatJ && !body.charging;
+  if (!empty) {
+    flat_since_.reset();
+    if (flat_) {
+      flat_ = false;
+      out.notes.push_back("battery holds energy again: bidding again");
+      published_version_ = ~std::uint64_t{0};  // the state says so at once
+    }
+    return;
+  }
+  if (!flat_since_) flat_since_ = body.time_ms;
+  if (flat_ || body.time_ms - *flat_since_ < kFlatAfter) return;
+  flat_ = true;
+  std::vector<RequestId> unstarted;
+  std::size_t on_board = 0;
+  for (const ScheduledRequest& e : execution_.srl()) {
+    if (e.picked_up) ++on_board;
+    else unstarted.push_back(e.request.id);
+  }
+  char line[200];
+  std::snprintf(line, sizeof line,
+                "flat: the battery is empty at (%.1f, %.1f), away from a charge; reported failed with %zu request(s) "
+                "on board, handing back %zu not picked up",
+                body.x, body.y, on_board, unstarted.size());
+  out.notes.push_back(line);
+  for (RequestId id : unstarted) drop(id, sim, out);
+  out.events.push_back({config_.self.str(), ++event_sequence_, TaskEventKind::robot_failed, -1, sim,
+                        map_.distances().name(execution_.location()), body.energy_j, execution_.load_kg(), 0});
+  published_version_ = ~std::uint64_t{0};
+}
+
 void AgentCore::watch_progress(const msg::WorldRobot& body, Millis sim, Outbox& out) {
   const bool driving = commanded_ && commanded_->kind != Segment::Kind::wait && !body.command_done && !body.charging &&
                        body.command_id == command_id_;
@@ -1011,6 +1047,7 @@ void AgentCore::on_body(const msg::WorldRobot& body, Millis sim, Outbox& out) {
   body_x_ = body.x;
   body_y_ = body.y;
   body_yaw_ = body.yaw;
+  if (config_.driven_by_body) watch_battery(body, sim, out);
   if (config_.driven_by_body) watch_progress(body, sim, out);
   if (config_.driven_by_body && config_.monitor_execution) monitor(body, sim, out);
   if (config_.driven_by_body && body.command_id == command_id_ && body.command_done && !body.charging &&
@@ -1293,7 +1330,7 @@ void AgentCore::publish_state(Millis sim, WallTime wall, Outbox& out) {
   state.yaw = body_yaw_;
   state.energy_j = execution_.energy_at(sim);
   state.load_kg = execution_.load_kg();
-  state.status = execution_.status();
+  state.status = flat_ ? RobotStatus::failed : execution_.status();
   state.location = map_.distances().name(execution_.location());
   for (const Stop& s : execution_.planning_view(sim).sequence)
     if (s.kind == StopKind::dropoff) state.srl.push_back(execution_.srl()[s.request].request.id);

@@ -116,10 +116,24 @@ bool parking_place_at(const Floor& f, const Eigen::Vector2d& q, const Robot& r, 
   return true;
 }
 
-// The nearest free parking place to `near` for robot r (see WorldParams). Packed: more places, as
-// close as rooms allow (parking_place_at()), when the others are full.
+// How far robot r may drive to park: there and back (a start each way, friction both ways) for at
+// most `park_energy_share` of what its battery holds. A CL0 with 355 J, waiting for a slot at
+// Dock3, was parked 10 m away and ran flat driving back, and the robots coming to charge there
+// jammed behind it.
+double affordable_park_range(const Floor& f, const Robot& r) {
+  const EnergyParams& e = f.energy.params();
+  const double mass = r.meter.mass();
+  const double per_m = e.friction_coefficient * e.gravity_mps2 * mass;
+  const double start = e.kinetic_term ? 0.5 * mass * r.class_speed * r.class_speed : 0.0;
+  return std::max(0.0, (f.params.park_energy_share * r.meter.energy() - 2.0 * start) / (2.0 * per_m));
+}
+
+// The nearest free parking place to `near` for robot r (see WorldParams), within the range it can
+// afford. Packed: more places, as close as rooms allow (parking_place_at()), when the others are full.
 std::optional<Eigen::Vector2d> parking_place(const Floor& f, const Eigen::Vector2d& near, const Robot& r, double range,
                                              bool packed = false) {
+  range = std::min(range, affordable_park_range(f, r));
+  if (range < f.effective_radius()) return std::nullopt;
   SlotParams around = f.params.slots;
   around.max_distance_m = range;
   if (packed) around.min_clearance_m = f.effective_radius() + 0.1;

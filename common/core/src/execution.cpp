@@ -35,7 +35,7 @@ RobotExecution::RobotExecution(RobotId id, const RobotPlanner& planner, Location
 
 void RobotExecution::plan_without_reserve() {
   PlanningOptions o = planner_->options();
-  o.energy_reserve = 0.0;
+  o.energy_reserve = std::min(options_.energy_floor, o.energy_reserve);
   without_reserve_.emplace(planner_->robot_class(), planner_->efficiency(), planner_->map(), planner_->energy(), o);
 }
 

@@ -56,6 +56,10 @@ struct ExecutionOptions {
   // above the charging threshold (hmr/waiting_places.hpp gives each robot one). kNoLocation:
   // where it is, as the paper's robots do.
   LocationId waiting_place = kNoLocation;
+  // When the body has used more than planned, a plan may spend the planner's energy reserve down
+  // to this share of a full battery beyond ME, never below: the leg to the dock costs more than
+  // its estimate too (a plan that spent it all ran flat 0.9 m short of Dock3). 0: down to ME.
+  double energy_floor = 0.0;
 };
 
 

@@ -110,7 +110,9 @@ class RequestService {
   // hmr_msg::Award, state REJECTED; `reason` as to_string(Infeasibility), e.g. "hard deadline missed".
   bool on_rejected(RequestId id, const std::string& reason, Millis t, unsigned round = 0);
   // hmr_msg::TaskEvent: picked_up, delivered and dropped change the request (a dropped one is
-  // published again); charge_start, charge_end and robot_failed are traced only.
+  // published again); charge_start and charge_end are traced only; robot_failed (a robot whose
+  // battery ran flat away from a charge) is traced, and what it has on board is rejected as lost
+  // with it (a delivery from it later still completes the request).
   bool on_task_event(const TaskEvent& event);
   // hmr_msg::RobotState as JSON, at least {"robot": "R0_3", ...}; a "time_ms" older than the
   // one held is ignored (states may arrive out of order). "alive": false after the robot was
@@ -122,7 +124,9 @@ class RequestService {
   // Applies a fleet-side change to one request under the change lock; true when applied.
   bool change(RequestId id, const char* what, const RequestStore::Change& rule);
   void append_trace(const TraceEntry& entry);
-  void robot_failed(RobotId robot, const nlohmann::json& last_state);
+  // Traces `robot_failed` at time t and rejects what `robot` had on board; false if heard before.
+  // `why` for the log.
+  bool robot_failed(RobotId robot, Millis t, const TraceRecord& last, const std::string& why);
   void resolved(const StoredRequest& request);
   void log(const std::string& message) const;
 

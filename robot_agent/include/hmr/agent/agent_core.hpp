@@ -109,6 +109,10 @@ class AgentCore {
   // so (DROPPED) and the fleet auctions it again. False if it does not hold it or has it on board.
   bool drop(RequestId id, Millis sim, Outbox& out);
   bool blocked() const { return blocked_; }
+  // The body's battery is empty away from a charge: it cannot move until someone brings it to a
+  // dock. The robot reports itself failed (ROBOT_FAILED: what it has on board is lost with it),
+  // hands back what it has not picked up, and takes no work until its battery holds energy again.
+  bool flat() const { return flat_; }
   // A strict majority of the robots it has seen alive, itself included, is alive in its view
   // (the fleet file may list robots switched off). Without one (a network partition may have
   // put it on the smaller side) it takes no work, starts no pickup and takes over no lost
@@ -144,6 +148,7 @@ class AgentCore {
  private:
   // This robot's bid, or none while it is blocked (an infeasible one, of the least reason).
   Bid own_bid(Millis sim, const ServiceRequest& request) const;
+  void watch_battery(const msg::WorldRobot& body, Millis sim, Outbox& out);
   void watch_progress(const msg::WorldRobot& body, Millis sim, Outbox& out);
   // Re-times the plan from the body's progress and releases hard requests it would deliver late:
   // at the expected times; and, at the last report before releasing one is too late, at the bound.
@@ -242,7 +247,7 @@ class AgentCore {
   // pickups heard meanwhile): each is taken back if still ours and it fits, else let go.
   void set_aside_unpicked(Millis sim, Outbox& out);
   void settle_quorum_back(Millis sim, WallTime wall, Outbox& out);
-  bool takes_work() const { return !blocked_ && has_quorum(); }
+  bool takes_work() const { return !blocked_ && !flat_ && has_quorum(); }
   void publish_events(const std::vector<ExecutionEvent>& events, Outbox& out);
   // Tells the body to drive the plan's front segment, once per segment; `renew` tells it again
   // (the leg turned urgent).
@@ -316,6 +321,8 @@ class AgentCore {
   std::optional<std::pair<double, double>> progress_at_;
   Millis progress_since_ = 0;
   bool blocked_ = false;
+  bool flat_ = false;
+  std::optional<Millis> flat_since_;  // since when the body's battery has been empty, if it is
   // Simulated time between the body's reports, the longest of late (decaying by 1/8 a report):
   // a report this far away may come too late to release a request.
   std::optional<Millis> last_report_sim_;

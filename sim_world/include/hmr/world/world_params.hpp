@@ -125,6 +125,9 @@ struct WorldParams {
   double parking_spacing_m = 1.7;
   double parking_range_m = 25.0;
   double pull_over_range_m = 12.0;
+  // ... and no further than there and back costs this share of what its battery holds: a robot
+  // low on energy waits where it stands rather than run flat on the way back.
+  double park_energy_share = 0.5;
 };
 
 // The radius ORCA keeps bodies apart by: the body's, plus the bound on how far the unicycle strays
