@@ -356,7 +356,13 @@ void move_out_of_the_way(Floor& f, std::size_t i) {
   const Eigen::Vector2d p = r.body.position();
   if (waiting && f.time >= r.pull_over_at && !off_the_ways(f, p)) {
     r.pull_over_at = f.time + seconds_to_millis(30.0);  // with no place free near, it looks again later
-    if (const std::optional<Eigen::Vector2d> place = parking_place(f, p, r, f.params.pull_over_range_m)) {
+    // With the parking places near taken, packed into a room's floor off its way in: a robot
+    // left waiting in a corridor is a stop for all the traffic past it (in a two-hour soak of the
+    // 80-robot fleet, one waited 11 minutes in the corridor by Dock3, was pushed about by the
+    // traffic until its battery was flat, and 50 robots jammed around it).
+    std::optional<Eigen::Vector2d> place = parking_place(f, p, r, f.params.pull_over_range_m);
+    if (!place) place = parking_place(f, p, r, f.params.pull_over_range_m, true);
+    if (place) {
       park(f, r, *place);
       return;
     }
