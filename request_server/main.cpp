@@ -20,6 +20,7 @@
 #include "hmr/map.hpp"
 #include "hmr/process/command_line.hpp"
 #include "hmr/process/dds_security_option.hpp"
+#include "hmr/process/memory.hpp"
 #include "hmr/process/stop_signals.hpp"
 #include "hmr/server/access.hpp"
 #include "hmr/server/dds_fleet_link.hpp"
@@ -185,6 +186,7 @@ int token_command(int argc, char** argv) {
 int main(int argc, char** argv) {
   if (argc > 1 && std::string_view(argv[1]) == "token") return token_command(argc, argv);
   const Options o = parse_options(argc, argv);
+  hmr::bound_malloc_arenas();  // a thread per HTTP connection, and Cyclone's
   hmr::block_stop_signals();  // before any thread exists, so every thread inherits the mask
 
   try {

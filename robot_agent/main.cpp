@@ -2,7 +2,6 @@
 // fleet's clock, runs the protocol core (hmr/agent/agent_core.hpp) on what arrives and writes
 // what it answers (hmr/agent/agent_node.hpp). Stops cleanly on SIGINT/SIGTERM (its writers are
 // unregistered, so the others see it leave at once rather than after the liveliness lease).
-#include <malloc.h>
 
 #include <algorithm>
 #include <chrono>
@@ -14,6 +13,7 @@
 #include "hmr/agent/agent_node.hpp"
 #include "hmr/process/command_line.hpp"
 #include "hmr/process/dds_security_option.hpp"
+#include "hmr/process/memory.hpp"
 #include "hmr/process/stop_signals.hpp"
 #include "hmr/waiting_places.hpp"
 
@@ -139,9 +139,7 @@ hmr::agent::NodeConfig node_config(const Options& o, hmr::RobotId id, const hmr:
 }  // namespace
 
 int main(int argc, char** argv) {
-  // glibc gives each of Cyclone's threads its own malloc arena; with a dozen threads and 80
-  // agents on one machine the half-empty arenas add up. Two are plenty for this load.
-  mallopt(M_ARENA_MAX, 2);
+  hmr::bound_malloc_arenas();
   const Options options = parse_options(argc, argv);
   hmr::block_stop_signals();
   try {

@@ -14,6 +14,7 @@
 #include "hmr/map.hpp"
 #include "hmr/process/command_line.hpp"
 #include "hmr/process/dds_security_option.hpp"
+#include "hmr/process/memory.hpp"
 #include "hmr/process/stop_signals.hpp"
 #include "hmr/world/recording.hpp"
 #include "hmr/world/replay.hpp"
@@ -59,6 +60,7 @@ std::optional<std::ofstream> open_recording(const std::string& record_file, bool
 }  // namespace
 
 int main(int argc, char** argv) {
+  hmr::bound_malloc_arenas();
   std::string fleet_file = std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json";
   std::string map_file = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
   std::uint64_t domain = 0, step_ms = 50, publish_ms = 1000, clock_ms = 200, robots_per_class = 0;

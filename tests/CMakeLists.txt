@@ -214,7 +214,7 @@ set_tests_properties(compose.file_is_the_generators_output PROPERTIES LABELS int
 # The whole fleet: the real executables over DDS and HTTP. A small fleet at x20 (12-15 s); the
 # timeout leaves room for the test's own deadlines (up to 300 s), which say more when they pass.
 pkg_check_modules(TEST_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
-hmr_add_test(test_fleet_integration fleet_integration_test.cpp LINK hmr::core PkgConfig::TEST_HTTPLIB
+hmr_add_test(test_fleet_integration fleet_integration_test.cpp LINK hmr::dds PkgConfig::TEST_HTTPLIB
              LABEL integration TIMEOUT 300 PROPERTIES RESOURCE_LOCK cores)
 target_compile_definitions(test_fleet_integration PRIVATE HMR_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
                                                           HMR_TEST_RUN_DIR="${CMAKE_CURRENT_BINARY_DIR}/runs")

@@ -13,6 +13,8 @@
 #include <sstream>
 #include <thread>
 
+#include "hmr/dds/entities.hpp"
+#include "hmr/dds/topics.hpp"
 #include "hmr/fleet.hpp"
 #include "hmr/map.hpp"
 #include "fleet_harness.hpp"  // last: it includes httplib
@@ -92,6 +94,36 @@ TEST(FleetIntegration, ASmallFleetServesScriptedRequestsEndToEnd) {
   for (auto id : ids)
     EXPECT_EQ(events[id], (std::vector<std::string>{"received", "awarded", "picked_up", "delivered"})) << id;
   EXPECT_EQ(events[rejected_id], (std::vector<std::string>{"received", "rejected"}));
+
+  // Resolved requests leave nothing behind on DDS: the server disposed and unregistered each, and
+  // the agents unregistered their awards of it. A process joining the domain now gets, from the
+  // transient-local histories, the request and the award of one still open (not to be picked
+  // up for a long while), and neither of the resolved ones.
+  json open = script[0];
+  open["earliest_time"] = fleet.get("/healthz").value("time_s", 0.0) + 2000;
+  open["deadline"] = open["earliest_time"].get<double>() + 3000;
+  open["constraint"] = "soft";
+  const auto posted = http.Post("/api/v1/requests", open.dump(), "application/json");
+  ASSERT_TRUE(posted);
+  ASSERT_EQ(posted->status, 201) << posted->body;
+  const std::int64_t open_id = json::parse(posted->body)["id"];
+  ASSERT_TRUE(test::eventually([&] { return status(open_id) == "in_progress"; }, 60s, 200ms)) << fleet.logs();
+  ::setenv("CYCLONEDDS_URI", fleet.env().front().substr(std::string("CYCLONEDDS_URI=").size()).c_str(), 1);
+  dds::Participant late(static_cast<std::uint32_t>(test::test_slot().domain()));
+  auto awards = dds::make_reader<msg::Award>(late);
+  auto requests = dds::make_reader<msg::ServiceRequest>(late);
+  std::set<std::int64_t> awarded, requested;
+  const auto gather = [&] {
+    for (const msg::Award& a : awards.take()) awarded.insert(a.request_id);
+    for (const msg::ServiceRequest& q : requests.take()) requested.insert(q.id);
+    return awarded.contains(open_id) && requested.contains(open_id);
+  };
+  ASSERT_TRUE(test::eventually(gather, 30s, 100ms)) << fleet.logs();
+  ids.push_back(rejected_id);
+  for (auto id : ids) {
+    EXPECT_FALSE(awarded.contains(id)) << "an award of resolved request " << id << " is still there";
+    EXPECT_FALSE(requested.contains(id)) << "resolved request " << id << " is still there";
+  }
 }
 
 // CPU time (user + system, all threads) a process has used so far, from /proc.

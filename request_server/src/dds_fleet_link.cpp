@@ -107,9 +107,12 @@ void DdsFleetLink::retract(RequestId id) {
     if (held_.erase(id)) return;
   }
   // Disposed instances leave the transient-local history: agents started later never see them.
+  // Unregistered too, so that no reader keeps the instance of a resolved request (every agent
+  // held one per request ever posted), and the agents retire their awards of it (agent_node).
   msg::ServiceRequest key;
   key.id = id;
   requests_.dispose(key);
+  requests_.unregister(key);
 }
 
 Millis DdsFleetLink::now() const {

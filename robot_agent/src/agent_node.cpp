@@ -218,7 +218,12 @@ void AgentNode::take_what_came() {
   const Millis sim = clock_.now(wall);
   note_peers(sim, wall, out);
   AgentCore& core = *core_;
-  for (const auto& m : plausible(requests_in_.take())) core.on_request(m, sim, wall, out);
+  std::vector<msg::ServiceRequest> requests;
+  for (auto& s : requests_in_.take_samples()) {
+    if (s.valid_data) requests.push_back(std::move(s.data));
+    else if (s.instance_state == dds::InstanceState::disposed) retire_awards(s.data.id);
+  }
+  for (const auto& m : plausible(std::move(requests))) core.on_request(m, sim, wall, out);
   for (const auto& m : plausible(cancels_.take())) core.on_cancel(m, sim, wall, out);
   for (const auto& m : plausible(awards_in_.take())) core.on_award(m, sim, wall, out);
   for (const auto& m : plausible(other_calls_.take())) core.on_call(m, sim, wall, out);
@@ -228,6 +233,16 @@ void AgentNode::take_what_came() {
   for (const auto& m : plausible(class_legs_.take())) core.on_leg(m, sim, out);
   core.tick(sim, wall, out);
   publish(out, sim);
+}
+
+// The server disposes a request once it is resolved: the awards this robot wrote of it are kept
+// for nobody any more (they are durable for processes that restart while it is open), and would
+// hold an instance in every process of the fleet for good.
+void AgentNode::retire_awards(RequestId id) {
+  if (!awarded_.erase(id)) return;
+  msg::Award key;
+  key.request_id = id;
+  awards_out_.unregister(key);
 }
 
 // A peer's presence instance alive or not (its writer gone: process ended or lease lapsed).
@@ -247,7 +262,18 @@ void AgentNode::publish(const Outbox& out, Millis sim) {
   for (const auto& m : out.calls) calls_out_.write_once(m);
   for (const auto& m : out.bids) send(bids_out_, m);
   for (const auto& m : out.offers) send(offers_out_, m);
-  for (const auto& m : out.awards) awards_out_.write(m);
+  for (const auto& m : out.awards) {
+    // A rejection is final, and the server never publishes a request no robot took (it has no
+    // disposal to wait for): unregistered as written. A server that missed it republishes the
+    // request when it restarts, and the fleet decides again.
+    if (m.state == msg::AwardState::REJECTED) {
+      awards_out_.write_once(m);
+      awarded_.erase(m.request_id);
+      continue;
+    }
+    awards_out_.write(m);
+    awarded_.insert(m.request_id);
+  }
   for (const auto& m : out.replies) send(replies_out_, m);
   for (const auto& m : out.events) events_out_.write(m);
   for (const auto& m : out.legs) legs_out_.write(m);

@@ -15,6 +15,7 @@
 #include <map>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 
 #include "hmr/agent/agent_core.hpp"
@@ -57,6 +58,7 @@ class AgentNode {
   void serve();           // run()'s thread, until stop()
   void take_what_came();  // one wakeup of run()'s thread
   void note_peers(Millis sim, WallTime wall, Outbox& out);
+  void retire_awards(RequestId id);
   // What one listener feeds the core with, wrapped in the lock, the clock and the answers.
   template <class M>
   using Feed = void (*)(AgentCore& core, const M& message, Millis sim, WallTime wall, Outbox& out);
@@ -94,6 +96,7 @@ class AgentNode {
   std::map<std::string, dds::Writer<msg::Offer>> offers_out_;
   std::map<std::string, dds::Writer<msg::AwardReply>> replies_out_;
   dds::Writer<msg::Award> awards_out_;
+  std::set<RequestId> awarded_;  // requests this robot wrote an award of, until the server retracts them
   dds::Writer<msg::TaskEvent> events_out_;
   dds::Writer<msg::RobotState> state_out_;
   dds::Writer<msg::MotionCommand> motion_out_;
