@@ -27,7 +27,7 @@ struct Options {
   hmr::DdsJoin dds;
   std::uint64_t domain = 0, bid_window = 500, reply_window = 1500, grace = 3000, state_period = 1000;
   bool no_world = false;
-  double rtf = 1.0, energy_reserve = 0.1, energy_floor = 0.03, hard_margin = -1, blocked_after = 120;
+  double rtf = 1.0, energy_reserve = 0.1, energy_floor = 0.03, hard_margin = -1, blocked_after = 120, stuck_after = 1800;
   double bound_quantile = hmr::TravelEstimator::Options{}.bound_quantile;
   hmr::RobotId id;  // parsed from `robot`
 };
@@ -76,6 +76,9 @@ Options parse_options(int argc, char** argv) {
   cli.option("blocked-after-s", "S",
              "A body that gets under 1 m further in S simulated seconds of driving is blocked: the robot\n"
              "      hands back what it has not picked up and bids on nothing until it moves", o.blocked_after);
+  cli.option("stuck-failed-after-s", "S",
+             "Blocked for S simulated seconds of driving, the robot reports itself failed: what it has on board\n"
+             "      is lost with it, unless it moves on and delivers after all", o.stuck_after);
   cli.option("hard-margin-s", "S",
              "Plan hard drop-offs to arrive at least S simulated seconds before their deadlines;\n"
              "      negative: the fleet file's hard_deadline_margin_s", o.hard_margin);
@@ -127,6 +130,8 @@ hmr::agent::NodeConfig node_config(const Options& o, hmr::RobotId id, const hmr:
   }
   if (o.blocked_after <= 0) throw std::runtime_error("--blocked-after-s must be positive");
   config.blocked_after_ms = static_cast<hmr::Millis>(1000.0 * o.blocked_after);
+  if (!(o.stuck_after > 0)) throw std::runtime_error("--stuck-failed-after-s must be positive");
+  config.stuck_failed_after_ms = static_cast<hmr::Millis>(1000.0 * o.stuck_after);
   config.monitor_execution = o.monitor == "on";
   config.urgent_legs = o.urgent_legs == "on";
   config.hmr_odta_plus = o.allocator == "hmr-odta+";

@@ -610,6 +610,39 @@ TEST_F(AgentCoreTest, ABlockedRobotHandsBackWhatItHasNotPickedUpAndBidsOnNothing
   EXPECT_FALSE(holder.blocked());
 }
 
+TEST_F(AgentCoreTest, ARobotBlockedForLongWhileDrivingReportsItselfFailed) {
+  AgentConfig base;
+  base.driven_by_body = true;
+  base.stuck_failed_after_ms = 600000;
+  Fleetlet f(fleet, map, eight(), 6, base);
+  const auto requests = stream(2, 4, DeadlineConfig::five_to_ten_e);
+  f.post(wire(requests[0]));
+  f.settle();
+  const RobotId stuck = *RobotId::parse(f.awards.back().robot);
+  AgentCore& holder = f.agent(stuck);
+  const msg::MotionCommand command = f.motions.at(stuck);
+  const auto body = [&](Millis t, double x) {
+    return msg::WorldRobot{stuck.str(), t, x, 5.0, 0.0, 0.0, 1000.0, false, static_cast<std::uint32_t>(command.command_id), false};
+  };
+  Outbox out;
+  holder.on_body(body(0, 10.0), 0, out);
+  holder.on_body(body(121000, 10.0), 121000, out);  // blocked: hands back its request
+  ASSERT_TRUE(holder.blocked());
+  holder.on_body(body(720000, 10.2), 720000, out);  // blocked for 599 s
+  EXPECT_FALSE(holder.stuck());
+  EXPECT_EQ(std::count_if(out.events.begin(), out.events.end(), [](const msg::TaskEvent& e) { return e.kind == TaskEventKind::robot_failed; }), 0);
+  holder.on_body(body(722000, 10.2), 722000, out);  // for over 600 s
+  EXPECT_TRUE(holder.stuck());
+  ASSERT_FALSE(out.events.empty());
+  EXPECT_EQ(out.events.back().kind, TaskEventKind::robot_failed);
+  holder.on_body(body(730000, 10.2), 730000, out);  // reported once
+  EXPECT_EQ(std::count_if(out.events.begin(), out.events.end(), [](const msg::TaskEvent& e) { return e.kind == TaskEventKind::robot_failed; }), 1);
+  Outbox later;
+  holder.on_body(body(740000, 12.0), 740000, later);  // it moves on
+  EXPECT_FALSE(holder.stuck());
+  EXPECT_FALSE(holder.blocked());
+}
+
 TEST_F(AgentCoreTest, ARobotWhoseBatteryRunsFlatReportsItselfFailedAndHandsBackWhatItHasNotPickedUp) {
   AgentConfig base;
   base.driven_by_body = true;

@@ -925,22 +925,24 @@ void AgentCore::watch_battery(const msg::WorldRobot& body, Millis sim, Outbox& o
   if (!flat_since_) flat_since_ = body.time_ms;
   if (flat_ || body.time_ms - *flat_since_ < kFlatAfter) return;
   flat_ = true;
+  char where[96];
+  std::snprintf(where, sizeof where, "flat: the battery is empty at (%.1f, %.1f), away from a charge", body.x, body.y);
+  report_failed(where, sim, body.energy_j, out);
+}
+
+void AgentCore::report_failed(const std::string& why, Millis sim, double energy_j, Outbox& out) {
   std::vector<RequestId> unstarted;
   std::size_t on_board = 0;
   for (const ScheduledRequest& e : execution_.srl()) {
     if (e.picked_up) ++on_board;
     else unstarted.push_back(e.request.id);
   }
-  char line[200];
-  std::snprintf(line, sizeof line,
-                "flat: the battery is empty at (%.1f, %.1f), away from a charge; reported failed with %zu request(s) "
-                "on board, handing back %zu not picked up",
-                body.x, body.y, on_board, unstarted.size());
-  out.notes.push_back(line);
+  out.notes.push_back(why + "; reported failed with " + std::to_string(on_board) + " request(s) on board, handing back " +
+                      std::to_string(unstarted.size()) + " not picked up");
   for (RequestId id : unstarted) drop(id, sim, out);
   out.events.push_back({config_.self.str(), ++event_sequence_, TaskEventKind::robot_failed, -1, sim,
-                        map_.distances().name(execution_.location()), body.energy_j, execution_.load_kg(), 0});
-  published_version_ = ~std::uint64_t{0};
+                        map_.distances().name(execution_.location()), energy_j, execution_.load_kg(), 0});
+  published_version_ = ~std::uint64_t{0};  // the state says so at once
 }
 
 void AgentCore::watch_progress(const msg::WorldRobot& body, Millis sim, Outbox& out) {
@@ -966,9 +968,19 @@ void AgentCore::watch_progress(const msg::WorldRobot& body, Millis sim, Outbox& 
       blocked_ = false;
     }
   }
-  if (was_blocked && !blocked_) out.notes.push_back("no longer blocked: bidding again");
+  if (was_blocked && !blocked_) {
+    out.notes.push_back("no longer blocked: bidding again");
+    if (stuck_) published_version_ = ~std::uint64_t{0};  // no longer failed either
+    stuck_ = false;
+  }
+  if (blocked_ && driving && !stuck_ && body.time_ms - blocked_since_ >= config_.stuck_failed_after_ms) {
+    stuck_ = true;
+    report_failed("stuck: blocked for " + std::to_string(config_.stuck_failed_after_ms / 60000) + " min of driving", sim,
+                  body.energy_j, out);
+  }
   if (!driving || blocked_ || body.time_ms - progress_since_ < config_.blocked_after_ms) return;
   blocked_ = true;
+  blocked_since_ = body.time_ms;
   progress_since_ = body.time_ms;  // from here, "after a while" above
   std::vector<RequestId> unstarted;
   for (const ScheduledRequest& e : execution_.srl())
@@ -1330,7 +1342,7 @@ void AgentCore::publish_state(Millis sim, WallTime wall, Outbox& out) {
   state.yaw = body_yaw_;
   state.energy_j = execution_.energy_at(sim);
   state.load_kg = execution_.load_kg();
-  state.status = flat_ ? RobotStatus::failed : execution_.status();
+  state.status = flat_ || stuck_ ? RobotStatus::failed : execution_.status();
   state.location = map_.distances().name(execution_.location());
   for (const Stop& s : execution_.planning_view(sim).sequence)
     if (s.kind == StopKind::dropoff) state.srl.push_back(execution_.srl()[s.request].request.id);

@@ -54,6 +54,10 @@ struct AgentConfig {
   // requests it has not picked up, and bids on nothing until it moves again.
   Millis blocked_after_ms = 120000;
   double blocked_distance_m = 1.0;
+  // Blocked this long while driving, it reports itself failed, as a flat robot does: what it has
+  // on board is lost with it unless it moves on and delivers after all (seen: a CL0 blocked by a
+  // jam at Lab with two requests on board for the last 80 minutes of a soak).
+  Millis stuck_failed_after_ms = 1800000;
   // Execution monitoring: while the body drives, its agent re-times the plan once the leg under
   // way is predicted to end this much later than planned, and releases for re-auction the hard
   // requests not picked up that it would then deliver late, while one could still make it.
@@ -113,6 +117,8 @@ class AgentCore {
   // dock. The robot reports itself failed (ROBOT_FAILED: what it has on board is lost with it),
   // hands back what it has not picked up, and takes no work until its battery holds energy again.
   bool flat() const { return flat_; }
+  // Blocked for stuck_failed_after_ms while driving, and reported failed (see AgentConfig).
+  bool stuck() const { return stuck_; }
   // A strict majority of the robots it has seen alive, itself included, is alive in its view
   // (the fleet file may list robots switched off). Without one (a network partition may have
   // put it on the smaller side) it takes no work, starts no pickup and takes over no lost
@@ -248,6 +254,8 @@ class AgentCore {
   void set_aside_unpicked(Millis sim, Outbox& out);
   void settle_quorum_back(Millis sim, WallTime wall, Outbox& out);
   bool takes_work() const { return !blocked_ && !flat_ && has_quorum(); }
+  // Reports this robot failed (ROBOT_FAILED, state `failed`): `why` for the log.
+  void report_failed(const std::string& why, Millis sim, double energy_j, Outbox& out);
   void publish_events(const std::vector<ExecutionEvent>& events, Outbox& out);
   // Tells the body to drive the plan's front segment, once per segment; `renew` tells it again
   // (the leg turned urgent).
@@ -322,6 +330,8 @@ class AgentCore {
   Millis progress_since_ = 0;
   bool blocked_ = false;
   bool flat_ = false;
+  bool stuck_ = false;
+  Millis blocked_since_ = 0;
   std::optional<Millis> flat_since_;  // since when the body's battery has been empty, if it is
   // Simulated time between the body's reports, the longest of late (decaying by 1/8 a report):
   // a report this far away may come too late to release a request.
