@@ -210,7 +210,7 @@ bool RequestService::on_task_event(const TaskEvent& e) {
   r.energy_j = e.energy_j;
   r.load_kg = e.load_kg;
   if (e.kind == TaskEvent::Kind::robot_failed) {
-    return robot_failed(e.robot, e.t, r, "its battery is flat away from a charge");
+    return robot_failed(e.robot, e.t, r, "reported itself failed (battery flat, or stuck)");
   }
   // Charging: trace only.
   const std::lock_guard lock(change_mutex_);

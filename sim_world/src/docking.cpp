@@ -121,11 +121,8 @@ bool parking_place_at(const Floor& f, const Eigen::Vector2d& q, const Robot& r, 
 // Dock3, was parked 10 m away and ran flat driving back, and the robots coming to charge there
 // jammed behind it.
 double affordable_park_range(const Floor& f, const Robot& r) {
-  const EnergyParams& e = f.energy.params();
-  const double mass = r.meter.mass();
-  const double per_m = e.friction_coefficient * e.gravity_mps2 * mass;
-  const double start = e.kinetic_term ? 0.5 * mass * r.class_speed * r.class_speed : 0.0;
-  return std::max(0.0, (f.params.park_energy_share * r.meter.energy() - 2.0 * start) / (2.0 * per_m));
+  const double spend = f.params.park_energy_share * r.meter.energy() - 2.0 * r.meter.start_j(r.class_speed);
+  return std::max(0.0, spend / (2.0 * r.meter.rolling_j_per_m()));
 }
 
 // The nearest free parking place to `near` for robot r (see WorldParams), within the range it can

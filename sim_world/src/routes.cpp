@@ -152,7 +152,7 @@ std::vector<Eigen::Vector2d> way_between(const Floor& f, const Eigen::Vector2d& 
 bool round_way_unaffordable(const Floor& f, const Robot& r, const std::vector<Eigen::Vector2d>& path,
                             const std::vector<Eigen::Vector2d>& plain) {
   const double extra_m = path_length(path) - path_length(plain);
-  const double per_m = f.energy.params().friction_coefficient * f.energy.params().gravity_mps2 * r.meter.mass();
+  const double per_m = r.meter.rolling_j_per_m();
   const double left_after_plain = r.meter.energy() - per_m * path_length(plain);
   return extra_m > 0.0 && per_m * extra_m > f.params.round_way_energy_share * left_after_plain;
 }

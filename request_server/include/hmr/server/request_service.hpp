@@ -111,7 +111,7 @@ class RequestService {
   bool on_rejected(RequestId id, const std::string& reason, Millis t, unsigned round = 0);
   // hmr_msg::TaskEvent: picked_up, delivered and dropped change the request (a dropped one is
   // published again); charge_start and charge_end are traced only; robot_failed (a robot whose
-  // battery ran flat away from a charge) is traced, and what it has on board is rejected as lost
+  // battery ran flat away from a charge, or that is stuck) is traced, and what it has on board is rejected as lost
   // with it (a delivery from it later still completes the request).
   bool on_task_event(const TaskEvent& event);
   // hmr_msg::RobotState as JSON, at least {"robot": "R0_3", ...}; a "time_ms" older than the

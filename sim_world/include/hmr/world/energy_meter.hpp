@@ -31,6 +31,8 @@ class EnergyMeter {
   double capacity() const { return capacity_j_; }
   double load() const { return load_kg_; }
   double mass() const { return weight_kg_ + load_kg_; }
+  double rolling_j_per_m() const;        // μ·g·M: what each metre costs now
+  double start_j(double speed) const;    // ½·M·v² to reach `speed` from standstill (0 without the kinetic term)
   bool empty() const { return energy_j_ <= 0.0; }
   double used_total() const { return used_j_; }     // everything metered so far
   double distance_total() const { return meters_; }  // metres driven so far
