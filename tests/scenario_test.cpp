@@ -110,6 +110,28 @@ TEST_F(ScenarioTest, BadRequestsAreNamedByIndex) {
   EXPECT_THROW(scenario_from_json(doc, fleet, map), ValidationError);
 }
 
+// A field of the wrong type is a ValidationError naming it, not a json type_error that ends the
+// process (fuzz_scenario_json found "version" as a string).
+TEST_F(ScenarioTest, AWronglyTypedFieldIsNamed) {
+  ScenarioParams p;
+  p.requests = 1;
+  const nlohmann::json good = scenario_to_json(generate_scenario(p, fleet, map), fleet, map);
+  const std::vector<std::pair<std::string, nlohmann::json>> cases = {
+      {"format", 1}, {"version", "1"}, {"name", 3}, {"generator.seed", "x"}, {"generator.deadlines", 2}};
+  for (const auto& [field, value] : cases) {
+    nlohmann::json doc = good;
+    if (field.starts_with("generator.")) doc["generator"][field.substr(10)] = value;
+    else doc[field] = value;
+    try {
+      scenario_from_json(doc, fleet, map);
+      ADD_FAILURE() << field << " accepted";
+    } catch (const ValidationError& e) {
+      ASSERT_EQ(e.errors().size(), 1u);
+      EXPECT_EQ(e.errors()[0].field, field);
+    }
+  }
+}
+
 TEST(DeadlineConfig, NamesRoundTrip) {
   for (const char* name : {"E", "2E", "5E-10E", "E-10E"}) {
     const auto c = parse_deadline_config(name);

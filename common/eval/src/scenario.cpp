@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fstream>
 #include <random>
+#include <type_traits>
 
 #include <nlohmann/json.hpp>
 
@@ -116,17 +117,38 @@ json scenario_to_json(const Scenario& scenario, const Fleet& fleet, const Distan
   return doc;
 }
 
+namespace {
+
+// obj[key] when it holds a T (a string, or a number), `fallback` when it is absent; anything else
+// is a ValidationError naming the field (json::value would throw a type_error instead: a scenario
+// with "version": "1" ended the process).
+template <class T>
+T optional_field(const json& obj, const std::string& key, T fallback, const std::string& source, const std::string& name) {
+  const auto it = obj.find(key);
+  if (it == obj.end()) return fallback;
+  if constexpr (std::is_arithmetic_v<T>) {
+    if (!it->is_number()) throw ValidationError(source, {{name, "must be a number"}});
+  } else {
+    if (!it->is_string()) throw ValidationError(source, {{name, "must be a string"}});
+  }
+  return it->get<T>();
+}
+
+}  // namespace
+
 Scenario scenario_from_json(const json& doc, const Fleet& fleet, const DistanceTable& map, const std::string& source) {
   std::vector<FieldError> errors;
-  if (!doc.is_object() || doc.value("format", "") != "hmr-scenario")
+  if (!doc.is_object() || optional_field<std::string>(doc, "format", "", source, "format") != "hmr-scenario")
     throw ValidationError(source, {{"format", "must be \"hmr-scenario\""}});
-  if (doc.value("version", 0) != 1) throw ValidationError(source, {{"version", "must be 1"}});
+  if (optional_field(doc, "version", 0, source, "version") != 1) throw ValidationError(source, {{"version", "must be 1"}});
   Scenario s;
-  s.name = doc.value("name", "");
+  s.name = optional_field<std::string>(doc, "name", "", source, "name");
   if (auto g = doc.find("generator"); g != doc.end() && g->is_object()) {
-    s.params.requests = g->value("requests", s.params.requests);
-    s.params.seed = g->value("seed", s.params.seed);
-    s.params.deadlines = parse_deadline_config(g->value("deadlines", "E-10E")).value_or(DeadlineConfig::mixed);
+    s.params.requests = optional_field(*g, "requests", s.params.requests, source, "generator.requests");
+    s.params.seed = optional_field(*g, "seed", s.params.seed, source, "generator.seed");
+    s.params.deadlines =
+        parse_deadline_config(optional_field<std::string>(*g, "deadlines", "E-10E", source, "generator.deadlines"))
+            .value_or(DeadlineConfig::mixed);
   }
   const auto it = doc.find("requests");
   if (it == doc.end() || !it->is_array()) throw ValidationError(source, {{"requests", "must be an array"}});
