@@ -14,7 +14,7 @@ set(HMR_SYSTEMD_UNIT_DIR "${CMAKE_INSTALL_PREFIX}/lib/systemd/system" CACHE PATH
 install(TARGETS robot_agent request_server sim_world hmr_load hmr_sim hmr_map
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT fleet)
 install(TARGETS hmr_fleet RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT launcher)
-install(DIRECTORY config maps cyclonedds DESTINATION ${CMAKE_INSTALL_DATADIR}/hmr-fleet COMPONENT fleet)
+install(DIRECTORY config maps cyclonedds web DESTINATION ${CMAKE_INSTALL_DATADIR}/hmr-fleet COMPONENT fleet)
 # The bench CA and server certificate for request_server's HTTPS (systemd and the container image).
 install(PROGRAMS tls/make-bench-certs.sh DESTINATION ${CMAKE_INSTALL_DATADIR}/hmr-fleet COMPONENT fleet)
 install(PROGRAMS dds-security/make-fleet-credentials.sh DESTINATION ${CMAKE_INSTALL_DATADIR}/hmr-fleet/dds-security

@@ -11,6 +11,9 @@ packages=(
   clang libclang-rt-14-dev           # libFuzzer and its sanitizers: the fuzz targets (tests/fuzz)
   libcairo2-dev fonts-dejavu-core    # hmr_report's PNG figures: drawing, and the font of their text
   iproute2                           # ip netns and bridges: the network-partition test (tests/faults)
+  prometheus                         # promtool: the /metrics test checks a live scrape with it
+  chromium                           # headless, drives the dashboard in its browser test
+  python3 python3-jsonschema         # the API contract test checks answers against docs/openapi.json
 )
 as_root=()
 [[ $(id -u) -eq 0 ]] || as_root=(sudo)

@@ -7,6 +7,13 @@ find_package(Threads REQUIRED)
 # Tokens' hashes, random secrets and constant-time comparison (libcrypto); cpp-httplib's TLS.
 find_package(OpenSSL REQUIRED)
 
+# The API contract is docs/openapi.json; compiled in, it is served as kept (a change to it
+# re-runs CMake).
+set(HMR_OPENAPI_JSON ${PROJECT_SOURCE_DIR}/docs/openapi.json)
+file(READ ${HMR_OPENAPI_JSON} HMR_OPENAPI_TEXT)
+configure_file(src/openapi.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/openapi.cpp @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${HMR_OPENAPI_JSON})
+
 add_library(hmr_server STATIC
   src/sqlite_statement.cpp
   src/access.cpp
@@ -16,9 +23,12 @@ add_library(hmr_server STATIC
   src/fleet_link.cpp
   src/request_service.cpp
   src/connection_pool.cpp
+  src/event_stream.cpp
+  src/metrics.cpp
   src/http_server.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/openapi.cpp
 )
-target_include_directories(hmr_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(hmr_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 # cpp-httplib is public: its compile definitions (OpenSSL, zlib, brotli) change class layouts,
 # so every user of the header must see the same ones; tests use its client.
 target_link_libraries(hmr_server

@@ -42,8 +42,10 @@ struct Options {
   std::string fleet = std::string(HMR_DATA_DIR) + "/config/fleet-er-ua.json";
   std::string map = std::string(HMR_DATA_DIR) + "/maps/hospital.map";
   std::string trace;
+  std::string web_root = std::string(HMR_DATA_DIR) + "/web";
   std::uint64_t max_connections = 512;
   std::uint64_t max_in_flight = 64;
+  std::uint64_t max_event_streams = 64;
   std::uint64_t keep_alive_s = 5;
   std::uint64_t domain = 0;
   bool standalone = false;
@@ -83,9 +85,13 @@ Options parse_options(int argc, char** argv) {
   cli.option("fleet", "FILE", "Fleet file (robot classes, request types)", o.fleet);
   cli.option("map", "FILE", "Map: our .map text format or a ROS map_server .yaml", o.map);
   cli.option("trace", "FILE", "Also append the lifecycle trace to this JSON Lines file (docs/trace.md)", o.trace);
+  cli.option("web-root", "DIR", "The dashboard's static files, served at / ('' for no dashboard; docs/operations.md)",
+             o.web_root);
   cli.option("max-connections", "N", "Open connections served, a thread each; past them 503 (Retry-After) and close",
              o.max_connections);
   cli.option("max-in-flight", "N", "Requests handled at once; past them 503 (Retry-After)", o.max_in_flight);
+  cli.option("max-event-streams", "N", "Open /api/v1/events streams (dashboards); past them 503 (Retry-After)",
+             o.max_event_streams);
   cli.option("keep-alive", "SECONDS", "Idle time before a kept-alive connection is closed", o.keep_alive_s);
   cli.option("domain", "N", "DDS domain id of the fleet (CYCLONEDDS_URI selects the discovery config)", o.domain);
   hmr::add_dds_join_options(cli, "request_server", o.dds);
@@ -96,6 +102,8 @@ Options parse_options(int argc, char** argv) {
   // Debian's cpp-httplib waits on sockets with select(), which takes descriptors below 1024 only.
   if (o.max_connections < 1 || o.max_connections > 900) cli.usage_error("--max-connections must be from 1 to 900");
   if (o.max_in_flight < 1 || o.max_in_flight > 4096) cli.usage_error("--max-in-flight must be from 1 to 4096");
+  if (o.max_event_streams < 1 || o.max_event_streams >= o.max_connections)
+    cli.usage_error("--max-event-streams must be from 1 to one less than --max-connections (each holds a connection)");
   if (o.keep_alive_s < 1 || o.keep_alive_s > 3600) cli.usage_error("--keep-alive must be from 1 to 3600 seconds");
   if (o.tls_cert.empty() != o.tls_key.empty()) cli.usage_error("--tls-cert and --tls-key go together");
   if (o.tls_cert.empty() && !is_loopback(o.bind))
@@ -233,6 +241,8 @@ int main(int argc, char** argv) {
     http.tokens = tokens ? &*tokens : nullptr;
     http.tls_cert = o.tls_cert;
     http.tls_key = o.tls_key;
+    http.web_root = o.web_root;
+    http.max_event_streams = o.max_event_streams;
     hmr::server::HttpServer server(service, http);
     const int port = server.start();
     if (!server.wait_until_ready(std::chrono::seconds(10))) throw std::runtime_error("the HTTP server did not start");

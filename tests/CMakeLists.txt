@@ -87,7 +87,7 @@ hmr_add_test(test_agent_routing agent_routing_test.cpp LINK hmr_agent LABEL unit
 
 # Request server
 find_package(SQLite3 REQUIRED)  # the store tests look into the database file themselves
-foreach(suite lifecycle store service http)
+foreach(suite lifecycle store service http operator)
   hmr_add_test(test_server_${suite} server_${suite}_test.cpp LINK hmr_server LABEL unit)
 endforeach()
 target_link_libraries(test_server_store PRIVATE SQLite::SQLite3)
@@ -219,6 +219,19 @@ hmr_add_test(test_fleet_integration fleet_integration_test.cpp LINK hmr::dds Pkg
 target_compile_definitions(test_fleet_integration PRIVATE HMR_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
                                                           HMR_TEST_RUN_DIR="${CMAKE_CURRENT_BINARY_DIR}/runs")
 add_dependencies(test_fleet_integration sim_world request_server robot_agent)
+# The dashboard in headless chromium (Debian's package) against a small live fleet.
+hmr_add_test(test_dashboard_browser dashboard_browser_test.cpp LINK hmr::dds PkgConfig::TEST_HTTPLIB
+             LABEL integration TIMEOUT 300 PROPERTIES RESOURCE_LOCK cores)
+target_compile_definitions(test_dashboard_browser PRIVATE HMR_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+                                                          HMR_TEST_RUN_DIR="${CMAKE_CURRENT_BINARY_DIR}/runs")
+add_dependencies(test_dashboard_browser sim_world request_server robot_agent)
+# The API contract (docs/openapi.json) against the real server and a small live fleet.
+add_test(NAME openapi.every_answer_matches_the_contract
+         COMMAND with_test_slot python3 ${CMAKE_CURRENT_SOURCE_DIR}/openapi_contract_test.py
+                 --bin ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} --data ${HMR_DATA_DIR} --spec ${PROJECT_SOURCE_DIR}/docs/openapi.json
+                 --port {port} --domain {domain} --work ${CMAKE_CURRENT_BINARY_DIR}/runs/openapi_contract)
+hmr_tier_properties(contract_properties openapi.every_answer_matches_the_contract integration 300)
+set_tests_properties(openapi.every_answer_matches_the_contract PROPERTIES ${contract_properties} RESOURCE_LOCK cores)
 # The release path across processes: the agents and the server, with the test as the world.
 hmr_add_test(test_fleet_release fleet_release_test.cpp LINK hmr::dds PkgConfig::TEST_HTTPLIB
              LABEL integration TIMEOUT 300 PROPERTIES RESOURCE_LOCK cores)

@@ -144,6 +144,7 @@ class RunningFleet {
   const std::filesystem::path& dir() const { return dir_; }
   const std::vector<std::string>& env() const { return env_; }  // for more processes on this fleet
   int port() const { return port_; }
+  const std::string& token() const { return token_; }  // the operator's
   const std::string& discovery_config() const { return discovery_config_; }  // unicast.xml or multicast.xml
   // The agents' process ids, in the fleet's robot order.
   std::vector<pid_t> agent_pids() const {

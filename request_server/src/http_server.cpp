@@ -10,16 +10,20 @@
 #include <cctype>
 #include <cerrno>
 #include <charconv>
+#include <condition_variable>
 #include <csignal>
 #include <cstring>
 #include <initializer_list>
 #include <limits>
 #include <map>
+#include <mutex>
 #include <set>
 #include <utility>
 #include <vector>
 
 #include "connection_pool.hpp"
+#include "event_stream.hpp"
+#include "openapi.hpp"
 #include "hmr/validation.hpp"
 
 namespace hmr::server {
@@ -192,6 +196,24 @@ json map_json(const Map& map) {
           {"locations", locations}};
 }
 
+// The walls, as the dashboard draws them: rows of '#' (wall) and '.' (floor), the top (northern)
+// row first, as in a .map file.
+json map_grid_json(const Map& map) {
+  const OccupancyGrid& g = map.grid();
+  json rows = json::array();
+  for (int row = g.height() - 1; row >= 0; --row) {
+    std::string line(static_cast<std::size_t>(g.width()), '#');
+    for (int col = 0; col < g.width(); ++col)
+      if (g.free(GridCell{col, row})) line[static_cast<std::size_t>(col)] = '.';
+    rows.push_back(std::move(line));
+  }
+  return {{"resolution_m", g.resolution()},
+          {"origin", {g.origin().x(), g.origin().y()}},
+          {"width", g.width()},
+          {"height", g.height()},
+          {"rows", rows}};
+}
+
 // ---------------------------------------------------------------------------------------------
 // Handlers, one per path and method (docs/http_api.md). Each answers bad input itself with a 4xx.
 
@@ -360,9 +382,15 @@ struct Method {
 
 // A path and the handler of each method it answers.
 struct Route {
-  std::string pattern;
+  std::string name;     // as documented and counted in /metrics: /api/v1/requests/{id}
+  std::string pattern;  // the regular expression cpp-httplib matches
   std::vector<Method> methods;
 };
+
+// Set by a route's dispatcher on the thread serving the request, read by the logger that
+// cpp-httplib calls after every response on that same thread: what no route answered (a static
+// file, an unknown path, a 503 past the connection bound) is counted there instead.
+thread_local bool t_counted_by_route = false;
 
 // "Bearer <token>" (the scheme in any case, RFC 6750); empty when the header is not that.
 std::string bearer_token(const std::string& authorization) {
@@ -452,14 +480,25 @@ struct Limits {
   const TokenStore* tokens;
   std::atomic<std::size_t>* in_flight;
   std::size_t max_in_flight;
+  HttpMetrics* metrics;
 };
 
 void install_route(httplib::Server& http, const Route& route, const Limits& limits, const Log& log) {
   std::string allow;
   for (const auto& m : route.methods) allow += (allow.empty() ? "" : ", ") + m.name;
   allow += ", OPTIONS";
-  const httplib::Server::Handler dispatch = [methods = route.methods, allow, limits, log](const httplib::Request& req,
-                                                                                          httplib::Response& res) {
+  const httplib::Server::Handler dispatch = [name = route.name, methods = route.methods, allow, limits, log](
+                                                const httplib::Request& req, httplib::Response& res) {
+    struct Count {  // whichever way the dispatcher returns
+      const std::string& route;
+      const httplib::Request& req;
+      httplib::Response& res;
+      HttpMetrics& metrics;
+      ~Count() {
+        metrics.count(route, req.method, res.status);
+        t_counted_by_route = true;
+      }
+    } count{name, req, res, *limits.metrics};
     try {
       const std::string method = req.method == "HEAD" ? "GET" : req.method;
       for (const auto& m : methods) {
@@ -586,19 +625,140 @@ void HttpServer::install_routes() {
     res.set_content(*map_body, "application/json");
   };
 
+  const auto grid_body = std::make_shared<const std::string>(map_grid_json(service_.map()).dump());
+  const Handler get_map_grid = [grid_body](const Caller&, const httplib::Request& req, httplib::Response& res) {
+    if (!no_query(req, res)) return;
+    res.status = 200;
+    res.set_content(*grid_body, "application/json");
+  };
+  const auto fleet_body = std::make_shared<const std::string>(service_.fleet().to_json().dump());
+  const Handler get_fleet = [fleet_body](const Caller&, const httplib::Request& req, httplib::Response& res) {
+    if (!no_query(req, res)) return;
+    res.status = 200;
+    res.set_content(*fleet_body, "application/json");
+  };
+  // Who the token is: the dashboard shows what the role may do (cancel, submit) and nothing else.
+  const Handler get_session = [tokens = options_.tokens](const Caller& caller, const httplib::Request& req,
+                                                         httplib::Response& res) {
+    if (!no_query(req, res)) return;
+    if (!tokens) return reply(res, 200, {{"name", nullptr}, {"role", "operator"}, {"authentication", false}});
+    reply(res, 200, {{"name", caller.credential->name}, {"role", to_string(caller.credential->role)}, {"authentication", true}});
+  };
+  const Handler get_metrics = [this](const Caller&, const httplib::Request& req, httplib::Response& res) {
+    if (!no_query(req, res)) return;
+    res.status = 200;
+    res.set_content(render_metrics(service_, http_metrics_, {event_streams_.load(), in_flight_.load()}),
+                    "text/plain; version=0.0.4; charset=utf-8");
+  };
+  const Handler get_events = [this](const Caller& caller, const httplib::Request& req, httplib::Response& res) {
+    stream_events(caller.scope(), req, res);
+  };
+
+  const Handler get_openapi = [](const Caller&, const httplib::Request& req, httplib::Response& res) {
+    if (!no_query(req, res)) return;
+    res.status = 200;
+    res.set_content(kOpenApiDocument, "application/json");
+  };
+
   // docs/http_api.md, in its order; who may call each: docs/security.md.
   const std::vector<Route> routes = {
-      {"/healthz", {{"GET", Access::open, with_service(get_health)}}},
-      {"/api/v1/requests",
+      {"/healthz", "/healthz", {{"GET", Access::open, with_service(get_health)}}},
+      {"/api/v1/requests", "/api/v1/requests",
        {{"GET", Access::any_role, with_service(list_requests)}, {"POST", Access::submitters, with_service(submit_request)}}},
-      {R"(/api/v1/requests/([^/]*))",
+      {"/api/v1/requests/{id}", R"(/api/v1/requests/([^/]*))",
        {{"GET", Access::any_role, with_service(get_request)}, {"DELETE", Access::submitters, with_service(cancel_request)}}},
-      {"/api/v1/robots", {{"GET", Access::any_role, with_service(list_robots)}}},
-      {"/api/v1/map", {{"GET", Access::any_role, get_map}}},
-      {"/api/v1/trace", {{"GET", Access::all_readers, with_service(get_trace)}}},
+      {"/api/v1/robots", "/api/v1/robots", {{"GET", Access::any_role, with_service(list_robots)}}},
+      {"/api/v1/fleet", "/api/v1/fleet", {{"GET", Access::any_role, get_fleet}}},
+      {"/api/v1/session", "/api/v1/session", {{"GET", Access::any_role, get_session}}},
+      {"/api/v1/map", "/api/v1/map", {{"GET", Access::any_role, get_map}}},
+      {"/api/v1/map/grid", "/api/v1/map/grid", {{"GET", Access::any_role, get_map_grid}}},
+      {"/api/v1/trace", "/api/v1/trace", {{"GET", Access::all_readers, with_service(get_trace)}}},
+      {"/api/v1/events", "/api/v1/events", {{"GET", Access::any_role, get_events}}},
+      {"/metrics", "/metrics", {{"GET", Access::all_readers, get_metrics}}},
+      {"/api/v1/openapi.json", "/api/v1/openapi.json", {{"GET", Access::open, get_openapi}}},
   };
-  const Limits limits{options_.tokens, &in_flight_, options_.max_in_flight};
+  const Limits limits{options_.tokens, &in_flight_, options_.max_in_flight, &http_metrics_};
   for (const Route& route : routes) install_route(*http_, route, limits, log);
+
+  http_->set_logger([this](const httplib::Request& req, const httplib::Response& res) {
+    if (std::exchange(t_counted_by_route, false)) return;
+    http_metrics_.count(res.status < 400 ? "(static)" : "(none)", req.method, res.status);
+  });
+
+  if (!options_.web_root.empty()) {
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(options_.web_root / "index.html", ec))
+      throw HttpError("no dashboard in " + options_.web_root.string() + ": index.html is missing");
+    http_->set_mount_point("/", options_.web_root.string());
+    // Everything the page loads comes from this server (no outside resource); revalidated on
+    // each load, so an updated dashboard shows at once.
+    http_->set_file_request_handler([](const httplib::Request&, httplib::Response& res) {
+      res.set_header("Cache-Control", "no-cache");
+      res.set_header("X-Content-Type-Options", "nosniff");
+      res.set_header("Content-Security-Policy",
+                     "default-src 'self'; img-src 'self' data:; frame-ancestors 'none'; base-uri 'none'");
+    });
+  }
+}
+
+void HttpServer::stream_events(const std::optional<std::string>& scope, const httplib::Request& req,
+                               httplib::Response& res) {
+  Query q(req, {"since", "interval_ms"});
+  auto since = q.integer("since", -1, 0, std::numeric_limits<std::int64_t>::max());
+  const auto interval_ms = q.integer("interval_ms", options_.event_interval.count(), 100, 10000);
+  // A reconnecting EventSource sends the id of the last event it saw; it wins over the URL's since.
+  if (req.has_header("Last-Event-ID")) {
+    const std::string text = req.get_header_value("Last-Event-ID");
+    const auto id = parse_integer(text);
+    if (!id || *id < 0)
+      q.errors.push_back({"Last-Event-ID", "must be the id of an event of this stream (a trace seq), not '" + text + "'"});
+    else
+      since = *id;
+  }
+  if (!q.errors.empty()) return bad_request(res, "invalid query", q.errors);
+  // A place among the open streams, held by the provider for as long as cpp-httplib keeps it
+  // (its copies share it), given back whichever way the stream ends.
+  struct Slot {
+    std::atomic<std::size_t>& open;
+    bool admitted;
+    Slot(std::atomic<std::size_t>& o, std::size_t max) : open(o), admitted(++open <= max) {}
+    ~Slot() { --open; }
+  };
+  auto slot = std::make_shared<Slot>(event_streams_, options_.max_event_streams);
+  if (!slot->admitted)
+    return busy(res, "more than " + std::to_string(options_.max_event_streams) + " event streams open");
+
+  // Without a starting point, from now on: the client has just read the state it shows.
+  auto stream = std::make_shared<EventStream>(service_, since >= 0 ? since : service_.last_seq(), scope);
+  res.status = 200;
+  res.set_header("Cache-Control", "no-cache");
+  res.set_header("X-Accel-Buffering", "no");  // a reverse proxy must pass events on as they come
+  const auto tick = std::chrono::milliseconds(interval_ms);
+  res.set_chunked_content_provider(
+      "text/event-stream",
+      [this, slot, stream, tick, opened = false, quiet_ticks = 0](std::size_t,
+                                                                                       httplib::DataSink& sink) mutable {
+        if (!opened) {
+          opened = true;
+          const std::string opening = stream->opening();
+          return sink.write(opening.data(), opening.size());
+        }
+        if (!stream->backlogged()) std::this_thread::sleep_for(tick);  // the tick: at most 1/interval updates
+        if (stopping_.load()) {
+          sink.done();
+          return true;
+        }
+        std::string chunk = stream->next();
+        if (chunk.empty()) {
+          // A comment after ten quiet ticks keeps proxies from closing an idle stream, and its
+          // write failing is how a client that has gone is told from one that is quiet (its
+          // place among the streams is then free again).
+          if (++quiet_ticks < 10) return true;
+          chunk = ": keep-alive\n\n";
+        }
+        quiet_ticks = 0;
+        return sink.write(chunk.data(), chunk.size());
+      });
 }
 
 int HttpServer::start() {
@@ -632,6 +792,7 @@ bool HttpServer::wait_until_ready(std::chrono::milliseconds timeout) const {
 
 void HttpServer::stop() {
   if (!thread_.joinable()) return;
+  stopping_ = true;  // before the pool joins the threads serving event streams
   // stop() before the accept loop started would be lost and the loop would never end.
   wait_until_ready(std::chrono::seconds(10));
   http_->stop();

@@ -128,7 +128,16 @@ std::int64_t RequestService::last_seq() const { return store_.last_seq(); }
 json RequestService::robots() const {
   const std::lock_guard lock(robots_mutex_);
   json out = json::object();
-  for (const auto& [id, state] : robots_) out[id] = state;
+  for (const auto& [id, held] : robots_) out[id] = held.state;
+  return out;
+}
+
+RequestService::RobotChanges RequestService::robots_since(std::uint64_t version) const {
+  const std::lock_guard lock(robots_mutex_);
+  RobotChanges out;
+  out.version = robots_version_;
+  for (const auto& [id, held] : robots_)
+    if (held.version > version) out.robots[id] = held.state;
   return out;
 }
 
@@ -140,9 +149,10 @@ std::size_t RequestService::robots_reporting() const {
 RequestService::FleetView RequestService::fleet_view() const {
   const std::lock_guard lock(robots_mutex_);
   FleetView view;
-  for (const auto& [id, state] : robots_) view.alive += state.value("alive", false);
-  for (const auto& [id, state] : robots_)
-    if (state.value("alive", false) && state.value("fleet_seen", std::size_t{0}) >= view.alive) ++view.seeing_all;
+  for (const auto& [id, held] : robots_) view.alive += held.state.value("alive", false);
+  for (const auto& [id, held] : robots_)
+    if (held.state.value("alive", false) && held.state.value("fleet_seen", std::size_t{0}) >= view.alive)
+      ++view.seeing_all;
   return view;
 }
 
@@ -234,7 +244,7 @@ bool RequestService::on_robot_state(const json& state) {
   json failed_state;  // set when this state says a live robot is gone
   {
     const std::lock_guard lock(robots_mutex_);
-    auto& held = robots_[name];
+    auto& [held, version] = robots_[name];
     auto time_of = [](const json& j) {
       const auto it = j.find("time_s");
       return it != j.end() && it->is_number() ? std::optional<double>(it->get<double>()) : std::nullopt;
@@ -247,6 +257,7 @@ bool RequestService::on_robot_state(const json& state) {
     // Merged, so that "alive": false (its process gone) keeps the robot's last known state.
     if (held.is_null()) held = state;
     else held.update(state);
+    version = ++robots_version_;
     if (was_alive && !held.value("alive", true)) failed_state = held;
   }
   if (!failed_state.is_null()) {  // outside the robots lock

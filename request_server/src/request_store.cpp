@@ -118,6 +118,10 @@ struct RequestStore::Statements {
         count_by_status(db,
                         "SELECT status, COUNT(*) FROM requests WHERE (?1 IS NULL OR submitted_by = ?1) GROUP BY status",
                         f),
+        tally(db,
+              "SELECT status, type, CASE status WHEN 'rejected' THEN IFNULL(reason, '') END, COUNT(*) "
+              "FROM requests GROUP BY 1, 2, 3",
+              f),
         insert_event(db,
                      "INSERT OR IGNORE INTO events (t_ms, event, request, robot, location, energy_j, load_kg, "
                      "penalty_ms, reason) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
@@ -130,7 +134,7 @@ struct RequestStore::Statements {
         insert_key(db, "INSERT INTO idempotency_keys (key, request, body) VALUES (?, ?, ?)", f) {}
 
   Statement begin, commit;
-  Statement insert_request, select_request, list, list_unresolved, update_state, count_by_status;
+  Statement insert_request, select_request, list, list_unresolved, update_state, count_by_status, tally;
   Statement insert_event, select_events, last_seq, last_time;
   Statement select_key, insert_key;
 };
@@ -363,6 +367,49 @@ StatusCounts RequestStore::counts(const std::optional<std::string>& submitted_by
   while (use.step("counting requests"))
     if (const auto s = parse_status(text(use.row(), 0)))
       out.by_status[static_cast<std::size_t>(*s)] = static_cast<std::size_t>(sqlite3_column_int64(use.row(), 1));
+  return out;
+}
+
+std::vector<RequestStore::Tally> RequestStore::tally() const {
+  const std::lock_guard lock(mutex_);
+  Statement::Use use(st_->tally);
+  std::vector<Tally> out;
+  while (use.step("counting requests")) {
+    Tally t;
+    if (const auto s = parse_status(text(use.row(), 0))) t.status = *s;
+    t.type = text(use.row(), 1);
+    t.reason = opt_text(use.row(), 2);
+    t.count = static_cast<std::size_t>(sqlite3_column_int64(use.row(), 3));
+    out.push_back(std::move(t));
+  }
+  return out;
+}
+
+RequestStore::Distribution RequestStore::distribution(Measure measure, const std::vector<Millis>& upper_bounds) const {
+  const char* value = "awarded_ms - arrival_ms";
+  const char* which = "awarded_ms IS NOT NULL";
+  if (measure != Measure::allocation_latency) {
+    value = "MAX(0, delivered_ms - deadline_ms)";
+    which = measure == Measure::lateness_hard ? "status = 'completed' AND time_constraint = 'hard'"
+                                              : "status = 'completed' AND time_constraint = 'soft'";
+  }
+  // The bucket of each value, worked out by SQLite: the bounds are ours, integers, not input.
+  std::string bucket = "CASE";
+  for (std::size_t i = 0; i < upper_bounds.size(); ++i)
+    bucket += " WHEN v <= " + std::to_string(upper_bounds[i]) + " THEN " + std::to_string(i);
+  bucket += " ELSE " + std::to_string(upper_bounds.size()) + " END";
+  const std::string sql = "SELECT " + bucket + ", COUNT(*), SUM(v) FROM (SELECT " + value +
+                          " AS v FROM requests WHERE " + which + ") GROUP BY 1";
+  const std::lock_guard lock(mutex_);
+  Statement statement(db_, sql, file_);
+  Statement::Use use(statement);
+  Distribution out;
+  out.counts.assign(upper_bounds.size() + 1, 0);
+  while (use.step("measuring requests")) {
+    const auto b = static_cast<std::size_t>(sqlite3_column_int64(use.row(), 0));
+    if (b < out.counts.size()) out.counts[b] = static_cast<std::size_t>(sqlite3_column_int64(use.row(), 1));
+    out.sum += sqlite3_column_int64(use.row(), 2);
+  }
   return out;
 }
 

@@ -9,17 +9,22 @@
 #include <atomic>
 #include <chrono>
 #include <cstddef>
+#include <filesystem>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <thread>
 
 #include "hmr/server/access.hpp"
+#include "hmr/server/metrics.hpp"
 #include "hmr/server/request_service.hpp"
 
 namespace httplib {
 class Server;
+struct Request;
+struct Response;
 }
 
 namespace hmr::server {
@@ -40,6 +45,11 @@ struct HttpOptions {
   // HTTPS when both are set: the server's certificate chain and its private key, PEM files
   // (deploy/tls/make-bench-certs.sh makes a bench CA and one). TLS 1.2 at least.
   std::string tls_cert, tls_key;
+  // The dashboard's static files (request_server/web), served at / without a token: the page
+  // asks for one and sends it with its API calls. Empty: no dashboard.
+  std::filesystem::path web_root;
+  std::size_t max_event_streams = 64;  // open /api/v1/events; past them 503
+  std::chrono::milliseconds event_interval{500};  // default tick of an event stream
 };
 
 class HttpError : public std::runtime_error {
@@ -67,13 +77,19 @@ class HttpServer {
   int port() const { return port_; }
   // Requests being handled now (for tests and the operator's view).
   std::size_t in_flight() const { return in_flight_.load(); }
+  std::size_t event_streams() const { return event_streams_.load(); }
 
  private:
   void install_routes();
+  // GET /api/v1/events: the Server-Sent Events loop of one client, on its connection's thread.
+  void stream_events(const std::optional<std::string>& scope, const httplib::Request& req, httplib::Response& res);
 
   RequestService& service_;
   HttpOptions options_;
   std::atomic<std::size_t> in_flight_{0};
+  std::atomic<std::size_t> event_streams_{0};
+  std::atomic<bool> stopping_{false};  // event streams end at their next tick
+  HttpMetrics http_metrics_;
   std::unique_ptr<httplib::Server> http_;
   std::thread thread_;
   int port_ = 0;

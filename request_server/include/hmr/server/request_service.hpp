@@ -85,6 +85,18 @@ class RequestService {
   // Robot id -> its last reported state (the JSON the link passed in).
   nlohmann::json robots() const;
   std::size_t robots_reporting() const;
+  // The robots whose state changed after `version` (every robot for 0), and the version now:
+  // an event stream sends only what moved since its last tick.
+  struct RobotChanges {
+    nlohmann::json robots = nlohmann::json::object();  // robot id -> state, as robots()
+    std::uint64_t version = 0;
+  };
+  RobotChanges robots_since(std::uint64_t version) const;
+  // The queue in numbers (/metrics).
+  std::vector<RequestStore::Tally> tally() const { return store_.tally(); }
+  RequestStore::Distribution distribution(RequestStore::Measure m, const std::vector<Millis>& bounds) const {
+    return store_.distribution(m, bounds);
+  }
   // Robots alive, and of those the ones that see at least as many alive (fleet_seen): who runs
   // an auction is decided on each robot's own view, so the fleet is ready for requests once
   // every robot sees all of it (/healthz; hmr_load --wait-robots waits for it).
@@ -139,7 +151,13 @@ class RequestService {
 
   std::mutex change_mutex_;
   mutable std::mutex robots_mutex_;
-  std::map<std::string, nlohmann::json> robots_;
+  // Each robot's last state, and the value of robots_version_ when it last changed.
+  struct HeldState {
+    nlohmann::json state;
+    std::uint64_t version = 0;
+  };
+  std::map<std::string, HeldState> robots_;
+  std::uint64_t robots_version_ = 0;
 };
 
 }  // namespace hmr::server

@@ -104,6 +104,26 @@ class RequestStore {
   std::vector<StoredRequest> unresolved() const;
   StatusCounts counts(const std::optional<std::string>& submitted_by = std::nullopt) const;
 
+  // The whole queue in numbers, for /metrics: one GROUP BY, not a row per request.
+  // Requests by status and type; `reason` is set for rejected ones (one group per reason).
+  struct Tally {
+    RequestStatus status = RequestStatus::pending;
+    std::string type;
+    std::optional<std::string> reason;
+    std::size_t count = 0;
+  };
+  std::vector<Tally> tally() const;
+  // How the requests measured by `measure` fall over `upper_bounds` (ascending, ms): counts[i]
+  // of those <= upper_bounds[i] and above the bound before, counts.back() above the last;
+  // `sum` of all. allocation_latency: awarded - arrival, of every request ever awarded;
+  // lateness_hard and lateness_soft: max(0, delivered - deadline), of completed requests.
+  enum class Measure { allocation_latency, lateness_hard, lateness_soft };
+  struct Distribution {
+    std::vector<std::size_t> counts;
+    Millis sum = 0;
+  };
+  Distribution distribution(Measure measure, const std::vector<Millis>& upper_bounds) const;
+
   // Reads a request, asks `change` for a transition and commits it with its trace line, in one
   // transaction. Nothing is written when `change` returns std::nullopt or the trace already
   // holds the same record (event, request, robot, time): a replayed message is not traced twice.
