@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <optional>
 #include <vector>
 
 namespace hmr {
@@ -57,6 +58,21 @@ TEST(CommandLine, UsageShowsDefaults) {
   EXPECT_NE(usage.find("--count N"), std::string::npos);
   EXPECT_NE(usage.find("(default: 3)"), std::string::npos);
   EXPECT_NE(usage.find("fast|slow"), std::string::npos);
+}
+
+// An optional number stays empty unless given, shows no default, and is checked as a number.
+TEST(CommandLine, AnOptionalNumberIsSetOnlyWhenGiven) {
+  std::optional<double> deadline, earliest;
+  CommandLine cli("tool", "Does things.");
+  cli.option("deadline", "S", "A deadline", deadline);
+  cli.option("earliest", "S", "An earliest time", earliest);
+  Args args({"tool", "--deadline", "-2.5"});
+  cli.parse_or_exit(args.argc(), args.argv());
+  EXPECT_EQ(deadline, -2.5);
+  EXPECT_FALSE(earliest);
+  EXPECT_NE(cli.usage().find("--earliest S\n      An earliest time\n"), std::string::npos) << cli.usage();
+  Args bad({"tool", "--earliest", "soon"});
+  EXPECT_EXIT(cli.parse_or_exit(bad.argc(), bad.argv()), ::testing::ExitedWithCode(2), "--earliest: 'soon' is not a number");
 }
 
 TEST(CommandLineDeathTest, MisuseExitsWithTwoAndSaysWhy) {

@@ -20,15 +20,33 @@ void CommandLine::option(std::string name, std::string value_name, std::string h
        }});
 }
 
+namespace {
+// A finite number, or the error text.
+std::string parse_number(const std::string& v, double& value) {
+  const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), value);
+  if (ec != std::errc{} || end != v.data() + v.size() || !std::isfinite(value)) return "'" + v + "' is not a number";
+  return {};
+}
+}  // namespace
+
 void CommandLine::option(std::string name, std::string value_name, std::string help, double& target) {
   std::ostringstream shown;
   shown << target;
-  add({std::move(name), std::move(value_name), std::move(help), shown.str(), true, [&target](const std::string& v) {
+  add({std::move(name), std::move(value_name), std::move(help), shown.str(), true,
+       [&target](const std::string& v) {
          double value = 0;
-         const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), value);
-         if (ec != std::errc{} || end != v.data() + v.size() || !std::isfinite(value)) return "'" + v + "' is not a number";
-         target = value;
-         return std::string();
+         std::string error = parse_number(v, value);
+         if (error.empty()) target = value;
+         return error;
+       }});
+}
+
+void CommandLine::option(std::string name, std::string value_name, std::string help, std::optional<double>& target) {
+  add({std::move(name), std::move(value_name), std::move(help), "", true, [&target](const std::string& v) {
+         double value = 0;
+         std::string error = parse_number(v, value);
+         if (error.empty()) target = value;
+         return error;
        }});
 }
 

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,8 @@ class CommandLine {
   void option(std::string name, std::string value_name, std::string help, std::string& target);
   void option(std::string name, std::string value_name, std::string help, double& target);
   void option(std::string name, std::string value_name, std::string help, std::uint64_t& target);
+  // A number with no default: empty unless given (e.g. a field sent only when asked for).
+  void option(std::string name, std::string value_name, std::string help, std::optional<double>& target);
   // One of the listed words.
   void choice(std::string name, std::vector<std::string> choices, std::string help, std::string& target);
   void flag(std::string name, std::string help, bool& target);
