@@ -27,8 +27,11 @@ inline std::filesystem::path bin_dir() { return HMR_BIN_DIR; }
 
 class ChildProcess {
  public:
-  ChildProcess(std::vector<std::string> argv, std::filesystem::path log, std::vector<std::string> env = {})
-      : log_(std::move(log)) {
+  // stdout and stderr go to `log`, or stderr to `error_log` when one is given (a test that
+  // tells a program's output from its complaints).
+  ChildProcess(std::vector<std::string> argv, std::filesystem::path log, std::vector<std::string> env = {},
+               std::filesystem::path error_log = {})
+      : log_(std::move(log)), error_log_(std::move(error_log)) {
     pid_ = fork();
     if (pid_ < 0) throw std::runtime_error("fork: " + std::string(std::strerror(errno)));
     if (pid_ == 0) {
@@ -38,6 +41,13 @@ class ChildProcess {
         dup2(fd, STDOUT_FILENO);
         dup2(fd, STDERR_FILENO);
         close(fd);
+      }
+      if (!error_log_.empty()) {
+        const int error_fd = open(error_log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        if (error_fd >= 0) {
+          dup2(error_fd, STDERR_FILENO);
+          close(error_fd);
+        }
       }
       for (const auto& kv : env) putenv(const_cast<char*>(kv.c_str()));
       std::vector<char*> args;
@@ -95,15 +105,17 @@ class ChildProcess {
     waitpid(pid_, &exit_status_, 0);
     pid_ = -1;
   }
-  std::string log() const {
-    std::ifstream in(log_);
+  std::string log() const { return read(log_); }
+  std::string error_log() const { return read(error_log_); }
+
+ private:
+  static std::string read(const std::filesystem::path& file) {
+    std::ifstream in(file);
     std::stringstream s;
     s << in.rdbuf();
     return s.str();
   }
-
- private:
-  std::filesystem::path log_;
+  std::filesystem::path log_, error_log_;
   pid_t pid_ = -1;
   int exit_status_ = 0;
 };
