@@ -11,7 +11,7 @@ set(HMR_INSTALL_DATA_DIR "${CMAKE_INSTALL_FULL_DATADIR}/hmr-fleet")
 set(HMR_INSTALL_DOC_DIR "${CMAKE_INSTALL_FULL_DATADIR}/doc/hmr-fleet")
 set(HMR_SYSTEMD_UNIT_DIR "${CMAKE_INSTALL_PREFIX}/lib/systemd/system" CACHE PATH "Where the systemd units go")
 
-install(TARGETS robot_agent request_server sim_world hmr_load hmr_sim hmr_map
+install(TARGETS robot_agent request_server hmrctl sim_world hmr_load hmr_sim hmr_map
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT fleet)
 install(TARGETS hmr_fleet RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT launcher)
 install(DIRECTORY config maps cyclonedds DESTINATION ${CMAKE_INSTALL_DATADIR}/hmr-fleet COMPONENT fleet)

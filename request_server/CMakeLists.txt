@@ -35,3 +35,6 @@ hmr_warnings(hmr_server_dds)
 add_executable(request_server main.cpp)
 target_link_libraries(request_server PRIVATE hmr_server_dds hmr::process)
 hmr_warnings(request_server)
+
+# The API's command-line client.
+add_subdirectory(hmrctl)

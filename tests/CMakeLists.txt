@@ -98,6 +98,16 @@ target_compile_definitions(test_server_executable PRIVATE REQUEST_SERVER_EXE="$<
 add_dependencies(test_server_executable request_server)
 target_link_libraries(test_server_executable PRIVATE SQLite::SQLite3)  # holds the queue's write lock
 
+# hmrctl, the API's command-line client (docs/operations.md): its tables and exit codes alone, and
+# the real executable against the real server.
+hmr_add_test(test_hmrctl_tables hmrctl_tables_test.cpp LINK hmr_ctl LABEL unit)
+hmr_add_test(test_hmrctl hmrctl_test.cpp LINK nlohmann_json::nlohmann_json LABEL integration TIMEOUT 180)
+target_compile_definitions(test_hmrctl PRIVATE HMRCTL_EXE="$<TARGET_FILE:hmrctl>"
+                           REQUEST_SERVER_EXE="$<TARGET_FILE:request_server>"
+                           MAKE_BENCH_CERTS="${PROJECT_SOURCE_DIR}/deploy/tls/make-bench-certs.sh"
+                           HMR_TEST_RUN_DIR="${CMAKE_CURRENT_BINARY_DIR}/runs")
+add_dependencies(test_hmrctl hmrctl request_server)
+
 # DDS
 hmr_add_test(test_dds dds_test.cpp LINK hmr::dds LABEL unit)
 # DDS Security with the deploy script's credentials (it runs openssl): an integration test.
