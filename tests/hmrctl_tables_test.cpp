@@ -77,10 +77,10 @@ TEST(hmrctl_tables, WatchLineCountsByStatusAndNamesTheWatched) {
   WatchView view;
   view.health = json::parse(R"({"time_s": 12.34, "robots_alive": 8,
     "requests": {"total": 3, "pending": 1, "in_progress": 1, "completed": 0, "rejected": 0, "cancelled": 1}})");
-  view.watched = {{{"id", 2}, {"status", "in_progress"}}};
+  view.watched = {{{"id", 2}, {"status", "in_progress"}}, {{"id", 3}, {"status", "cancelled"}}};
   EXPECT_EQ(watch_line(view),
             "t 12.3 s  requests 3: pending 1  in_progress 1  completed 0  rejected 0  cancelled 1  robots alive 8"
-            "  watched: 2 in_progress");
+            "  watched: 2 in_progress, 3 cancelled");
 }
 
 TEST(hmrctl_api, EachAnswerHasItsExitCode) {

@@ -43,7 +43,7 @@ constexpr const char* kOverview =
     "  health     the server's /healthz\n"
     "'hmrctl COMMAND --help' lists its options.\n"
     "\n"
-    "Every command takes:\n"
+    "Every command takes, after its name:\n"
     "  --server URL        http(s)://host:port (default: $HMR_SERVER, else http://127.0.0.1:8080)\n"
     "  --token-file FILE   file whose first line is the bearer token (else $HMR_TOKEN)\n"
     "  --token TOKEN       the token itself (other users can read command lines: prefer the two above)\n"
@@ -449,8 +449,10 @@ int main(int argc, char** argv) {
       return f.code();
     }
   }
-  std::fprintf(stderr, "hmrctl: %s\nTry 'hmrctl --help'.\n",
-               command.empty() ? "say a command: submit, list, show, cancel, robots, watch or health"
-                               : ("'" + std::string(command) + "' is not a command of hmrctl").c_str());
+  const std::string problem =
+      command.empty()               ? "say a command: submit, list, show, cancel, robots, watch or health"
+      : command.substr(0, 2) == "--" ? "the command comes first: hmrctl COMMAND [options]"
+                                     : "'" + std::string(command) + "' is not a command of hmrctl";
+  std::fprintf(stderr, "hmrctl: %s\nTry 'hmrctl --help'.\n", problem.c_str());
   return kBadUsage;
 }

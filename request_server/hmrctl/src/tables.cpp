@@ -253,7 +253,8 @@ std::string watch_line(const WatchView& view) {
                     ": " + status_counts(counts) + "  robots alive " + text(view.health, "robots_alive");
   if (!view.watched.empty()) {
     out += "  watched:";
-    for (const json& r : view.watched) out += " " + text(r, "id") + " " + text(r, "status");
+    for (std::size_t i = 0; i < view.watched.size(); ++i)
+      out += std::string(i ? ", " : " ") + text(view.watched[i], "id") + " " + text(view.watched[i], "status");
   }
   return out;
 }
