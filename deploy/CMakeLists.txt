@@ -23,6 +23,7 @@ install(PROGRAMS dds-security/make-fleet-credentials.sh DESTINATION ${CMAKE_INST
 install(FILES ${PROJECT_SOURCE_DIR}/docs/deployment.md ${PROJECT_SOURCE_DIR}/docs/http_api.md
               ${PROJECT_SOURCE_DIR}/docs/architecture.md ${PROJECT_SOURCE_DIR}/docs/protocol.md
               ${PROJECT_SOURCE_DIR}/docs/world.md ${PROJECT_SOURCE_DIR}/docs/security.md
+              ${PROJECT_SOURCE_DIR}/docs/operations.md
         DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/hmr-fleet COMPONENT docs)
 
 # The units name the installed paths, so they are written at configure time.
