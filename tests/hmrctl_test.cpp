@@ -58,9 +58,13 @@ class hmrctl : public ::testing::Test {
       std::ofstream(*file) << token << "\n";
     }
     port_ = hmr::test::test_slot().port(0);
+    start_server("server.log");
+  }
+  // The server on this test's port and database, answering once this returns.
+  void start_server(const std::string& log) {
     server_.emplace(std::vector<std::string>{REQUEST_SERVER_EXE, "--standalone", "--port", std::to_string(port_), "--db",
                                              (dir_ / "q.db").string(), "--tokens", (dir_ / "tokens.db").string()},
-                    dir_ / "server.log");
+                    dir_ / log);
     ASSERT_TRUE(hmr::test::eventually([&] { return run({"health"}).exit_code == 0 || !server_->running(); },
                                       seconds(20), std::chrono::milliseconds(100)) &&
                 server_->running())
@@ -250,6 +254,29 @@ TEST_F(hmrctl, WatchUntilResolvedExitsWhenAnotherCallCancelsTheRequest) {
       << show(timed_out);
   // An id the server does not have is the server's refusal.
   EXPECT_EQ(run({"watch", "--until-resolved", ids + ",99", "--timeout", "5"}).exit_code, 1);
+}
+
+// A server restarting while watch waits: watch says so and keeps trying, and sees the outcome
+// once the server is back.
+TEST_F(hmrctl, WatchRidesOutAServerRestart) {
+  const long id = submit();
+  ASSERT_GT(id, 0);
+  const std::string ids = std::to_string(id);
+  hmr::test::ChildProcess watch({HMRCTL_EXE, "watch", "--until-resolved", ids, "--timeout", "60", "--interval", "0.1",
+                                 "--server", url(), "--token-file", operator_token_.string()},
+                                dir_ / "watch.out", {"HMR_SERVER=", "HMR_TOKEN="}, dir_ / "watch.err");
+  ASSERT_TRUE(hmr::test::eventually([&] { return watch.log().find("watched: " + ids + " pending") != std::string::npos; },
+                                    seconds(20)));
+  server_->signal(SIGTERM);
+  ASSERT_EQ(server_->wait(seconds(20)), 0) << server_->log();
+  ASSERT_TRUE(hmr::test::eventually(
+      [&] { return watch.error_log().find("no connection") != std::string::npos || !watch.running(); }, seconds(20)));
+  ASSERT_TRUE(watch.running()) << "watch gave up while the server was away\n" << watch.log() << watch.error_log();
+  EXPECT_NE(watch.error_log().find("(still trying)"), std::string::npos) << watch.error_log();
+  start_server("server-restarted.log");
+  ASSERT_EQ(run({"cancel", ids}).exit_code, 0);
+  EXPECT_EQ(watch.wait(seconds(20)), 1) << watch.log() << watch.error_log();
+  EXPECT_NE(watch.log().find("watched: " + ids + " cancelled\n"), std::string::npos) << watch.log();
 }
 
 TEST_F(hmrctl, HealthAndRobotsOfAStandaloneServer) {

@@ -393,8 +393,11 @@ int watch(int argc, char** argv) {
     }
     first = false;
     if (!trouble.empty()) {
-      if (redraw) std::printf("\033[H\033[2J");
-      std::printf("hmrctl: %s (still trying)\n", trouble.c_str());
+      // On the screen where the view was; elsewhere on stderr, so a --json stream stays JSON.
+      if (redraw)
+        std::printf("\033[H\033[2Jhmrctl: %s (still trying)\n", trouble.c_str());
+      else
+        std::fprintf(stderr, "hmrctl: %s (still trying)\n", trouble.c_str());
     } else if (g.json) {
       std::printf("%s\n", json({{"health", view.health}, {"requests", view.requests}, {"robots", view.robots},
                                 {"watched", view.watched}})
