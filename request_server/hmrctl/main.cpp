@@ -355,7 +355,8 @@ int watch(int argc, char** argv) {
       "a line per refresh (with --json, a JSON object per line). Ctrl-C stops it.\n"
       "With --until-resolved it exits once those requests are all resolved: 0 if every one was\n"
       "completed, 1 if any was rejected or cancelled, 5 if --timeout passes first. If the server\n"
-      "stops answering after the first look, it keeps trying (the view says so) until --timeout.\n"
+      "stops answering after the first look, it keeps trying, saying so (on stderr unless on a\n"
+      "terminal), until --timeout.\n"
       "Exit codes: 0, 1 and 5 as above, 2 bad command line, 3 no connection at the first look,\n"
       "4 token refused (401/403); 1 also for a watched id the server does not have (404).");
   cli.option("interval", "SECONDS", "Time between refreshes", interval_s);
