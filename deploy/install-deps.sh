@@ -1,6 +1,14 @@
 #!/usr/bin/env bash
 # Installs every build and test dependency of hmr-fleet from Debian's packages.
+#   install-deps.sh [--build-only]   (--build-only: what building needs, without the tools that
+#                                     only tests drive, e.g. for a container image's build stage)
 set -euo pipefail
+build_only=false
+case "${1:-}" in
+  "") ;;
+  --build-only) build_only=true ;;
+  *) echo "usage: $0 [--build-only]" >&2; exit 2 ;;
+esac
 packages=(
   cmake g++ make pkg-config git
   cyclonedds-dev cyclonedds-tools     # DDS middleware and its IDL compiler (idlc)
@@ -11,10 +19,13 @@ packages=(
   clang libclang-rt-14-dev           # libFuzzer and its sanitizers: the fuzz targets (tests/fuzz)
   libcairo2-dev fonts-dejavu-core    # hmr_report's PNG figures: drawing, and the font of their text
   iproute2                           # ip netns and bridges: the network-partition test (tests/faults)
+)
+test_tools=(
   prometheus                         # promtool: the /metrics test checks a live scrape with it
   chromium                           # headless, drives the dashboard in its browser test
   python3 python3-jsonschema         # the API contract test checks answers against docs/openapi.json
 )
+$build_only || packages+=("${test_tools[@]}")
 as_root=()
 [[ $(id -u) -eq 0 ]] || as_root=(sudo)
 export DEBIAN_FRONTEND=noninteractive

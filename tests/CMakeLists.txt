@@ -91,6 +91,7 @@ foreach(suite lifecycle store service http operator)
   hmr_add_test(test_server_${suite} server_${suite}_test.cpp LINK hmr_server LABEL unit)
 endforeach()
 target_link_libraries(test_server_store PRIVATE SQLite::SQLite3)
+hmr_add_test(test_metrics_promtool metrics_promtool_test.cpp LINK hmr_server LABEL integration)
 # Starts the real executable, so it must be built first and its path compiled in.
 hmr_add_test(test_server_executable server_executable_test.cpp LINK hmr_server LABEL integration)
 target_compile_definitions(test_server_executable PRIVATE REQUEST_SERVER_EXE="$<TARGET_FILE:request_server>"

@@ -1,6 +1,6 @@
 // The operator's surface of the request server over real sockets: the event stream
 // (/api/v1/events), the metrics (/metrics, checked by promtool), the map's walls, the session,
-// the fleet and the dashboard's static files.
+// the fleet and the dashboard's static files. promtool's check of a scrape: metrics_promtool_test.cpp.
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -14,7 +14,7 @@
 #include <gtest/gtest.h>
 
 #include "process_harness.hpp"
-#include "server_support.hpp"
+#include "server_metrics_day.hpp"
 
 namespace hmr::server {
 namespace {
@@ -201,34 +201,8 @@ std::map<std::string, double> samples(const std::string& text) {
   return out;
 }
 
-// Two requests awarded (0.5 s and 4 s after arrival), one delivered 30 s late, one pending, one
-// cancelled, one rejected; two robots heard.
-void make_a_day(Stack& stack, RecordingLink& link, httplib::Client& client) {
-  for (int i = 0; i < 5; ++i) ASSERT_EQ(post(client, test::good_request())->status, 201);  // all at 0 s
-  stack.service.on_awarded(1, RobotId{1, 0}, 500);
-  stack.service.on_awarded(2, RobotId{1, 1}, 4000);
-  TaskEvent e;
-  e.kind = TaskEvent::Kind::picked_up;
-  e.robot = {1, 0};
-  e.request = 1;
-  e.t = 9000;
-  stack.service.on_task_event(e);
-  e.kind = TaskEvent::Kind::delivered;
-  e.t = 430000;  // deadline 400 s
-  e.penalty = 30000;
-  stack.service.on_task_event(e);
-  link.time = 1000;
-  ASSERT_EQ(client.Delete("/api/v1/requests/3")->status, 200);
-  stack.service.on_rejected(4, "hard deadline missed", 2000);
-  stack.service.on_robot_state({{"robot", "R1_0"}, {"alive", true}, {"time_s", 1.0}, {"energy_j", 0.0},
-                                {"load_kg", 0.0}, {"status", "free"}});
-  stack.service.on_robot_state({{"robot", "R1_1"}, {"alive", true}, {"time_s", 1.0},
-                                {"energy_j", test::fleet().robot_class(1).initial_energy_j / 2}, {"load_kg", 5.0},
-                                {"status", "busy"}});
-}
-
 TEST_F(ServerOperator, MetricsCountTheQueueTheRobotsAndTheApi) {
-  make_a_day(*stack, link, *client);
+  test::make_a_day(*stack, link, *client);
   client->Get("/no/such/path");
   const auto r = client->Get("/metrics");
   ASSERT_TRUE(r);
@@ -272,25 +246,6 @@ TEST_F(ServerOperator, MetricsAreForOperatorsAndViewers) {
   EXPECT_EQ(stack->client(device)->Get("/metrics")->status, 403);
   EXPECT_EQ(stack->client(viewer)->Get("/metrics")->status, 200);
   EXPECT_EQ(stack->client("")->Get("/metrics")->status, 401);
-}
-
-TEST_F(ServerOperator, PromtoolAcceptsALiveScrape) {
-  make_a_day(*stack, link, *client);
-  const auto r = client->Get("/metrics");
-  ASSERT_TRUE(r && r->status == 200);
-  const auto file = dir / "scrape.txt";
-  std::ofstream(file) << r->body;
-  // promtool comes from Debian's prometheus package (deploy/install-deps.sh): missing, it fails
-  // here rather than passing unchecked.
-  const std::string command = "promtool check metrics < " + file.string() + " 2>&1";
-  FILE* pipe = ::popen(command.c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  std::string said;
-  char buffer[512];
-  while (std::fgets(buffer, sizeof buffer, pipe)) said += buffer;
-  const int status = ::pclose(pipe);
-  EXPECT_EQ(status, 0) << command << ":\n" << said;
-  EXPECT_EQ(said, "") << "promtool has remarks";
 }
 
 TEST_F(ServerOperator, TheMapsWallsFleetAndSessionAreServed) {

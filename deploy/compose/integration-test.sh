@@ -152,6 +152,13 @@ step "outcome from /healthz: $total requests, $completed completed, $rejected re
 [[ $((completed + rejected)) -eq $total ]] || fail "$((total - completed - rejected)) requests neither completed nor rejected"
 [[ $completed -ge 1 ]] || fail "no request completed"
 
+# The operator's surface from the image's installed files: the dashboard, the metrics, the contract.
+curl -fsS --max-time 5 "$server/" | grep -q '<canvas id="map"' || fail "GET / does not serve the dashboard"
+curl -fsS --max-time 5 "${auth[@]}" "$server/metrics" > "$work/metrics.txt" || fail "no /metrics"
+grep -q "^hmr_robots_alive $robots\$" "$work/metrics.txt" || fail "/metrics does not count $robots robots alive"
+curl -fsS --max-time 5 "$server/api/v1/openapi.json" | grep -q '"openapi"' || fail "no /api/v1/openapi.json"
+step "the dashboard at /, /metrics ($(grep -vc '^#' "$work/metrics.txt") samples) and /api/v1/openapi.json served"
+
 # Every container still running (none crashed or exited), and no crash in any log.
 all_running
 compose logs --no-color > "$work/compose.log" 2>&1

@@ -7,7 +7,7 @@
 # Build: the project's own dependency script, then a Release build of the fleet's executables.
 FROM hmr-fleet/bookworm-base AS build
 COPY deploy/install-deps.sh /tmp/install-deps.sh
-RUN /tmp/install-deps.sh && rm -rf /var/lib/apt/lists/*
+RUN /tmp/install-deps.sh --build-only && rm -rf /var/lib/apt/lists/*
 COPY . /src
 WORKDIR /src
 # The executables' default paths point at the installed data, not at /src.

@@ -353,8 +353,44 @@ struct Options {
   std::uint64_t warmup_requests = 20, latency_requests = 100, spacing_ms = 300;
   std::uint64_t burst_requests = 200, burst_clients = 8;
   std::uint64_t seed = 1;
+  std::uint64_t dashboards = 0;  // open /api/v1/events streams during the measured phases
   bool breakdown = false;
   double window_s = 1800, up_timeout_s = 300, grace_s = 30, award_timeout_s = 60;
+};
+
+// Dashboards watching the fleet while it is measured: each a client following /api/v1/events at
+// the dashboard's tick (500 ms), as deploy/web/app.js does, on a thread of its own.
+class Dashboards {
+ public:
+  Dashboards(std::size_t count, std::uint64_t port, const hmr::launch::FleetProcesses& fleet) {
+    for (std::size_t i = 0; i < count; ++i)
+      threads_.emplace_back([this, port, &fleet] {
+        auto c = client(port, fleet);
+        c->set_read_timeout(5, 0);
+        while (!stop_) {
+          c->Get("/api/v1/events", [&](const char* data, std::size_t length) {
+            bytes_ += length;
+            for (std::size_t k = 0; k + 1 < length; ++k) events_ += data[k] == '\n' && data[k + 1] == '\n';
+            return !stop_.load();
+          });
+        }
+      });
+  }
+  ~Dashboards() { stop(); }
+  // Ends every stream (at its next tick) and joins.
+  void stop() {
+    stop_ = true;
+    for (auto& t : threads_)
+      if (t.joinable()) t.join();
+  }
+  std::size_t count() const { return threads_.size(); }
+  std::size_t bytes() const { return bytes_; }
+  std::size_t events() const { return events_; }
+
+ private:
+  std::vector<std::thread> threads_;
+  std::atomic<bool> stop_{false};
+  std::atomic<std::size_t> bytes_{0}, events_{0};
 };
 
 // Phase 1: one at a time. The next request goes when `spacing` has passed and the previous one
@@ -657,12 +693,16 @@ int run(const Options& o) {
       o.warmup_requests ? latency_phase("warm-up", o, {draws.begin(), latency_draws}, *http, awards, fleet, progress)
                         : std::vector<Posted>{};
   const Outcome warmup = outcome(first, awards);
+  Dashboards dashboards(o.dashboards, o.launch.port, fleet);
+  const auto watched_from = Clock::now();
   const std::vector<Posted> single =
       o.latency_requests ? latency_phase("latency", o, {latency_draws, burst_draws}, *http, awards, fleet, progress)
                          : std::vector<Posted>{};
   const Outcome latency = outcome(single, awards);
   const Burst burst = o.burst_requests ? burst_phase(o, {burst_draws, draws.end()}, *http, awards, fleet, progress) : Burst{};
   const Outcome throughput = outcome(burst.posted, awards);
+  dashboards.stop();
+  const double watched_s = ms_between(watched_from, Clock::now()) / 1000;
 
   const Memory memory = resident_memory(fleet);  // once the fleet has done all of the above, before it stops
   fleet.stop();
@@ -676,6 +716,11 @@ int run(const Options& o) {
   print_throughput(o, burst, throughput);
   if (breakdown) print_breakdown(single, awards, *breakdown);
   print_memory(memory);
+  if (dashboards.count())
+    std::printf("\n%zu dashboards followed /api/v1/events through the latency and burst phases: %.0f events and "
+                "%.1f kB a second each\n",
+                dashboards.count(), static_cast<double>(dashboards.events()) / watched_s / static_cast<double>(dashboards.count()),
+                static_cast<double>(dashboards.bytes()) / 1000 / watched_s / static_cast<double>(dashboards.count()));
 
   if (const std::size_t overtaken = warmup.award_before_answer + latency.award_before_answer + throughput.award_before_answer)
     std::printf("\nnote: %zu final awards arrived before their request's 201 (negative latencies, kept as measured)\n",
@@ -719,6 +764,8 @@ int main(int argc, char** argv) {
   cli.option("burst-requests", "K", "Requests of the throughput phase, posted as fast as possible", o.burst_requests);
   cli.option("burst-clients", "N", "HTTP client threads of the throughput phase", o.burst_clients);
   cli.option("seed", "N", "Seed of the requests (locations, types, demands)", o.seed);
+  cli.option("dashboards", "N", "Event streams (/api/v1/events, as the dashboard follows it) open while measuring",
+             o.dashboards);
   cli.flag("breakdown",
            "Also print where the latency phase's time goes, step by step, from the source timestamps of every\n"
            "auction message (this process then receives every bid too: not the run for the figures themselves)",
