@@ -1,6 +1,7 @@
 // The operator's surface of the request server over real sockets: the event stream
 // (/api/v1/events), the metrics (/metrics, checked by promtool), the map's walls, the session,
 // the fleet and the dashboard's static files. promtool's check of a scrape: metrics_promtool_test.cpp.
+#include <atomic>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -187,6 +188,26 @@ TEST_F(ServerOperator, EventStreamsPastTheirBoundAre503AndABadLastEventIdIs400) 
   const auto events = read_stream(*stack, stack->operator_token, "/api/v1/events", {}, nullptr,
                                   [](const auto& e) { return !of_type(e, "hello").empty(); });
   EXPECT_EQ(of_type(events, "hello").size(), 1u);
+}
+
+TEST_F(ServerOperator, AStoppingServerEndsItsEventStreamsWithoutWaitingForTheirTick) {
+  std::atomic<long long> stopping_ms{-1};
+  std::thread reader([&] {
+    read_stream(*stack, stack->operator_token, "/api/v1/events?interval_ms=10000", {},
+                [&] {
+                  // From within the stream: stop() has to end it while the stream waits out its tick.
+                  std::thread([&] {
+                    const auto t0 = std::chrono::steady_clock::now();
+                    stack->http->stop();
+                    stopping_ms = std::chrono::duration_cast<std::chrono::milliseconds>(
+                                      std::chrono::steady_clock::now() - t0).count();
+                  }).detach();
+                },
+                [](const auto&) { return false; });  // until the server ends it
+  });
+  reader.join();
+  ASSERT_TRUE(hmr::test::eventually([&] { return stopping_ms >= 0; }, std::chrono::seconds(10)));
+  EXPECT_LT(stopping_ms, 5000) << "stop() waited for the stream's 10 s tick";
 }
 
 // The samples of an exposition: "name{labels}" -> value.

@@ -743,7 +743,14 @@ void HttpServer::stream_events(const std::optional<std::string>& scope, const ht
           const std::string opening = stream->opening();
           return sink.write(opening.data(), opening.size());
         }
-        if (!stream->backlogged()) std::this_thread::sleep_for(tick);  // the tick: at most 1/interval updates
+        // The tick (at most one update an interval), slept in slices so that a server stopping
+        // ends the stream within 100 ms, whatever the interval.
+        if (!stream->backlogged()) {
+          const auto end = std::chrono::steady_clock::now() + tick;
+          for (auto now = std::chrono::steady_clock::now(); now < end && !stopping_.load();
+               now = std::chrono::steady_clock::now())
+            std::this_thread::sleep_for(std::min<std::chrono::steady_clock::duration>(end - now, std::chrono::milliseconds(100)));
+        }
         if (stopping_.load()) {
           sink.done();
           return true;
