@@ -4,6 +4,9 @@
 
 #include <set>
 
+#include "hmr/bid.hpp"
+#include "test_support.hpp"
+
 namespace hmr {
 namespace {
 
@@ -90,6 +93,43 @@ TEST(Winner, SelectsBestOrRejects) {
   bids[1] = feasible({0, 1}, 5, 1, 10);
   bids[2] = feasible({1, 0}, 5, 0.5, 10);
   EXPECT_EQ(select_winner(bids), 2u);
+}
+
+// Priorities in algorithm 4 (docs/model.md, "Priorities"). Robot 1 stands at A holding a
+// routine request A → R due when it gets there (15 s); robot 2 is free at the dock. A new request
+// A → L due at 10 s: robot 1 makes it on time only by serving it first, its own request then 20 s
+// late; robot 2 delivers it 15 s late. Routine, the lower total penalty is robot 2's (15 < 20 s):
+// the new request is late. Stat, being late costs it tenfold (150 s) and robot 1 wins, putting
+// it first: the stat request takes the on-time slot and the routine one waits.
+TEST(Auction, AStatRequestTakesTheOnTimeSlotFromARoutineOne) {
+  const DistanceTable map = test::corridor({{"Dock1", 0}, {"L", 10}, {"A", 30}, {"R", 60}}, {"Dock1"});
+  const LocationId dock = map.find("Dock1"), l = map.find("L"), a = map.find("A"), r = map.find("R");
+  const RobotClass cls = test::simple_class();  // 2 m/s
+  const EnergyModel energy(test::simple_energy());
+  const RobotPlanner planner(cls, 1.0, map, energy);
+  const std::vector<ScheduledRequest> held = {{test::request(1, a, r, 1, 0, 15), false}};
+  const std::vector<Stop> held_order = stops_in_list_order(held);
+
+  auto award = [&](Priority priority) {
+    ServiceRequest fresh = test::request(2, a, l, 1, 0, 10);
+    fresh.priority = priority;
+    const std::vector<Bid> bids = {compute_bid(planner, {a, 0, 10000}, held, held_order, fresh, {0, 1}),
+                                   compute_bid(planner, {dock, 0, 10000}, {}, {}, fresh, {0, 2})};
+    const std::optional<std::size_t> winner = select_winner(bids);
+    EXPECT_TRUE(winner.has_value());
+    return bids.at(winner.value_or(0));
+  };
+
+  const Bid routine = award(Priority::routine);
+  EXPECT_EQ(routine.robot, (RobotId{0, 2}));
+  EXPECT_EQ(routine.penalty, 15000);
+  EXPECT_EQ(routine.completion, 25000);  // 15 s late
+
+  const Bid stat = award(Priority::stat);
+  EXPECT_EQ(stat.robot, (RobotId{0, 1}));
+  EXPECT_EQ(stat.completion, 10000);  // on time
+  EXPECT_EQ(stat.penalty, 20000);     // the routine request, 20 s late, at weight 1
+  EXPECT_EQ(stat.pickup_position, 0u);
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <map>
 
 #include "random_case.hpp"
@@ -183,6 +184,42 @@ TEST(Bid, FastPathAgreesOnGrownSchedules) {
   EXPECT_GT(compared, 2000);
   EXPECT_GT(with_penalty, 500);  // lateness and charging are what the bounds work on
   EXPECT_GT(with_charges, 150) << compared << " bids, " << with_penalty << " with penalty";
+}
+
+// Priorities weigh lateness in the penalty the search compares and bounds: the fast path must
+// still return exactly the reference bid. Priorities are drawn from a generator of their own so
+// that the cases are those of the test above.
+TEST(Bid, FastPathAgreesWithFloydWarshallWithPriorities) {
+  constexpr int kCases = 4000;
+  int late = 0;
+  for (int i = 0; i < kCases; ++i) {
+    test::RandomCase rc(static_cast<std::uint64_t>(i) * 7919 + 17);
+    test::RandomCase priorities(static_cast<std::uint64_t>(i) + 1);
+    auto prioritised = [&](ServiceRequest r) {
+      r.priority = std::array{Priority::routine, Priority::urgent, Priority::stat}[priorities.index(3)];
+      return r;
+    };
+    const DistanceTable map = rc.world();
+    const RobotClass cls = rc.robot_class();
+    const EnergyModel energy{EnergyParams{}};
+    const RobotPlanner planner(cls, 0.5, map, energy);
+    const Millis now = seconds_to_millis(rc.uniform(0, 100));
+    const RobotPlanState state{static_cast<LocationId>(rc.index(map.size())), now,
+                               cls.initial_energy_j * rc.uniform(0.05, 1.0)};
+    std::vector<ScheduledRequest> srl;
+    const std::size_t listed = rc.index(9);
+    for (std::size_t k = 0; k < listed; ++k)
+      srl.push_back(
+          {prioritised(rc.random_request(static_cast<RequestId>(k + 1), map, now - 60000, cls.capacity_kg / 3)),
+           rc.chance(0.3)});
+    const std::vector<Stop> seq = rc.random_sequence(srl);
+    const ServiceRequest extra = prioritised(rc.random_request(99, map, now, cls.capacity_kg));
+    ASSERT_EQ(planner.evaluate(state, srl, seq), planner.evaluate_stn(state, srl, seq)) << "case " << i;
+    const Bid fast = compute_bid(planner, state, srl, seq, extra, {0, i}, BidMethod::fast);
+    ASSERT_EQ(fast, compute_bid(planner, state, srl, seq, extra, {0, i}, BidMethod::stn_reference)) << "case " << i;
+    late += fast.feasible() && fast.penalty > 0;
+  }
+  EXPECT_GT(late, kCases / 10);  // weighted lateness is what the bounds must get right
 }
 
 TEST(Bid, ApplyBidInsertsAtTheChosenPositions) {

@@ -172,6 +172,18 @@ TEST_F(PlannerTest, HardDeadlinesHoldAtTheBoundWhileTimesAndPenaltiesAreExpected
   EXPECT_EQ(deliver_by(12, TimeConstraint::soft).total_penalty, 3000);
 }
 
+TEST_F(PlannerTest, LatenessWeighsByPriority) {
+  // Dock1 → A → B delivers at 15 s; due at 12 s, 3 s late: 3 s routine, 9 s urgent, 30 s stat.
+  const RobotPlanner planner(cls, 1.0, map, energy);
+  for (auto [priority, weighted_ms] : {std::pair{Priority::routine, 3000}, {Priority::urgent, 9000}, {Priority::stat, 30000}}) {
+    std::vector<ScheduledRequest> srl = {{request(1, a, b, 5, 0, 12), false}};
+    srl[0].request.priority = priority;
+    const Timeline t = both(planner, {dock1, 0, 10000}, srl, stops_in_list_order(srl));
+    EXPECT_EQ(t.total_penalty, weighted_ms) << to_string(priority);
+    EXPECT_EQ(t.stops[1].start, 15000) << "the times do not depend on it";
+  }
+}
+
 TEST_F(PlannerTest, AWaitAtAPickupAbsorbsTheBound) {
   // The pickup at A opens at 20 s: arriving at 5 s expected or 10 s at the bound, the robot
   // waits either way, so from A the bound counts from 20 s: 20 s more to B, due by 40 s.

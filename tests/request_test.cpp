@@ -103,11 +103,39 @@ TEST_F(RequestValidation, DeadlineMustFollowEarliestAndArrival) {
   EXPECT_EQ(errors_of(b), (std::vector<FieldError>{{"deadline", "must be a number"}}));
 }
 
+TEST_F(RequestValidation, PriorityDefaultsToRoutineAndMustBeNamed) {
+  EXPECT_EQ(parse_request(good, 7, 10000, fleet, map).priority, Priority::routine);
+  for (auto [name, priority] : {std::pair{"routine", Priority::routine}, {"urgent", Priority::urgent}, {"stat", Priority::stat}}) {
+    json b = good;
+    b["priority"] = name;
+    const ServiceRequest r = parse_request(b, 7, 10000, fleet, map);
+    EXPECT_EQ(r.priority, priority);
+    EXPECT_EQ(request_to_json(r, fleet, map)["priority"], name);
+  }
+  for (const json& bad : {json("STAT"), json("high"), json(1), json(nullptr)}) {
+    json b = good;
+    b["priority"] = bad;
+    EXPECT_EQ(errors_of(b), (std::vector<FieldError>{{"priority", "must be \"stat\", \"urgent\" or \"routine\""}}))
+        << bad;
+  }
+}
+
 TEST(Penalty, IsLatenessOrZero) {
   EXPECT_EQ(penalty(100, 150), 0);
   EXPECT_EQ(penalty(150, 150), 0);
   EXPECT_EQ(penalty(151, 150), 1);
   EXPECT_EQ(penalty(5000, 1000), 4000);
+}
+
+TEST(Penalty, IsWeightedByPriorityInPlanning) {
+  ServiceRequest r;
+  r.deadline = 1000;
+  EXPECT_EQ(weighted_penalty(r, 5000), 4000);  // routine: eq. 1 exactly
+  r.priority = Priority::urgent;
+  EXPECT_EQ(weighted_penalty(r, 5000), 12000);
+  r.priority = Priority::stat;
+  EXPECT_EQ(weighted_penalty(r, 5000), 40000);
+  EXPECT_EQ(weighted_penalty(r, 1000), 0);  // on time costs nothing at any priority
 }
 
 }  // namespace

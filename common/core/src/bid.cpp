@@ -116,7 +116,7 @@ std::optional<Millis> fast_search(const RobotPlanner& planner, const RobotPlanSt
       const Millis completion_bound =
           carrying.time + planner.leg_time(carrying.location, added.request.dropoff) - rounding_slack;
       const Millis penalty_bound =
-          remaining_penalty_bound(carrying, p, penalty(completion_bound, added.request.deadline));
+          remaining_penalty_bound(carrying, p, weighted_penalty(added.request, completion_bound));
       if (cannot_win(penalty_bound, completion_bound, carrying.used_energy_j, p, p + 1)) return;
     }
     for (std::size_t d = p + 1; d <= n + 1; ++d) {

@@ -19,7 +19,8 @@ InsertionBounds::InsertionBounds(const RobotPlanner& planner, const std::vector<
     }
     const double load_in = load;
     load = pickup ? load + req.demand_kg : load - req.demand_kg;
-    old_.push_back({at, chain_ms, chain_j, load_in, planner.reserve_energy(at, load), req.deadline, !pickup});
+    old_.push_back({at, chain_ms, chain_j, load_in, planner.reserve_energy(at, load), req.deadline,
+                    priority_weight(req.priority), !pickup});
   }
 }
 
@@ -42,7 +43,7 @@ Millis InsertionBounds::remaining_penalty(const RobotPlanner::Cursor& c, std::si
       whole += static_cast<double>(whole) < charges;
       t += whole * planner_.charging_time();
     }
-    bound += penalty(t, old_[j].deadline);
+    bound += old_[j].weight * penalty(t, old_[j].deadline);
   }
   return bound;
 }

@@ -131,7 +131,7 @@ void RobotPlanner::advance(Cursor& c, const ScheduledRequest& entry, StopKind ki
       arrival + combined_excess(options_.bound_sum, c.bound_time - c.time, leg.bound - leg.duration());
   if (!pickup) {
     if (req.hard() && bound_arrival > req.deadline - options_.hard_deadline_margin) c.deadline_missed = true;
-    c.penalty += penalty(arrival, req.deadline);
+    c.penalty += weighted_penalty(req, arrival);
   }
   c.location = target;
   c.time = begin;
@@ -287,7 +287,7 @@ Timeline RobotPlanner::evaluate_stn(const RobotPlanState& state, const std::vect
     p.start = state.time + stn.earliest(i);
     p.energy_j = leg.energy_on_arrival_j;
     p.load_kg = loads[i - 1];
-    if (stop.kind == StopKind::dropoff) out.total_penalty += penalty(p.start, req.deadline);
+    if (stop.kind == StopKind::dropoff) out.total_penalty += weighted_penalty(req, p.start);
     previous_start = p.start;
     out.stops.push_back(p);
   }

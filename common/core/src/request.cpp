@@ -14,6 +14,30 @@ using nlohmann::json;
 
 const char* to_string(TimeConstraint constraint) { return constraint == TimeConstraint::hard ? "hard" : "soft"; }
 
+const char* to_string(Priority priority) {
+  switch (priority) {
+    case Priority::routine: return "routine";
+    case Priority::urgent: return "urgent";
+    case Priority::stat: return "stat";
+  }
+  return "?";
+}
+
+std::optional<Priority> parse_priority(std::string_view text) {
+  for (auto p : {Priority::routine, Priority::urgent, Priority::stat})
+    if (text == to_string(p)) return p;
+  return std::nullopt;
+}
+
+int priority_weight(Priority priority) {
+  switch (priority) {
+    case Priority::routine: return 1;
+    case Priority::urgent: return 3;
+    case Priority::stat: return 10;
+  }
+  return 1;
+}
+
 namespace {
 
 std::string format_number(double value) {
@@ -34,9 +58,17 @@ ServiceRequest parse_request(const json& body, RequestId id, Millis arrival, con
   req.arrival = arrival;
 
   static const std::set<std::string> known = {"pickup",        "dropoff",  "type",      "demand_kg",
-                                              "earliest_time", "deadline", "constraint"};
+                                              "earliest_time", "deadline", "constraint", "priority"};
   for (const auto& [key, value] : body.items())
     if (!known.contains(key)) errors.push_back({key, "is not a field of a service request"});
+
+  if (auto it = body.find("priority"); it != body.end()) {
+    const std::optional<Priority> priority = it->is_string() ? parse_priority(it->get<std::string>()) : std::nullopt;
+    if (priority)
+      req.priority = *priority;
+    else
+      errors.push_back({"priority", "must be \"stat\", \"urgent\" or \"routine\""});
+  }
 
   auto location = [&](const char* field) {
     auto it = body.find(field);
@@ -133,7 +165,8 @@ json request_to_json(const ServiceRequest& request, const Fleet& fleet, const Di
           {"arrival_time", millis_to_seconds(request.arrival)},
           {"earliest_time", millis_to_seconds(request.earliest)},
           {"deadline", millis_to_seconds(request.deadline)},
-          {"constraint", to_string(request.constraint)}};
+          {"constraint", to_string(request.constraint)},
+          {"priority", to_string(request.priority)}};
 }
 
 }  // namespace hmr

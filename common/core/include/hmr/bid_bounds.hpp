@@ -20,7 +20,7 @@ class InsertionBounds {
 
   // A cursor that still has to visit old stops `from`.. (and perhaps new stops between them)
   // ends with at least this total penalty: its own, plus `extra`, plus for each old drop-off j
-  // the lateness of the pure travel chain to j, lengthened by one charge for every full battery
+  // the lateness (weighted by j's priority) of the pure travel chain to j, lengthened by one charge for every full battery
   // the chain's energy needs beyond what the cursor holds. Summing stops once above `enough`.
   Millis remaining_penalty(const RobotPlanner::Cursor& c, std::size_t from, Millis extra, Millis enough) const;
 
@@ -36,6 +36,7 @@ class InsertionBounds {
     double load_in;    // load on the leg into this stop
     double reserve_j;  // ME here with the old load after the stop
     Millis deadline;
+    int weight;  // of the priority: the bound is on the weighted penalty the search compares
     bool dropoff;
   };
   const RobotPlanner& planner_;
