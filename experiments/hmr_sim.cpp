@@ -25,10 +25,47 @@ struct Options {
   std::uint64_t seed = 1;
   std::string deadlines = "E-10E";
   double hard_fraction = 0.5;
+  double stat_fraction = 0.0, urgent_fraction = 0.0;
+  std::string priorities = "weigh";
   std::string allocator = "hmr-odta";
   std::string capacity = "whole-list", penalty = "total", bids = "fast";
   std::string travel = "nominal", idle_wait = "stay", bound_sum = "quadrature";
 };
+
+// By the priorities the requests were sent with (also when the run ignored them), once any is
+// not routine: how the stat requests fared against the others.
+void print_priorities(const hmr::SimulationResult& r, const std::vector<hmr::ServiceRequest>& requests) {
+  std::map<hmr::RequestId, hmr::Priority> priority;
+  bool any = false;
+  for (const hmr::ServiceRequest& request : requests) {
+    priority[request.id] = request.priority;
+    any = any || request.priority != hmr::Priority::routine;
+  }
+  if (!any) return;
+  struct Row {
+    int requests = 0, completed = 0, rejected = 0, late = 0;
+    hmr::Millis lateness = 0;
+  };
+  std::map<hmr::Priority, Row> rows;
+  for (const auto& o : r.outcomes) {
+    Row& row = rows[priority[o.id]];
+    ++row.requests;
+    row.completed += o.state == hmr::RequestOutcome::State::completed;
+    row.rejected += o.state == hmr::RequestOutcome::State::rejected;
+    if (o.state == hmr::RequestOutcome::State::completed) {
+      row.lateness += o.penalty;
+      row.late += o.penalty > 0;
+    }
+  }
+  std::printf("\n  %-9s %9s %10s %9s %10s %15s\n", "priority", "requests", "completed", "rejected", "late",
+              "mean lateness");
+  for (auto p : {hmr::Priority::stat, hmr::Priority::urgent, hmr::Priority::routine}) {
+    if (!rows.contains(p)) continue;
+    const Row& row = rows[p];
+    std::printf("  %-9s %9d %10d %9d %10d %13.2f s\n", hmr::to_string(p), row.requests, row.completed, row.rejected,
+                row.late, row.completed ? hmr::millis_to_seconds(row.lateness) / row.completed : 0.0);
+  }
+}
 
 void print_summary(const hmr::Fleet& fleet, const hmr::SimulationResult& r, const std::vector<hmr::ServiceRequest>& requests) {
   std::map<hmr::RequestId, bool> hard;
@@ -69,6 +106,7 @@ void print_summary(const hmr::Fleet& fleet, const hmr::SimulationResult& r, cons
     for (const auto& [reason, count] : reasons) std::printf("  %s %d", hmr::to_string(reason), count);
     std::printf("\n");
   }
+  print_priorities(r, requests);
   std::printf("  last delivery at %.1f s\n", hmr::millis_to_seconds(r.makespan));
   if (r.reauctions) std::printf("  requests dropped or released and auctioned again: %zu\n", r.reauctions);
 }
@@ -87,6 +125,12 @@ Options parse_options(int argc, char** argv) {
   cli.option("seed", "N", "Seed of the generated requests and of ga-mr's search", o.seed);
   cli.choice("deadlines", {"E", "2E", "5E-10E", "E-10E"}, "Deadline configuration of section 5.2", o.deadlines);
   cli.option("hard-fraction", "X", "Share of generated requests with hard deadlines", o.hard_fraction);
+  cli.option("stat-fraction", "X", "Share of generated requests of priority stat (docs/model.md, \"Priorities\")",
+             o.stat_fraction);
+  cli.option("urgent-fraction", "X", "Share of generated requests of priority urgent", o.urgent_fraction);
+  cli.choice("priorities", {"weigh", "ignore"},
+             "Robots weigh lateness by priority, or plan every request as routine (the same stream,\n"
+             "      reported by the priorities it was sent with)", o.priorities);
   cli.option("save-scenario", "FILE", "Write the generated requests as a scenario file", o.save_scenario);
   cli.choice("capacity", {"whole-list", "on-board"}, "Eq. 7 as written (whole SRL) or load on board", o.capacity);
   cli.choice("penalty", {"total", "marginal"}, "hmr-odta's bids compare the schedule's total or added penalty",
@@ -106,6 +150,8 @@ Options parse_options(int argc, char** argv) {
              "Where free robots wait: where they are (the paper's), or spread over the service places", o.idle_wait);
   cli.parse_or_exit(argc, argv);
   if (o.hard_fraction < 0 || o.hard_fraction > 1) cli.usage_error("--hard-fraction must be between 0 and 1");
+  if (o.stat_fraction < 0 || o.urgent_fraction < 0 || o.stat_fraction + o.urgent_fraction > 1)
+    cli.usage_error("--stat-fraction and --urgent-fraction must be shares adding up to at most 1");
   return o;
 }
 
@@ -129,6 +175,8 @@ int main(int argc, char** argv) {
       p.seed = o.seed;
       p.deadlines = *hmr::parse_deadline_config(o.deadlines);
       p.hard_fraction = o.hard_fraction;
+      p.stat_fraction = o.stat_fraction;
+      p.urgent_fraction = o.urgent_fraction;
       scenario = hmr::generate_scenario(p, fleet, distances);
     }
     if (!o.save_scenario.empty()) hmr::save_scenario(o.save_scenario, scenario, fleet, distances);
@@ -155,7 +203,10 @@ int main(int argc, char** argv) {
 
     const auto started = std::chrono::steady_clock::now();
     options.seed = o.seed;
-    const hmr::SimulationResult result = hmr::simulate(o.allocator, fleet, distances, scenario.requests, options);
+    std::vector<hmr::ServiceRequest> planned = scenario.requests;
+    if (o.priorities == "ignore")
+      for (hmr::ServiceRequest& r : planned) r.priority = hmr::Priority::routine;
+    const hmr::SimulationResult result = hmr::simulate(o.allocator, fleet, distances, planned, options);
     const double wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
 
     print_summary(fleet, result, scenario.requests);

@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <map>
 
 #include "hmr/validation.hpp"
 #include "test_support.hpp"
@@ -78,6 +79,29 @@ TEST_F(ScenarioTest, RequestsFollowSectionFiveTwo) {
   }
 }
 
+// A share of stat (and urgent) requests changes nothing but priorities: the stream compared
+// with and without them is the same stream.
+TEST_F(ScenarioTest, PrioritiesAreDrawnApartFromTheStream) {
+  ScenarioParams p;
+  p.requests = 1000;
+  const Scenario routine = generate_scenario(p, fleet, map);
+  for (const ServiceRequest& r : routine.requests) EXPECT_EQ(r.priority, Priority::routine);
+  p.stat_fraction = 0.1;
+  p.urgent_fraction = 0.2;
+  Scenario mixed = generate_scenario(p, fleet, map);
+  EXPECT_EQ(mixed.requests, generate_scenario(p, fleet, map).requests);  // seeded
+  std::map<Priority, int> count;
+  for (ServiceRequest& r : mixed.requests) {
+    ++count[r.priority];
+    r.priority = Priority::routine;
+  }
+  EXPECT_EQ(mixed.requests, routine.requests);
+  EXPECT_NEAR(count[Priority::stat], 100, 30);
+  EXPECT_NEAR(count[Priority::urgent], 200, 40);
+  p.stat_fraction = 0.9;
+  EXPECT_THROW(generate_scenario(p, fleet, map), std::invalid_argument);
+}
+
 TEST_F(ScenarioTest, FileRoundTrip) {
   ScenarioParams p;
   p.requests = 30;
@@ -90,6 +114,12 @@ TEST_F(ScenarioTest, FileRoundTrip) {
   EXPECT_EQ(back.requests, s.requests);
   EXPECT_EQ(back.name, s.name);
   EXPECT_EQ(back.params.seed, 9u);
+
+  p.stat_fraction = 0.5;  // priorities go into the file and come back
+  const Scenario prioritised = generate_scenario(p, fleet, map);
+  const Scenario read = scenario_from_json(scenario_to_json(prioritised, fleet, map), fleet, map);
+  EXPECT_EQ(read.requests, prioritised.requests);
+  EXPECT_DOUBLE_EQ(read.params.stat_fraction, 0.5);
 }
 
 TEST_F(ScenarioTest, BadRequestsAreNamedByIndex) {

@@ -60,7 +60,10 @@ Scenario generate_scenario(const ScenarioParams& params, const Fleet& fleet, con
   double slowest = fleet.classes.front().speed_mps;
   for (const auto& c : fleet.classes) slowest = std::min(slowest, c.speed_mps);
 
+  if (!(params.stat_fraction >= 0 && params.urgent_fraction >= 0 && params.stat_fraction + params.urgent_fraction <= 1))
+    throw std::invalid_argument("scenario: the shares of stat and urgent requests must add up to at most 1");
   Draw draw(params.seed);
+  Draw priority_draw(params.seed ^ 0x9e3779b97f4a7c15ULL);  // any fixed other stream
   Scenario s;
   s.name = std::string(to_string(params.deadlines)) + "-" + std::to_string(params.requests) + "-seed" +
            std::to_string(params.seed);
@@ -89,6 +92,11 @@ Scenario generate_scenario(const ScenarioParams& params, const Fleet& fleet, con
     if (config == DeadlineConfig::five_to_ten_e) factor = draw.uniform(5.0, 10.0);
     r.deadline = r.earliest + seconds_to_millis(round_to(factor * e, 1000));
     r.constraint = draw.chance(params.hard_fraction) ? TimeConstraint::hard : TimeConstraint::soft;
+    const double share = priority_draw.uniform(0.0, 1.0);
+    if (share < params.stat_fraction)
+      r.priority = Priority::stat;
+    else if (share < params.stat_fraction + params.urgent_fraction)
+      r.priority = Priority::urgent;
     s.requests.push_back(r);
   }
   return s;
@@ -106,7 +114,9 @@ json scenario_to_json(const Scenario& scenario, const Fleet& fleet, const Distan
                       {"max_interarrival_s", p.max_interarrival_s},
                       {"max_earliest_delay_s", p.max_earliest_delay_s},
                       {"hard_fraction", p.hard_fraction},
-                      {"max_demand_share", p.max_demand_share}};
+                      {"max_demand_share", p.max_demand_share},
+                      {"stat_fraction", p.stat_fraction},
+                      {"urgent_fraction", p.urgent_fraction}};
   json requests = json::array();
   for (const auto& r : scenario.requests) {
     json j = request_to_json(r, fleet, map);
@@ -149,6 +159,9 @@ Scenario scenario_from_json(const json& doc, const Fleet& fleet, const DistanceT
     s.params.deadlines =
         parse_deadline_config(optional_field<std::string>(*g, "deadlines", "E-10E", source, "generator.deadlines"))
             .value_or(DeadlineConfig::mixed);
+    s.params.stat_fraction = optional_field(*g, "stat_fraction", s.params.stat_fraction, source, "generator.stat_fraction");
+    s.params.urgent_fraction =
+        optional_field(*g, "urgent_fraction", s.params.urgent_fraction, source, "generator.urgent_fraction");
   }
   const auto it = doc.find("requests");
   if (it == doc.end() || !it->is_array()) throw ValidationError(source, {{"requests", "must be an array"}});

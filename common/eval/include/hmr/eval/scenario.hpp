@@ -31,6 +31,10 @@ struct ScenarioParams {
   double max_earliest_delay_s = 0.0;   // earliest pickup: arrival + uniform [0, this]
   double hard_fraction = 0.5;          // share of hard time constraints
   double max_demand_share = 0.5;       // demand: uniform [1 kg, this × largest capable capacity]
+  // Priorities (docs/model.md, "Priorities"), the rest routine. Drawn from a generator of their
+  // own (seeded from `seed`), so the stream is the same at any share but for its priorities.
+  double stat_fraction = 0.0;
+  double urgent_fraction = 0.0;
 };
 
 struct Scenario {
