@@ -195,6 +195,7 @@ def check(spec, base, operator, device, viewer, robot_count):
     expect(R, "POST", call(base, "POST", R, operator, dict(good, demand_kg=3), {"Idempotency-Key": "contract-1"}),
            422, "(key reused)")
     expect(R, "POST", call(base, "POST", R, operator, dict(good, pickup="Nowhere", priority=1)), 400, "(fields)")
+    expect(R, "POST", call(base, "POST", R, operator, dict(good, priority="stat")), 201, "(stat)")
     expect(R, "POST", call(base, "POST", R, operator, raw=b"{not json", headers={"Content-Type": "application/json"}),
            400, "(not JSON)")
     expect(R, "POST", call(base, "POST", R, operator, raw=b"x", headers={"Content-Type": "text/plain"}), 415)

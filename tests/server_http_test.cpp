@@ -91,6 +91,7 @@ TEST_F(ServerHttp, PostAnswers201WithIdAndLocationThenGetShowsIt) {
   EXPECT_EQ(shown["earliest_time"], 2.5);
   EXPECT_EQ(shown["deadline"], 400.0);
   EXPECT_EQ(shown["constraint"], "hard");
+  EXPECT_EQ(shown["priority"], "routine");  // the default
   EXPECT_EQ(shown["status"], "pending");
   for (const char* key : {"robot", "awarded_time", "picked_up_time", "delivered_time", "cancelled_time", "penalty_s",
                           "reason"})
@@ -264,6 +265,20 @@ TEST_F(ServerHttp, GetShowsWhatTheFleetReported) {
   EXPECT_EQ(shown["picked_up_time"], 9.0);
   EXPECT_EQ(shown["delivered_time"], 405.5);
   EXPECT_EQ(shown["penalty_s"], 5.5);
+}
+
+// A priority is stored with the request and shown as sent; a bad one is a field error.
+TEST_F(ServerHttp, APriorityIsKeptAndABadOneNamed) {
+  json b = test::good_request();
+  b["priority"] = "stat";
+  const auto created = post(*client, b);
+  ASSERT_EQ(created->status, 201);
+  EXPECT_EQ(body_of(client->Get("/api/v1/requests/1"))["priority"], "stat");
+  EXPECT_EQ(stack->store.get(1)->request.priority, Priority::stat);
+  b["priority"] = "high";
+  const auto refused = post(*client, b);
+  expect_json_error(refused, 400);
+  EXPECT_EQ(fields_of(refused), (std::vector<std::string>{"priority"}));
 }
 
 TEST_F(ServerHttp, BadRequestsListEveryFailingField) {

@@ -56,7 +56,7 @@ TEST(ServerStore, CreatesAWalDatabaseWithTheSchema) {
   TempDir dir;
   { auto store = open_store(dir / "q.db"); }
   EXPECT_EQ(sql(dir / "q.db", "PRAGMA journal_mode"), "wal\n");
-  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "5\n");
+  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "6\n");
   EXPECT_EQ(sql(dir / "q.db", "SELECT name FROM sqlite_schema WHERE type = 'table' AND name NOT LIKE 'sqlite%' "
                               "ORDER BY name"),
             "events\nidempotency_keys\nrequests\n");
@@ -72,14 +72,15 @@ TEST(ServerStore, MigratesASchema1DatabaseKeepingItsRequests) {
   }
   sql(dir / "q.db",
       "ALTER TABLE requests DROP COLUMN auction_round; ALTER TABLE requests DROP COLUMN award_rank; "
-      "DROP TABLE idempotency_keys; ALTER TABLE requests DROP COLUMN submitted_by; PRAGMA user_version = 1");
+      "DROP TABLE idempotency_keys; ALTER TABLE requests DROP COLUMN submitted_by; ALTER TABLE requests DROP COLUMN priority; "
+      "PRAGMA user_version = 1");
   {
     auto store = open_store(dir / "q.db");
     ASSERT_TRUE(store.get(1));
     EXPECT_EQ(store.get(1)->state.round, 0u);
     EXPECT_EQ(store.add(request_at(20)).request.request.id, 2);
   }
-  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "5\n");
+  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "6\n");
   EXPECT_EQ(sql(dir / "q.db", "SELECT id, auction_round, IFNULL(award_rank, '-') FROM requests ORDER BY id"),
             "1|0|-\n2|0|-\n");
 }
@@ -92,13 +93,13 @@ TEST(ServerStore, MigratesASchema2DatabaseKeepingItsRequests) {
     store.add(request_at(10));
   }
   sql(dir / "q.db", "ALTER TABLE requests DROP COLUMN award_rank; DROP TABLE idempotency_keys; "
-      "ALTER TABLE requests DROP COLUMN submitted_by; PRAGMA user_version = 2");
+      "ALTER TABLE requests DROP COLUMN submitted_by; ALTER TABLE requests DROP COLUMN priority; PRAGMA user_version = 2");
   {
     auto store = open_store(dir / "q.db");
     ASSERT_TRUE(store.get(1));
     EXPECT_FALSE(store.get(1)->state.award_rank);
   }
-  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "5\n");
+  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "6\n");
 }
 
 // Schema 3 (before idempotency keys) gains their table; its requests keep no key.
@@ -108,12 +109,13 @@ TEST(ServerStore, MigratesASchema3DatabaseAddingIdempotencyKeys) {
     auto store = open_store(dir / "q.db");
     store.add(request_at(10));
   }
-  sql(dir / "q.db", "DROP TABLE idempotency_keys; ALTER TABLE requests DROP COLUMN submitted_by; PRAGMA user_version = 3");
+  sql(dir / "q.db", "DROP TABLE idempotency_keys; ALTER TABLE requests DROP COLUMN submitted_by; "
+      "ALTER TABLE requests DROP COLUMN priority; PRAGMA user_version = 3");
   {
     auto store = open_store(dir / "q.db");
     EXPECT_EQ(store.add(request_at(20), std::nullopt, RequestStore::IdempotencyKey{"k", "{}"}).request.request.id, 2);
   }
-  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "5\n");
+  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "6\n");
   EXPECT_EQ(sql(dir / "q.db", "SELECT key, request FROM idempotency_keys"), "k|2\n");
 }
 
@@ -124,14 +126,35 @@ TEST(ServerStore, MigratesASchema4DatabaseAddingTheSubmitter) {
     auto store = open_store(dir / "q.db");
     store.add(request_at(10));
   }
-  sql(dir / "q.db", "ALTER TABLE requests DROP COLUMN submitted_by; PRAGMA user_version = 4");
+  sql(dir / "q.db",
+      "ALTER TABLE requests DROP COLUMN submitted_by; ALTER TABLE requests DROP COLUMN priority; PRAGMA user_version = 4");
   {
     auto store = open_store(dir / "q.db");
     EXPECT_FALSE(store.get(1)->submitted_by);
     EXPECT_EQ(store.add(request_at(20), std::string("ward3-handheld")).request.submitted_by, "ward3-handheld");
   }
-  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "5\n");
+  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "6\n");
   EXPECT_EQ(sql(dir / "q.db", "SELECT id, IFNULL(submitted_by, '-') FROM requests ORDER BY id"), "1|-\n2|ward3-handheld\n");
+}
+
+// Schema 5 (before priorities) gains the column; its requests are routine, as they were served.
+TEST(ServerStore, MigratesASchema5DatabaseAddingPriorities) {
+  TempDir dir;
+  {
+    auto store = open_store(dir / "q.db");
+    store.add(request_at(10));
+  }
+  sql(dir / "q.db", "ALTER TABLE requests DROP COLUMN priority; PRAGMA user_version = 5");
+  {
+    auto store = open_store(dir / "q.db");
+    EXPECT_EQ(store.get(1)->request.priority, Priority::routine);
+    ServiceRequest stat = request_at(20);
+    stat.priority = Priority::stat;
+    EXPECT_EQ(store.add(stat).request.request.priority, Priority::stat);
+    EXPECT_EQ(store.get(2)->request.priority, Priority::stat);
+  }
+  EXPECT_EQ(sql(dir / "q.db", "PRAGMA user_version"), "6\n");
+  EXPECT_EQ(sql(dir / "q.db", "SELECT id, priority FROM requests ORDER BY id"), "1|routine\n2|stat\n");
 }
 
 // A device sees its own: listing and counting by submitter.

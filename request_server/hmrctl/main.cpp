@@ -118,7 +118,7 @@ void print_json(const json& value) { std::printf("%s\n", value.dump(2).c_str());
 
 int submit(int argc, char** argv) {
   Global g;
-  std::string pickup, dropoff, type, constraint, body_file, key;
+  std::string pickup, dropoff, type, constraint, priority, body_file, key;
   std::optional<double> demand_kg, deadline, deadline_in, earliest;
   hmr::CommandLine cli("hmrctl submit",
                        "Submits a service request (docs/http_api.md, \"Submit a request\") and prints its id.\n"
@@ -136,6 +136,8 @@ int submit(int argc, char** argv) {
   cli.option("earliest-time", "SECONDS", "Not picked up before this simulation time (the server's default: arrival)",
              earliest);
   cli.choice("constraint", {"hard", "soft"}, "A hard deadline must be met; a soft one costs its lateness", constraint);
+  cli.choice("priority", {"stat", "urgent", "routine"},
+             "How much its lateness weighs with the robots (the server's default: routine)", priority);
   cli.option("body", "FILE|-", "The request's JSON body from FILE, or stdin for -, instead of the field options",
              body_file);
   cli.option("idempotency-key", "KEY", "Send under this key (1-255 visible ASCII) instead of a new one: the same key and "
@@ -143,7 +145,7 @@ int submit(int argc, char** argv) {
   add_global_options(cli, g);
   cli.parse_or_exit(argc, argv);
   if (deadline && deadline_in) cli.usage_error("give --deadline or --deadline-in, not both");
-  const bool any_field = !pickup.empty() || !dropoff.empty() || !type.empty() || !constraint.empty() || demand_kg ||
+  const bool any_field = !pickup.empty() || !dropoff.empty() || !type.empty() || !constraint.empty() || !priority.empty() || demand_kg ||
                          deadline || deadline_in || earliest;
   if (!body_file.empty() && any_field) cli.usage_error("--body gives the whole request: no field options with it");
 
@@ -172,6 +174,7 @@ int submit(int argc, char** argv) {
       body["deadline"] = std::round((now_s + *deadline_in) * 1000.0) / 1000.0;
     }
     if (!constraint.empty()) body["constraint"] = constraint;
+    if (!priority.empty()) body["priority"] = priority;
   }
   if (key.empty()) key = new_idempotency_key();
   bool replayed = false;

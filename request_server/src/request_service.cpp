@@ -24,6 +24,7 @@ json to_json(const StoredRequest& stored) {
           {"earliest_time", millis_to_seconds(r.earliest)},
           {"deadline", millis_to_seconds(r.deadline)},
           {"constraint", to_string(r.constraint)},
+          {"priority", to_string(r.priority)},
           {"status", to_string(s.status)},
           {"robot", s.robot ? json(s.robot->str()) : json(nullptr)},
           {"awarded_time", time(s.awarded)},

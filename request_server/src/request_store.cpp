@@ -26,7 +26,7 @@ std::size_t StatusCounts::total() const {
 
 namespace {
 
-constexpr int kSchemaVersion = 5;
+constexpr int kSchemaVersion = 6;
 
 // Idempotency keys (schema 4): each names the request it was first used for and the body it came
 // with, so that a retry of that body returns the request and another body is refused.
@@ -38,8 +38,12 @@ CREATE TABLE idempotency_keys (
 );
 )sql";
 
-// Schema 5 (1 had no auction_round, 2 no award_rank, 3 no idempotency keys, 4 no submitted_by;
-// migrate() adds them). Times are simulation milliseconds, as everywhere in the code; the API converts.
+// A request's priority (schema 6), one column definition for a new database and a migrated one:
+// rows from before priorities are routine, as they were served.
+#define HMR_PRIORITY_COLUMN "priority TEXT NOT NULL DEFAULT 'routine' CHECK (priority IN ('routine', 'urgent', 'stat'))"
+
+// Schema 6 (1 had no auction_round, 2 no award_rank, 3 no idempotency keys, 4 no submitted_by,
+// 5 no priority; migrate() adds them). Times are simulation milliseconds, as everywhere in the code; the API converts.
 constexpr const char* kSchema = R"sql(
 CREATE TABLE requests (
   id              INTEGER PRIMARY KEY AUTOINCREMENT,
@@ -63,7 +67,8 @@ CREATE TABLE requests (
   fleet_ms        INTEGER NOT NULL DEFAULT 0,
   auction_round   INTEGER NOT NULL DEFAULT 0,
   award_rank      INTEGER,
-  submitted_by    TEXT
+  submitted_by    TEXT,
+  )sql" HMR_PRIORITY_COLUMN R"sql(
 );
 CREATE INDEX requests_by_status ON requests (status, id);
 CREATE TABLE events (
@@ -86,7 +91,7 @@ CREATE UNIQUE INDEX events_once ON events (event, IFNULL(request, -1), IFNULL(ro
 constexpr const char* kRequestColumns =
     "id, pickup, dropoff, type, demand_kg, arrival_ms, earliest_ms, deadline_ms, time_constraint, status, robot, "
     "awarded_ms, picked_up_ms, delivered_ms, cancelled_ms, penalty_ms, reason, fleet_ms, auction_round, "
-    "award_rank, submitted_by";
+    "award_rank, submitted_by, priority";
 constexpr const char* kEventColumns = "seq, t_ms, event, request, robot, location, energy_j, load_kg, penalty_ms, reason";
 
 }  // namespace
@@ -97,7 +102,7 @@ struct RequestStore::Statements {
         commit(db, "COMMIT", f),
         insert_request(db,
                        "INSERT INTO requests (pickup, dropoff, type, demand_kg, arrival_ms, earliest_ms, deadline_ms, "
-                       "time_constraint, status, submitted_by) VALUES (?, ?, ?, ?, ?, ?, ?, ?, 'pending', ?)",
+                       "time_constraint, status, submitted_by, priority) VALUES (?, ?, ?, ?, ?, ?, ?, ?, 'pending', ?, ?)",
                        f),
         select_request(db, std::string("SELECT ") + kRequestColumns + " FROM requests WHERE id = ?", f),
         // ?1 status, ?2 submitter, NULL for any.
@@ -200,17 +205,18 @@ void RequestStore::migrate() {
   const int version = sqlite::user_version(db_, file_);
   if (version == kSchemaVersion) return;
   // Before awards were ordered by round (1), by auctioneer (2), before idempotency keys (3),
-  // before requests named their submitter (4).
+  // before requests named their submitter (4), before priorities (5).
   if (version >= 1 && version < kSchemaVersion) {
-    exec("BEGIN IMMEDIATE", "migrating the schema to version 5");
+    exec("BEGIN IMMEDIATE", "migrating the schema to version 6");
     try {
       if (version == 1)
         exec("ALTER TABLE requests ADD COLUMN auction_round INTEGER NOT NULL DEFAULT 0", "migrating the schema to version 2");
       if (version <= 2) exec("ALTER TABLE requests ADD COLUMN award_rank INTEGER", "migrating the schema to version 3");
       if (version <= 3) exec(kIdempotencyKeys, "migrating the schema to version 4");
-      exec("ALTER TABLE requests ADD COLUMN submitted_by TEXT", "migrating the schema to version 5");
+      if (version <= 4) exec("ALTER TABLE requests ADD COLUMN submitted_by TEXT", "migrating the schema to version 5");
+      exec("ALTER TABLE requests ADD COLUMN " HMR_PRIORITY_COLUMN, "migrating the schema to version 6");
       exec(("PRAGMA user_version = " + std::to_string(kSchemaVersion)).c_str(), "setting the schema version");
-      exec("COMMIT", "migrating the schema to version 5");
+      exec("COMMIT", "migrating the schema to version 6");
     } catch (...) {
       sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
       throw;
@@ -263,6 +269,7 @@ StoredRequest RequestStore::read_request(sqlite3_stmt* s) const {
   st.round = static_cast<unsigned>(sqlite3_column_int64(s, 18));
   st.award_rank = opt_int(s, 19);
   out.submitted_by = opt_text(s, 20);
+  r.priority = parse_priority(text(s, 21)).value_or(Priority::routine);  // the CHECK allows no other
   return out;
 }
 
@@ -306,6 +313,7 @@ RequestStore::Added RequestStore::add(const ServiceRequest& request, const std::
     Statement::Use use(st_->insert_request);
     use.bind(stored.pickup).bind(stored.dropoff).bind(stored.type).bind(request.demand_kg).bind(request.arrival);
     use.bind(request.earliest).bind(request.deadline).bind(to_string(request.constraint)).bind(submitted_by);
+    use.bind(to_string(request.priority));
     use.step("storing a request");
   }
   stored.request.id = sqlite3_last_insert_rowid(db_);
