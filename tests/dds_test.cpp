@@ -55,7 +55,8 @@ std::vector<msg::ServiceRequest> two_requests() {
            .arrival_ms = 1000,
            .earliest_ms = 2000,
            .deadline_ms = 90000,
-           .constraint = TimeConstraint::soft},
+           .constraint = TimeConstraint::soft,
+           .priority = Priority::stat},
           {.id = -7, .pickup = "", .dropoff = "Salle d'opération", .type = std::string(5000, 'x')}};
 }
 
@@ -151,7 +152,7 @@ TEST(MessageFields, CountEveryMember) {
     std::vector<msg::Waypoint> c;
   };
   EXPECT_EQ(msg::detail::member_count<Three>(), 3u);
-  EXPECT_EQ(msg::detail::member_count<msg::ServiceRequest>(), 9u);
+  EXPECT_EQ(msg::detail::member_count<msg::ServiceRequest>(), 10u);
   EXPECT_EQ(msg::Fields<msg::RequestNotice>::count, 2u);
 }
 

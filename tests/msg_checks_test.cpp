@@ -117,3 +117,30 @@ TEST(MessageChecks, PlausibleKeepsTheRestInOrderAndLogsEachDrop) {
 
 }  // namespace
 }  // namespace hmr::msg
+
+#include "hmr/msg/request_messages.hpp"
+
+namespace hmr {
+namespace {
+
+// What the server sends is what the agents plan with, the priority included.
+TEST(RequestMessages, ARequestCrossesWithItsPriority) {
+  const Fleet& fleet = test::shipped_fleet();
+  const DistanceTable& map = test::shipped_map().distances();
+  ServiceRequest r;
+  r.id = 7;
+  r.pickup = map.find("Pharmacy");
+  r.dropoff = map.find("ICU");
+  r.demand_kg = 5;
+  r.deadline = 400000;
+  for (auto priority : {Priority::routine, Priority::urgent, Priority::stat}) {
+    r.priority = priority;
+    const msg::ServiceRequest m = to_message(r, fleet, map);
+    EXPECT_EQ(m.priority, priority);
+    EXPECT_EQ(from_message(m, fleet, map), r);
+  }
+  EXPECT_EQ(msg::ServiceRequest{}.priority, Priority::routine);  // a sender that sets none
+}
+
+}  // namespace
+}  // namespace hmr

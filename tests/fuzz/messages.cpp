@@ -21,6 +21,7 @@ msg::ServiceRequest request(Input& in) {
   r.earliest_ms = in.number<std::int64_t>();
   r.deadline_ms = in.number<std::int64_t>();
   r.constraint = in.number<std::uint8_t>() % 2 ? hmr::TimeConstraint::soft : hmr::TimeConstraint::hard;
+  r.priority = static_cast<hmr::Priority>(in.number<std::uint8_t>() % 3);
   return r;
 }
 

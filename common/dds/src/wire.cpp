@@ -42,6 +42,8 @@ constexpr bool same_ordinals(const Pairs& pairs) {
 
 HMR_WIRE_ENUM(TimeConstraint, hmr_msg_TimeConstraint,  //
               {TimeConstraint::hard, hmr_msg_HARD}, {TimeConstraint::soft, hmr_msg_SOFT});
+HMR_WIRE_ENUM(Priority, hmr_msg_Priority,  //
+              {Priority::routine, hmr_msg_ROUTINE}, {Priority::urgent, hmr_msg_URGENT}, {Priority::stat, hmr_msg_STAT});
 HMR_WIRE_ENUM(Infeasibility, hmr_msg_Infeasibility,  //
               {Infeasibility::none, hmr_msg_FEASIBLE}, {Infeasibility::type, hmr_msg_TYPE_NOT_SERVED},
               {Infeasibility::capacity, hmr_msg_CAPACITY}, {Infeasibility::energy, hmr_msg_ENERGY},

@@ -4,7 +4,7 @@ namespace hmr {
 
 msg::ServiceRequest to_message(const ServiceRequest& r, const Fleet& fleet, const DistanceTable& map) {
   return {r.id,        map.name(r.pickup), map.name(r.dropoff), fleet.types.at(r.type).name,
-          r.demand_kg, r.arrival,          r.earliest,          r.deadline,  r.constraint};
+          r.demand_kg, r.arrival,          r.earliest,          r.deadline,  r.constraint, r.priority};
 }
 
 std::optional<ServiceRequest> from_message(const msg::ServiceRequest& m, const Fleet& fleet, const DistanceTable& map) {
@@ -20,6 +20,7 @@ std::optional<ServiceRequest> from_message(const msg::ServiceRequest& m, const F
   r.earliest = m.earliest_ms;
   r.deadline = m.deadline_ms;
   r.constraint = m.constraint;
+  r.priority = m.priority;
   return r;
 }
 

@@ -14,7 +14,7 @@
 
 #include "hmr/execution.hpp"  // RobotStatus, TaskEventKind
 #include "hmr/msg/fields.hpp"
-#include "hmr/request.hpp"   // TimeConstraint
+#include "hmr/request.hpp"   // TimeConstraint, Priority
 #include "hmr/schedule.hpp"  // Infeasibility
 
 // Every message type that has a topic (all but Waypoint): X(Type) for each.
@@ -49,11 +49,12 @@ struct ServiceRequest {
   std::int64_t earliest_ms = 0;
   std::int64_t deadline_ms = 0;
   TimeConstraint constraint = TimeConstraint::hard;
+  Priority priority = Priority::routine;
 
   bool operator==(const ServiceRequest&) const = default;
 };
 HMR_MESSAGE_FIELDS(ServiceRequest, id, pickup, dropoff, type, demand_kg, arrival_ms, earliest_ms, deadline_ms,
-                   constraint);
+                   constraint, priority);
 
 struct RequestNotice {
   std::int64_t id = 0;  // key: request.id
