@@ -292,6 +292,31 @@ TEST_F(AgentCoreTest, TheDesignatedAuctioneerAwardsTheBestBid) {
   expect_settled(f, requests);
 }
 
+// The priority crosses to the agents and weighs in their bids: a request nobody can deliver on
+// time costs each bidder ten times its lateness when stat (docs/model.md, "Priorities").
+TEST_F(AgentCoreTest, AgentsBidWithTheRequestsPriority) {
+  auto bids_for = [&](Priority priority) {
+    Fleetlet f(fleet, map, eight(), 1);
+    ServiceRequest r = stream(1, 4, DeadlineConfig::e)[0];
+    r.constraint = TimeConstraint::soft;
+    r.deadline = 1000;  // 1 s: late wherever it goes
+    r.priority = priority;
+    f.post(wire(r));
+    f.settle();
+    std::map<std::string, std::int64_t> penalty;
+    for (const auto& b : f.bids)
+      if (b.status == Infeasibility::none) penalty[b.robot] = b.penalty_ms;
+    return penalty;
+  };
+  const auto routine = bids_for(Priority::routine), stat = bids_for(Priority::stat);
+  ASSERT_FALSE(routine.empty());
+  ASSERT_EQ(routine.size(), stat.size());
+  for (const auto& [robot, penalty] : routine) {
+    EXPECT_GT(penalty, 0) << robot;
+    EXPECT_EQ(stat.at(robot), 10 * penalty) << robot;
+  }
+}
+
 // Bidding stages change who is asked, never who wins: the winner is algorithm 4's pick from
 // the bids of every robot whose class serves the type, on fleets already busy with other work.
 TEST_F(AgentCoreTest, BiddingStagesPickAlgorithm4sWinnerFromEveryServingRobot) {

@@ -91,7 +91,7 @@ struct PlannedStop {
 struct Timeline {
   Infeasibility status = Infeasibility::none;
   std::vector<PlannedStop> stops;  // up to the first failing stop when infeasible
-  Millis total_penalty = 0;        // eq. 1 summed over the drop-offs (eq. 10 for one robot)
+  Millis total_penalty = 0;        // eq. 1 weighted by priority, summed over the drop-offs (eq. 10 for one robot)
   double used_energy_j = 0;
   double final_energy_j = 0;
   bool feasible() const { return status == Infeasibility::none; }

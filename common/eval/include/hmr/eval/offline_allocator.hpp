@@ -37,7 +37,9 @@ struct OfflinePlan {
   std::vector<OfflineRoute> routes;  // one per robot, fleet order
   std::vector<RequestId> rejected;
   std::map<RequestId, Millis> deliveries;  // planned completion of every request served
-  Millis total_penalty = 0;                // as planned; the replay reproduces it (docs/offline.md)
+  // As planned, lateness weighted by priority as every planner weighs it; with routine requests
+  // only, the replay reproduces it (docs/offline.md).
+  Millis total_penalty = 0;
   std::size_t iterations = 0;              // of the search
 };
 
