@@ -343,6 +343,7 @@ function renderRequests() {
                element("span", { class: "route" }, `${r.type} ${r.pickup} → ${r.dropoff} · ${r.demand_kg} kg`),
                element("span", { class: "status" }, r.status.replace("_", " ")));
     const parts = [`${r.constraint} deadline ${fmtSeconds(r.deadline)}`];
+    if (r.priority && r.priority !== "routine") parts.unshift(r.priority);
     if (r.robot) parts.push(`robot ${r.robot}`);
     if (r.delivered_time !== null) parts.push(`delivered ${fmtSeconds(r.delivered_time)}`);
     else if (r.picked_up_time !== null) parts.push(`picked up ${fmtSeconds(r.picked_up_time)}`);
@@ -391,7 +392,7 @@ async function submit(event) {
   const f = form.elements;
   const body = {
     pickup: f.pickup.value, dropoff: f.dropoff.value, type: f.type.value,
-    demand_kg: Number(f.demand_kg.value), constraint: f.constraint.value,
+    demand_kg: Number(f.demand_kg.value), constraint: f.constraint.value, priority: f.priority.value,
     deadline: Math.round(fleetNow() + Number(f.deadline_in_s.value)),
   };
   $("#submit-button").disabled = true;
