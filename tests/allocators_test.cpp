@@ -55,7 +55,7 @@ class AllocatorsTest : public ::testing::Test {
 };
 
 TEST_F(AllocatorsTest, NamesInTheRunnersOrder) {
-  EXPECT_EQ(allocator_names(), (std::vector<std::string>{"hmr-odta", "hmr-odta+", "x-stat-drop", "eepi", "ga-mr", "greedy-nearest", "offline"}));
+  EXPECT_EQ(allocator_names(), (std::vector<std::string>{"hmr-odta", "hmr-odta+", "eepi", "ga-mr", "greedy-nearest", "offline"}));
   EXPECT_TRUE(is_allocator("ga-mr"));
   EXPECT_FALSE(is_allocator("GA-MR"));
   EXPECT_THROW(simulate("random", fleet, map, stream(5, 1)), std::invalid_argument);

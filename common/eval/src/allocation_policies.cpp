@@ -88,22 +88,6 @@ Allocation PlusPolicy::allocate(Millis now, const ServiceRequest& request,
     return a;
   }
   if (winner) return Allocation::to(*winner, bids[*winner]);
-  if (options_.stat_drops_routine && request.priority == Priority::stat) {
-    std::optional<std::pair<std::size_t, RobotExecution::SwapBid>> drop;
-    for (std::size_t r = 0; r < robots.size(); ++r) {
-      if (!capable(robots[r], request)) continue;
-      for (const ScheduledRequest& entry : robots[r].srl()) {
-        if (entry.request.priority != Priority::routine) continue;
-        const auto swap = robots[r].bid_without(now, request, entry.request.id, method_);
-        if (swap && (!drop || swap->floor() < drop->second.floor())) drop = {r, *swap};
-      }
-    }
-    if (drop) {
-      Allocation a = Allocation::to(drop->first, drop->second.bid);
-      a.drops.push_back({drop->second.give_up, drop->first});
-      return a;
-    }
-  }
   Infeasibility reason = Infeasibility::type;
   for (const Bid& b : bids) reason = worst_reason(reason, b);
   return Allocation::rejected(reason);

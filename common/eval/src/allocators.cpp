@@ -24,9 +24,6 @@ SimulationResult online(const Fleet& fleet, const DistanceTable& map, const std:
 
 AuctionPolicy hmr_odta(const SimulationOptions& o) { return AuctionPolicy(o.winner, o.bid_method); }
 PlusPolicy hmr_odta_plus(const SimulationOptions& o) { return PlusPolicy(PlusOptions{}, o.bid_method); }
-PlusPolicy x_stat_drop(const SimulationOptions& o) {
-  return PlusPolicy(PlusOptions{.stat_drops_routine = true}, o.bid_method);
-}
 EepiPolicy eepi(const SimulationOptions& o) { return EepiPolicy(o.bid_method); }
 GeneticPolicy ga_mr(const SimulationOptions& o) {
   GeneticOptions ga;
@@ -49,7 +46,6 @@ struct Entry {
 constexpr std::array kAllocators{
     Entry{"hmr-odta", online<hmr_odta>},
     Entry{"hmr-odta+", online<hmr_odta_plus>},
-    Entry{"x-stat-drop", online<x_stat_drop>},
     Entry{"eepi", online<eepi>},
     Entry{"ga-mr", online<ga_mr>},
     Entry{"greedy-nearest", online<greedy_nearest>},

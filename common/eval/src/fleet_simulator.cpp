@@ -34,17 +34,6 @@ void apply_allocation(Millis now, const ServiceRequest& request, const Allocatio
     result.outcomes[outcome_of.at(t.request)].robot = robots.at(t.to).id();
     ++result.transfers;
   }
-  std::vector<ServiceRequest> dropped;
-  for (const Allocation::Drop& d : allocation.drops) {
-    const auto& srl = robots.at(d.from).srl();
-    const auto it = std::find_if(srl.begin(), srl.end(), [&](const ScheduledRequest& e) { return e.request.id == d.request; });
-    if (it == srl.end() || it->picked_up)
-      throw std::logic_error("drop of request " + std::to_string(d.request) + " from a robot that cannot give it");
-    dropped.push_back(it->request);  // before cancel(), which erases the entry
-    if (!robots.at(d.from).cancel(now, d.request))
-      throw std::logic_error("drop of request " + std::to_string(d.request) + ": its robot cannot re-plan without it");
-    ++result.reauctions;
-  }
   if (allocation.robot) {
     RobotExecution& winner = robots.at(*allocation.robot);
     winner.assign(now, request, allocation.bid);
@@ -56,7 +45,6 @@ void apply_allocation(Millis now, const ServiceRequest& request, const Allocatio
     outcome.state = RequestOutcome::State::rejected;
     outcome.reason = allocation.reason;
   }
-  for (const ServiceRequest& r : dropped) apply_allocation(now, r, policy, robots, outcome_of, result);
 }
 
 void record(const RobotId& robot, const ExecutionEvent& e, const std::map<RequestId, std::size_t>& outcome_of,

@@ -36,9 +36,6 @@ struct PlusOptions {
   // A request that would be late wherever it goes: the same move, when it lowers the fleet's
   // total penalty (the new request's and the moved one's together).
   bool relocate = true;
-  // Experiment: a stat request nobody can take (even with a move) makes the robot that could,
-  // without one routine request not yet picked up, drop that request to a new auction.
-  bool stat_drops_routine = false;
 };
 
 class PlusPolicy final : public AllocationPolicy {

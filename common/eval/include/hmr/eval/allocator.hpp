@@ -32,16 +32,9 @@ struct Allocation {
   // Made first, in order: `from` cancels the request (RobotExecution::cancel), `to` adopts it
   // with `bid`. Empty for every policy of the paper.
   std::vector<Transfer> transfers;
-  // Experiment (x-stat-drop, docs/model.md, "Priorities"): requests not yet picked up that
-  // `from` drops before the award, auctioned again after it (they may be rejected then).
-  struct Drop {
-    RequestId request = 0;
-    std::size_t from = 0;
-  };
-  std::vector<Drop> drops;
 
-  static Allocation rejected(Infeasibility why) { return {std::nullopt, {}, why, {}, {}}; }
-  static Allocation to(std::size_t robot, const Bid& bid) { return {robot, bid, Infeasibility::none, {}, {}}; }
+  static Allocation rejected(Infeasibility why) { return {std::nullopt, {}, why, {}}; }
+  static Allocation to(std::size_t robot, const Bid& bid) { return {robot, bid, Infeasibility::none, {}}; }
 };
 
 class AllocationPolicy {
