@@ -4,6 +4,8 @@
 #include <pthread.h>
 #include <signal.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -21,6 +23,7 @@
 #include "hmr/process/command_line.hpp"
 #include "hmr/process/dds_security_option.hpp"
 #include "hmr/process/memory.hpp"
+#include "hmr/process/service_manager.hpp"
 #include "hmr/process/stop_signals.hpp"
 #include "hmr/server/access.hpp"
 #include "hmr/server/dds_fleet_link.hpp"
@@ -50,9 +53,24 @@ struct Options {
 };
 
 std::mutex log_mutex;
-void log_line(const std::string& message) {
+void log_line(const std::string& message, hmr::LogPriority priority) {
   const std::lock_guard lock(log_mutex);
-  std::cerr << "request_server: " << message << std::endl;
+  std::cerr << hmr::log_prefix(priority) << "request_server: " << message << std::endl;
+}
+void log_line(const std::string& message) { log_line(message, hmr::LogPriority::info); }
+void log_warning(const std::string& message) { log_line(message, hmr::LogPriority::warning); }
+
+// What `systemctl status` says of the server: the queue (read from the database, so a database
+// that no longer answers stops the status and the watchdog with it) and the robots.
+std::string service_status(const hmr::server::RequestStore& store, const hmr::server::RequestService& service,
+                           const std::string& endpoint) {
+  using hmr::server::RequestStatus;
+  const auto counts = store.counts();
+  const auto view = service.fleet_view();
+  return "serving " + endpoint + ": " + std::to_string(counts.total()) + " requests (" +
+         std::to_string(counts.of(RequestStatus::pending)) + " pending, " +
+         std::to_string(counts.of(RequestStatus::in_progress)) + " in progress), " + std::to_string(view.alive) +
+         " robots alive, " + std::to_string(service.robots_reporting()) + " reporting";
 }
 
 bool is_loopback(std::string_view address) {
@@ -71,7 +89,9 @@ Options parse_options(int argc, char** argv) {
       "--standalone runs without DDS (no robots: requests are stored and served, published to no one).\n"
       "Every endpoint but /healthz asks for a bearer token from --tokens: issue one with\n"
       "`request_server token add --role operator --name NAME` (`request_server token --help`).\n"
-      "API: docs/http_api.md; credentials: docs/security.md. Stops cleanly on SIGTERM or SIGINT.");
+      "API: docs/http_api.md; credentials: docs/security.md. Stops cleanly on SIGTERM or SIGINT.\n"
+      "Under systemd (Type=notify) it is ready once it listens with its database open, and feeds the\n"
+      "unit's watchdog from its main thread, which reads the database (docs/deployment.md).");
   cli.option("port", "N", "TCP port to listen on (0: any free port, printed at start)", o.port);
   cli.option("bind", "ADDRESS", "Address to listen on (0.0.0.0 for every interface)", o.bind);
   cli.option("db", "FILE", "SQLite database of the request queue, created if missing", o.db);
@@ -199,8 +219,8 @@ int main(int argc, char** argv) {
     if (!o.no_auth) {
       tokens.emplace(o.tokens);
       if (tokens->live() == 0)
-        log_line("no live token in " + o.tokens + ": every request but /healthz is refused (401) until one is issued "
-                 "with `request_server token add --tokens " + o.tokens + " --role operator --name NAME`");
+        log_warning("no live token in " + o.tokens + ": every request but /healthz is refused (401) until one is "
+                    "issued with `request_server token add --tokens " + o.tokens + " --role operator --name NAME`");
     }
     std::unique_ptr<hmr::server::FleetLink> link;
     hmr::server::DdsFleetLink* dds_link = nullptr;
@@ -214,12 +234,12 @@ int main(int argc, char** argv) {
     }
     hmr::server::ServiceOptions service_options;
     service_options.trace_file = o.trace;
-    service_options.log = log_line;
+    service_options.log = [](const std::string& message) { log_line(message); };
     hmr::server::RequestService service(fleet, map, store, *link, service_options);
     if (dds_link) {
       dds_link->attach(service);
       if (!dds_link->wait_for_world(std::chrono::seconds(5)))
-        log_line("no clock from sim_world within 5 s: fleet time counts on from the database's latest");
+        log_warning("no clock from sim_world within 5 s: fleet time counts on from the database's latest");
     }
     const std::size_t republished = service.republish_unresolved();
 
@@ -229,7 +249,7 @@ int main(int argc, char** argv) {
     http.max_connections = o.max_connections;
     http.max_in_flight = o.max_in_flight;
     http.keep_alive_timeout = std::chrono::seconds(o.keep_alive_s);
-    http.log = log_line;
+    http.log = [](const std::string& message) { log_line(message, hmr::LogPriority::err); };  // 5xx
     http.tokens = tokens ? &*tokens : nullptr;
     http.tls_cert = o.tls_cert;
     http.tls_key = o.tls_key;
@@ -238,19 +258,40 @@ int main(int argc, char** argv) {
     if (!server.wait_until_ready(std::chrono::seconds(10))) throw std::runtime_error("the HTTP server did not start");
 
     const auto counts = store.counts();
-    log_line(std::string("listening on ") + (server.tls() ? "https://" : "http://") + o.bind + ":" + std::to_string(port) + " (db " + o.db + ": " +
+    const std::string endpoint = (server.tls() ? "https://" : "http://") + o.bind + ":" + std::to_string(port);
+    log_line("listening on " + endpoint + " (db " + o.db + ": " +
              std::to_string(counts.total()) + " requests, " + std::to_string(republished) +
              " unresolved re-published; " +
              (o.standalone ? std::string("standalone, no robots") : "fleet on DDS domain " + std::to_string(o.domain)) +
              (tokens ? "; bearer tokens of " + o.tokens + ")" : std::string("; NO AUTHENTICATION (--no-auth))")));
 
+    // Listening, with the database open and the queue re-published: ready for systemd. The main
+    // thread then feeds the watchdog and keeps the status current, at half the watchdog's timeout
+    // (at most every 5 s), each time through the database: a server whose database hangs, or
+    // whose accept loop ended, stops feeding it and is restarted.
+    hmr::ServiceManager systemd;
+    systemd.ready(service_status(store, service, endpoint));
     std::promise<std::string> stop;
-    hmr::on_stop_signal([&stop](const char* signal) { stop.set_value(signal); });
-    log_line("stopping on " + stop.get_future().get());
+    hmr::on_stop_signal([&stop, &systemd](const char* signal) {
+      systemd.stopping(std::string("stopping on ") + signal);
+      stop.set_value(signal);
+    });
+    auto stopped = stop.get_future();
+    const auto tick = std::min<std::chrono::microseconds>(
+        std::chrono::seconds(5), systemd.watchdog_timeout().value_or(std::chrono::seconds(10)) / 2);
+    std::string last_status;
+    while (stopped.wait_for(tick) == std::future_status::timeout) {
+      if (!server.accepting()) throw std::runtime_error("the HTTP server stopped accepting connections");
+      const std::string status = service_status(store, service, endpoint);
+      systemd.watchdog();
+      if (status != last_status) systemd.status(status);
+      last_status = status;
+    }
+    log_line("stopping on " + stopped.get());
     server.stop();
     return 0;
   } catch (const std::exception& e) {  // a bad fleet, map or database, or a port in use
-    log_line(e.what());
+    log_line(e.what(), hmr::LogPriority::err);
   }
   return 1;
 }

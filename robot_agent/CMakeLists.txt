@@ -7,7 +7,8 @@ hmr_warnings(hmr_agent)
 
 # The agent's DDS node: its readers, writers, clock and threads around the core.
 add_library(hmr_agent_node STATIC src/agent_node.cpp)
-target_link_libraries(hmr_agent_node PUBLIC hmr_agent hmr::dds)
+# hmr::process: journald's log priorities (service_manager.hpp).
+target_link_libraries(hmr_agent_node PUBLIC hmr_agent hmr::dds PRIVATE hmr::process)
 hmr_warnings(hmr_agent_node)
 
 add_executable(robot_agent main.cpp)

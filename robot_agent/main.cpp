@@ -9,11 +9,13 @@
 #include <iostream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "hmr/agent/agent_node.hpp"
 #include "hmr/process/command_line.hpp"
 #include "hmr/process/dds_security_option.hpp"
 #include "hmr/process/memory.hpp"
+#include "hmr/process/service_manager.hpp"
 #include "hmr/process/stop_signals.hpp"
 #include "hmr/waiting_places.hpp"
 
@@ -37,7 +39,9 @@ Options parse_options(int argc, char** argv) {
   Options o;
   hmr::CommandLine cli("robot_agent",
                        "One robot of the fleet: runs and joins auctions over DDS (HMR-ODTA algorithms 1-4),\n"
-                       "schedules what it wins with the STN and drives it (algorithm 5).");
+                       "schedules what it wins with the STN and drives it (algorithm 5). Stops cleanly on SIGTERM.\n"
+                       "Under systemd (Type=notify) it is ready once it has the world's clock and sees the fleet,\n"
+                       "and feeds the unit's watchdog from its main loop (docs/deployment.md).");
   cli.option("robot", "ID", "Robot id, R<class>_<index> (required)", o.robot);
   cli.option("fleet", "FILE", "Fleet file", o.fleet_file);
   cli.option("map", "FILE", "Map file", o.map_file);
@@ -141,6 +145,17 @@ hmr::agent::NodeConfig node_config(const Options& o, hmr::RobotId id, const hmr:
   return node;
 }
 
+// What `systemctl status` says of the robot.
+std::string beat_status(const hmr::agent::NodeBeat& beat, const Options& o) {
+  if (!beat.has_clock) return "waiting for sim_world's clock on DDS domain " + std::to_string(o.domain);
+  const std::string alive = std::to_string(beat.robots_alive) + (beat.robots_alive == 1 ? " robot" : " robots");
+  if (!beat.joined) return "has the fleet's clock; discovering the fleet: " + alive + " alive";
+  std::string status = "in the fleet: " + alive + " alive, " + std::to_string(beat.auctions_running) +
+                       (beat.auctions_running == 1 ? " auction" : " auctions") + " running";
+  if (!beat.takes_work) status += "; takes no work (" + std::string(beat.why_not) + ")";
+  return status;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -153,11 +168,29 @@ int main(int argc, char** argv) {
     fleet.check_against(map.distances(), options.fleet_file);
     if (!fleet.contains(options.id))
       throw std::runtime_error("robot " + options.robot + " is not in the fleet " + options.fleet_file);
-    hmr::agent::AgentNode node(node_config(options, options.id, fleet, map), fleet, map);
-    hmr::on_stop_signal([&node](const char*) { node.stop(); });
+    hmr::ServiceManager systemd;
+    hmr::agent::NodeConfig config = node_config(options, options.id, fleet, map);
+    config.on_beat = [&systemd, &options, ready = false, last_status = std::string()](
+                         const hmr::agent::NodeBeat& beat) mutable {
+      systemd.feed_watchdog();  // from the node's own loop: a hung loop starves the watchdog
+      if (!systemd.supervised()) return;
+      const std::string status = beat_status(beat, options);
+      if (!ready && beat.has_clock && beat.joined) {
+        systemd.ready(status);
+        ready = true;
+      } else if (status != last_status) {
+        systemd.status(status);
+      }
+      last_status = status;
+    };
+    hmr::agent::AgentNode node(std::move(config), fleet, map);
+    hmr::on_stop_signal([&node, &systemd](const char* signal) {
+      systemd.stopping(std::string("stopping on ") + signal);
+      node.stop();
+    });
     node.run();
   } catch (const std::exception& e) {
-    std::cerr << "robot_agent " << options.robot << ": " << e.what() << "\n";
+    std::cerr << hmr::log_prefix(hmr::LogPriority::err) << "robot_agent " << options.robot << ": " << e.what() << "\n";
     return 1;
   }
   return 0;

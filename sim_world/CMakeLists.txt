@@ -34,7 +34,8 @@ add_library(hmr_world_node STATIC
   src/world_node.cpp
 )
 add_library(hmr::world_node ALIAS hmr_world_node)
-target_link_libraries(hmr_world_node PUBLIC hmr_world hmr::dds)
+# hmr::process: journald's log priorities (service_manager.hpp).
+target_link_libraries(hmr_world_node PUBLIC hmr_world hmr::dds PRIVATE hmr::process)
 hmr_warnings(hmr_world_node)
 
 # The process (sim_world --help): options, then the node or a replay.

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <optional>
 #include <stdexcept>
+#include <string>
 #include <utility>
 
 #include "hmr/fleet.hpp"
@@ -15,6 +16,7 @@
 #include "hmr/process/command_line.hpp"
 #include "hmr/process/dds_security_option.hpp"
 #include "hmr/process/memory.hpp"
+#include "hmr/process/service_manager.hpp"
 #include "hmr/process/stop_signals.hpp"
 #include "hmr/world/recording.hpp"
 #include "hmr/world/replay.hpp"
@@ -69,7 +71,9 @@ int main(int argc, char** argv) {
   CommandLine cli("sim_world",
                   "The simulated world: clock, robot bodies (unicycle), collision avoidance between robots\n"
                   "from shared positions and with the map, energy metering and charging. Publishes the\n"
-                  "clock and every body's state over DDS; follows the agents' motion commands.");
+                  "clock and every body's state over DDS; follows the agents' motion commands. Stops cleanly on\n"
+                  "SIGTERM. Under systemd (Type=notify) it is ready once its clock is out, and feeds the unit's\n"
+                  "watchdog from its stepping loop (docs/deployment.md).");
   cli.option("fleet", "FILE", "Fleet file: every robot of it gets a body on its start dock", fleet_file);
   cli.option("map", "FILE", "Map file", map_file);
   cli.option("domain", "N", "DDS domain id", domain);
@@ -134,13 +138,34 @@ int main(int argc, char** argv) {
         open_recording(record_file, resumed,
                        {beside_record(fleet_file), beside_record(map_file), params.step_ms, robots_per_class,
                         overtaking == "on"});
-    world::WorldNode node(sim, fleet,
-                          {static_cast<std::uint32_t>(domain), rtf, std::chrono::milliseconds(publish_ms),
-                           std::chrono::milliseconds(clock_ms), stall_after, record ? &*record : nullptr, dds.security_dir, state_file});
-    on_stop_signal([&node](const char*) { node.stop(); });
+    ServiceManager systemd;
+    world::WorldNodeParams params_node{static_cast<std::uint32_t>(domain), rtf, std::chrono::milliseconds(publish_ms),
+                                       std::chrono::milliseconds(clock_ms), stall_after, record ? &*record : nullptr,
+                                       dds.security_dir, state_file, {}};
+    // Ready once the clock is out (agents ordered after this unit find it at once); the status
+    // says every 5 s where the world's time is.
+    params_node.on_beat = [&systemd, ready = false, last_status = ServiceManager::Clock::time_point()](
+                              const world::WorldBeat& beat) mutable {
+      systemd.feed_watchdog();  // from the stepping loop itself: a hung loop starves the watchdog
+      if (!systemd.supervised() || !beat.clock_published) return;
+      const auto now = ServiceManager::Clock::now();
+      if (ready && now - last_status < std::chrono::seconds(5)) return;
+      char status[160];
+      std::snprintf(status, sizeof status, "serving the clock: t=%.1f s, %zu robots, behind by %.1f s",
+                    static_cast<double>(beat.time) / 1000.0, beat.robots, beat.behind_s);
+      if (ready) systemd.status(status);
+      else systemd.ready(status);
+      ready = true;
+      last_status = now;
+    };
+    world::WorldNode node(sim, fleet, params_node);
+    on_stop_signal([&node, &systemd](const char* signal) {
+      systemd.stopping(std::string("stopping on ") + signal);
+      node.stop();
+    });
     node.run();
   } catch (const std::exception& e) {
-    std::cerr << "sim_world: " << e.what() << "\n";
+    std::cerr << log_prefix(LogPriority::err) << "sim_world: " << e.what() << "\n";
     return 1;
   }
   return 0;

@@ -126,6 +126,7 @@ hmr_add_test(test_world_node world_node_test.cpp LINK hmr_world_node LABEL unit)
 
 # Tools
 hmr_add_test(test_command_line command_line_test.cpp LINK hmr::process LABEL unit)
+hmr_add_test(test_service_manager service_manager_test.cpp LINK hmr::process LABEL unit)
 
 # The executables themselves, as a user runs them.
 add_test(NAME hmr_sim.prints_outcome COMMAND hmr_sim --requests 40 --seed 3)

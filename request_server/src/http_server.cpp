@@ -621,6 +621,8 @@ int HttpServer::start() {
   return port_;
 }
 
+bool HttpServer::accepting() const { return http_->is_running(); }
+
 bool HttpServer::wait_until_ready(std::chrono::milliseconds timeout) const {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   while (!http_->is_running()) {

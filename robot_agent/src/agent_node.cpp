@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "hmr/dds/topics.hpp"
+#include "hmr/process/service_manager.hpp"
 
 namespace hmr::agent {
 
@@ -131,11 +132,13 @@ bool AgentNode::wait_for_clock() {
     if (clock_.world_present()) return true;
     if (shutdown_.triggered()) return false;
     if (const WallTime wall = WallClock::now(); wall >= next_note) {
-      std::fprintf(stderr, "%s: no clock from sim_world on domain %llu after %lld s; waiting\n", name_.c_str(),
+      std::fprintf(stderr, "%s%s: no clock from sim_world on domain %llu after %lld s; waiting\n",
+                   log_prefix(LogPriority::warning), name_.c_str(),
                    static_cast<unsigned long long>(config_.domain),
                    static_cast<long long>(std::chrono::duration_cast<std::chrono::seconds>(wall - start_wall).count()));
       next_note += std::chrono::minutes(1);
     }
+    if (config_.on_beat) config_.on_beat(NodeBeat{});  // alive, not ready: no clock yet
     clock_wait.wait(std::chrono::milliseconds(200));
   }
 }
@@ -208,7 +211,20 @@ void AgentNode::serve() {
     timers_changed_.reset();
     if (std::find(ready.begin(), ready.end(), shutdown_id_) != ready.end()) return;
     take_what_came();
+    if (config_.on_beat) config_.on_beat(beat());
   }
+}
+
+NodeBeat AgentNode::beat() const {
+  const AgentCore& core = *core_;
+  NodeBeat b;
+  b.has_clock = true;
+  b.joined = core.discovered();
+  b.robots_alive = core.robots_alive();
+  b.auctions_running = core.auctions_running();
+  b.takes_work = !core.blocked() && !core.flat() && core.has_quorum();
+  if (!b.takes_work) b.why_not = core.flat() ? "flat" : core.blocked() ? "blocked" : "no quorum";
+  return b;
 }
 
 void AgentNode::take_what_came() {
@@ -289,7 +305,9 @@ void AgentNode::publish(const Outbox& out, Millis sim) {
 template <class M>
 std::vector<M> AgentNode::plausible(std::vector<M> taken) const {
   return msg::plausible(std::move(taken), fleet_, map_.distances(),
-                        [this](const std::string& why) { std::fprintf(stderr, "%s: %s\n", name_.c_str(), why.c_str()); });
+                        [this](const std::string& why) {
+                          std::fprintf(stderr, "%s%s: %s\n", log_prefix(LogPriority::warning), name_.c_str(), why.c_str());
+                        });
 }
 
 template <class M>
@@ -297,7 +315,8 @@ void AgentNode::send(std::map<std::string, dds::Writer<M>>& writers, const M& me
   if (const auto route = routing_.route(message))
     writers.at(partition(*route)).write_once(message);
   else
-    std::fprintf(stderr, "%s: not answering %s, not in the fleet\n", name_.c_str(), addressee(message).c_str());
+    std::fprintf(stderr, "%s%s: not answering %s, not in the fleet\n", log_prefix(LogPriority::warning), name_.c_str(),
+                 addressee(message).c_str());
 }
 
 void AgentNode::log(const Outbox& out, Millis sim) const {

@@ -5,6 +5,7 @@
 
 #include "hmr/dds/topics.hpp"
 #include "hmr/msg/checks.hpp"
+#include "hmr/process/service_manager.hpp"
 #include "hmr/world/motion_command.hpp"
 #include "hmr/world/recording.hpp"
 #include "hmr/world/snapshot.hpp"
@@ -45,6 +46,7 @@ void WorldNode::run() {
   // slower than its factor, smoothly, rather than in bursts the other processes cannot follow.
   constexpr std::uint64_t max_backlog = 4;
   auto last_clock = Clock::now() - std::chrono::hours(1);
+  bool clock_published = false;
   for (const auto& s : world_.states()) publish(s);
 
   while (true) {
@@ -69,7 +71,11 @@ void WorldNode::run() {
       clock_.write({world_.time(), params_.real_time_factor});
       last_clock = now;
       if (!params_.state_file.empty()) write_snapshot(params_.state_file.string(), snapshot(world_));
+      clock_published = true;
     }
+    if (params_.on_beat)
+      params_.on_beat({clock_published, world_.time(), world_.size(),
+                       static_cast<double>(dropped_steps * static_cast<std::uint64_t>(step_ms)) / 1000.0});
   }
   const auto& stats = world_.stats();
   std::fprintf(stderr,
@@ -83,7 +89,9 @@ void WorldNode::run() {
 }
 
 void WorldNode::apply_commands() {
-  const auto drop = [](const std::string& why) { std::fprintf(stderr, "sim_world: %s\n", why.c_str()); };
+  const auto drop = [](const std::string& why) {
+    std::fprintf(stderr, "%ssim_world: %s\n", log_prefix(LogPriority::warning), why.c_str());
+  };
   for (const msg::MotionCommand& c : msg::plausible(commands_.take(), fleet_, world_.map().distances(), drop)) {
     const std::optional<RecordedCommand> command = from_motion_command(c, world_.time(), fleet_);
     if (!command) continue;
@@ -91,7 +99,8 @@ void WorldNode::apply_commands() {
     try {
       apply(world_, *command);
     } catch (const std::exception& e) {
-      std::fprintf(stderr, "sim_world: command for %s refused: %s\n", c.robot.c_str(), e.what());
+      std::fprintf(stderr, "%ssim_world: command for %s refused: %s\n", log_prefix(LogPriority::warning),
+                   c.robot.c_str(), e.what());
     }
   }
 }

@@ -62,6 +62,8 @@ class HttpServer {
   int start();
   // True once the accept loop runs; false if it did not within `timeout`.
   bool wait_until_ready(std::chrono::milliseconds timeout) const;
+  // The accept loop still runs (it ends with stop(), or when accepting fails for good).
+  bool accepting() const;
   // Stops accepting, lets requests in flight finish, joins. Idempotent.
   void stop();
   int port() const { return port_; }

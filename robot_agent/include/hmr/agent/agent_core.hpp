@@ -124,6 +124,11 @@ class AgentCore {
   // put it on the smaller side) it takes no work, starts no pickup and takes over no lost
   // robot's requests (docs/protocol.md, "Network partition").
   bool has_quorum() const { return alive_.size() > lost_.size(); }
+  // Its view of the fleet is complete: every robot of the fleet seen, or none new for
+  // discovery_grace. From then on it runs the auctions it is responsible for and takes over
+  // those of robots not seen: it has joined the fleet.
+  bool discovered() const { return discovered_; }
+  std::size_t robots_alive() const { return alive_.size(); }  // in its view, itself included
   // Requests this robot holds but set aside while it has no quorum (out of its plan).
   std::size_t set_aside() const { return set_aside_.size(); }
   // A robot let a request go (DROPPED): it is auctioned again. Pickups and deliveries tell

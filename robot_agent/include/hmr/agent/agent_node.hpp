@@ -12,6 +12,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -25,6 +26,18 @@
 
 namespace hmr::agent {
 
+// How the node is doing, as run()'s thread sees it each time it wakes (at least 4 times a second):
+// the process tells systemd when the robot is ready and feeds its watchdog from it, so a thread
+// that hangs (a deadlock on the core's lock, a wait that never returns) stops the beats.
+struct NodeBeat {
+  bool has_clock = false;  // the fleet's time is known (the world's first clock, or its own)
+  bool joined = false;     // AgentCore::discovered(): it sees the fleet and runs auctions
+  std::size_t robots_alive = 0;  // in its view, itself included
+  std::size_t auctions_running = 0;
+  bool takes_work = false;  // not blocked, not flat and with a quorum
+  const char* why_not = nullptr;  // when it takes no work: "blocked", "flat", "no quorum"
+};
+
 struct NodeConfig {
   AgentConfig agent;            // the protocol core's; agent.self is this robot
   std::uint32_t domain = 0;     // DDS domain id (CYCLONEDDS_URI selects the discovery config)
@@ -33,6 +46,8 @@ struct NodeConfig {
   // starts at once instead of waiting for the world's first clock.
   bool own_clock = false;
   double own_clock_factor = 1.0;
+  // Called on run()'s thread with the core's lock held, each time that thread wakes; keep it short.
+  std::function<void(const NodeBeat&)> on_beat;
 };
 
 class AgentNode {
@@ -57,6 +72,7 @@ class AgentNode {
   Listening listen();
   void serve();           // run()'s thread, until stop()
   void take_what_came();  // one wakeup of run()'s thread
+  NodeBeat beat() const;  // with the core, under the lock
   void note_peers(Millis sim, WallTime wall, Outbox& out);
   void retire_awards(RequestId id);
   // What one listener feeds the core with, wrapped in the lock, the clock and the answers.

@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <functional>
 #include <cstdint>
 #include <map>
 #include <ostream>
@@ -17,6 +18,15 @@
 #include "hmr/world/world.hpp"
 
 namespace hmr::world {
+
+// How the world is doing, as run()'s thread sees it after each step: the process tells systemd
+// it is ready once the clock is out and feeds its watchdog from it (a loop that hangs stops it).
+struct WorldBeat {
+  bool clock_published = false;  // at least one clock message written
+  Millis time = 0;               // the world's clock
+  std::size_t robots = 0;
+  double behind_s = 0;  // simulated seconds dropped by steps the world could not keep up with
+};
 
 struct WorldNodeParams {
   std::uint32_t domain_id = 0;
@@ -33,6 +43,8 @@ struct WorldNodeParams {
   // When set, the world's snapshot (snapshot.hpp) is rewritten here with each clock message,
   // for a restarted world to resume from.
   std::filesystem::path state_file;
+  // Called on run()'s thread after each step; keep it short.
+  std::function<void(const WorldBeat&)> on_beat;
 };
 
 class WorldNode {
