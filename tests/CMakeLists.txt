@@ -205,6 +205,13 @@ add_test(NAME install.gives_consistent_systemd_units
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install-root)
 set_tests_properties(install.gives_consistent_systemd_units PROPERTIES LABELS integration PASS_REGULAR_EXPRESSION "units and env file consistent")
 
+# The systemd units under a real systemd: a container with systemd as PID 1 and this build
+# installed (deploy/systemd/container-test.sh, docs/deployment.md). Needs Docker: skipped (77)
+# without. Builds its images from Debian's packages: the first run also the base image.
+add_test(NAME systemd.units_supervise_the_fleet
+         COMMAND ${PROJECT_SOURCE_DIR}/deploy/systemd/container-test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(systemd.units_supervise_the_fleet PROPERTIES LABELS fleet TIMEOUT 900 SKIP_RETURN_CODE 77)
+
 # The checked-in compose file is deploy/compose/generate.sh's output (the docker-compose
 # integration test itself, deploy/compose/integration-test.sh, needs Docker: not part of ctest).
 add_test(NAME compose.file_is_the_generators_output
