@@ -19,6 +19,11 @@ while [[ $# -gt 0 ]]; do
   shift
 done
 
+if [[ $force -eq 0 ]] && docker image inspect "$image" >/dev/null 2>&1; then
+  echo "make-base-image.sh: $image exists (--force rebuilds it)"
+  exit 0
+fi
+
 # The Debian mirror this machine's apt uses for bookworm itself (not -updates or -security): from
 # a deb822 .sources stanza whose Suites name bookworm, else a one-line "deb URI bookworm ..." entry.
 # No default: a mirror host is the machine's to choose.
