@@ -16,7 +16,7 @@ keep_logs=
 [[ ${2:-} == --keep-logs ]] && keep_logs=${3:?--keep-logs needs DIR}
 image=hmr-fleet/systemd-test
 container=hmr-systemd-test-$$
-say() { echo "systemd test: $*"; }
+say() { echo "systemd test: [${SECONDS}s] $*"; }
 fail() { echo "systemd test: FAIL: $*" >&2; exit 1; }
 trap 'fail "line $LINENO: $BASH_COMMAND exited $?"' ERR
 
@@ -49,6 +49,9 @@ trap cleanup EXIT
 for component in fleet systemd; do
   DESTDIR="$context/root" cmake --install "$build" --prefix /usr/local --component $component --strip >/dev/null
 done
+# Fixed times: the install rewrites what it strips, and docker build's cache of the COPY goes by
+# the files' times too; so an unchanged build reuses the image.
+find "$context/root" -exec touch -h -d @0 {} +
 cp "$here/container/Dockerfile" "$context/"
 t=$SECONDS
 docker build -q -t "$image" "$context" >/dev/null || fail "docker build of $image"
