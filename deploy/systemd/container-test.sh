@@ -4,8 +4,9 @@
 # with DDS Security credentials and a bench TLS certificate made in it as docs/deployment.md says.
 # Checks that hmr-fleet.target brings up sim_world, request_server and 8 agents, each `active`
 # only once ready (Type=notify); that a POST is awarded; that an agent killed with SIGKILL is
-# restarted by systemd and wins a request again; that a stopped agent exits cleanly; that the
-# journal has the priorities and the ROBOT_ID field. Exits 77 (ctest: skipped) without Docker.
+# restarted by systemd and wins a request again; that a hung one (SIGSTOP) is restarted by its
+# watchdog; that a stopped agent exits cleanly; that the journal has the priorities and the
+# ROBOT_ID field. Exits 77 (ctest: skipped) without Docker.
 # Usage: container-test.sh BUILD_DIR [--keep-logs DIR]   (as root or a docker group member)
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
@@ -169,6 +170,20 @@ id=$(post '{"pickup": "Pharmacy", "dropoff": "ICU", "type": "T2", "demand_kg": 5
 robot=$(awarded_to "$id")
 [[ $robot == R0_0 ]] || fail "request $id (T2) went to '$robot', not the restarted R0_0"
 say "request $id (T2, class 0 only) awarded to the restarted R0_0"
+
+# A hung agent (SIGSTOP: its loop sends no WATCHDOG=1) is killed by the watchdog after 30 s
+# (SIGABRT, which a stopped process takes only with the SIGKILL TimeoutAbortSec= later) and restarted.
+t=$SECONDS
+old_pid=$(ct systemctl show -P MainPID hmr-robot-agent@R1_0.service)
+ct bash -c "kill -STOP $old_pid"
+wait_for 120 "R1_0 restarted after its watchdog and ready" \
+  "[[ \$(systemctl show -P NRestarts hmr-robot-agent@R1_0.service) == 1 &&
+      \$(systemctl show -P MainPID hmr-robot-agent@R1_0.service) != $old_pid &&
+      \$(systemctl is-active hmr-robot-agent@R1_0.service) == active ]]"
+ct journalctl -u hmr-robot-agent@R1_0.service --no-pager -o cat | grep -q "Watchdog timeout" ||
+  fail "R1_0 was restarted, but not by its watchdog"
+say "SIGSTOP of R1_0 (pid $old_pid): watchdog timeout, restarted as pid" \
+    "$(ct systemctl show -P MainPID hmr-robot-agent@R1_0.service), ready again $((SECONDS - t)) s after the stop"
 
 # Journald: priorities from the <N> prefixes, and the agents' ROBOT_ID field.
 ct journalctl -u hmr-request-server.service -p warning --no-pager -o cat | grep -q "no live token" ||
