@@ -37,6 +37,7 @@ cleanup() {
     docker exec "$container" journalctl --no-pager -o short-monotonic >"$logs/journal.txt" 2>&1 || true
     docker rm -f "$container" >/dev/null 2>&1 || true
   fi
+  docker network rm "$container" >/dev/null 2>&1 || true
   rm -rf "$context"
   if [[ -n $keep_logs ]]; then mkdir -p "$keep_logs" && cp -r "$logs"/. "$keep_logs"/; fi
   if [[ $rc -ne 0 && $rc -ne 77 ]]; then
@@ -55,13 +56,16 @@ done
 find "$context/root" -exec touch -h -d @0 {} +
 cp "$here/container/Dockerfile" "$context/"
 t=$SECONDS
-docker build -q -t "$image" "$context" >/dev/null || fail "docker build of $image"
+# Run by its id: another run may tag a build of its own meanwhile.
+image_id=$(docker build -q -t "$image" "$context") || fail "docker build of $image"
 say "image $image built in $((SECONDS - t)) s"
 
 # What this machine's Docker allows for systemd as PID 1 (--privileged is refused here): its own
 # tmpfs /run, and the cgroup hierarchy writable so that it can make the services' cgroups.
-docker run -d --name "$container" --hostname hmr-systemd-test --cap-add SYS_ADMIN \
-  --tmpfs /run --tmpfs /run/lock -v /sys/fs/cgroup:/sys/fs/cgroup:rw "$image" >/dev/null
+# A network of its own: the fleet's multicast discovery reaches no other container.
+docker network create "$container" >/dev/null
+docker run -d --name "$container" --network "$container" --hostname hmr-systemd-test --cap-add SYS_ADMIN \
+  --tmpfs /run --tmpfs /run/lock -v /sys/fs/cgroup:/sys/fs/cgroup:rw "$image_id" >/dev/null
 ct() { docker exec "$container" "$@"; }
 # Polls the command (bash -c, in the container) every 0.5 s until it succeeds or `seconds` pass.
 wait_for() {
