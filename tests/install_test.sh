@@ -16,6 +16,10 @@ for unit in "$units"/*.service; do
   exe=$(sed -n 's/^ExecStart=\([^ ]*\).*/\1/p' "$unit")
   [[ -n $exe && -x $root$exe ]] || fail "$(basename "$unit") starts '$exe', which is not installed"
   grep -q '^EnvironmentFile=/etc/hmr-fleet/hmr-fleet.env$' "$unit" || fail "$(basename "$unit") reads no env file"
+  # Ready means ready, and a hung process is restarted (the processes notify: service_manager.hpp).
+  for line in Type=notify NotifyAccess=main 'WatchdogSec=[0-9]+' 'TimeoutStartSec=[0-9]+' Restart=on-failure; do
+    grep -Eq "^$line\$" "$unit" || fail "$(basename "$unit") has no $line"
+  done
   docs=$(sed -n 's/^Documentation=//p' "$unit")
   [[ -n $docs ]] || fail "$(basename "$unit") names no documentation"
   for doc in $docs; do
@@ -30,5 +34,7 @@ done
 "$root/usr/local/bin/hmr_map" "$root$HMR_MAP" | grep -q "3 docks" || fail "installed hmr_map cannot read the installed map"
 "$root/usr/local/bin/hmr_sim" --fleet "$root$HMR_FLEET" --map "$root$HMR_MAP" --requests 5 > /dev/null ||
   fail "installed hmr_sim cannot run the installed fleet"
-"$root/usr/local/bin/robot_agent" --help | grep -q -- "--robot" || fail "installed robot_agent does not run"
+# Read whole: grep -q leaves at the first match, and a --help longer than a pipe's first write
+# (4 KiB of stdio buffer) then dies of SIGPIPE, which pipefail takes as a failure.
+[[ $("$root/usr/local/bin/robot_agent" --help) == *--robot* ]] || fail "installed robot_agent does not run"
 echo "install test: $(find "$root" -type f | wc -l) files installed, units and env file consistent"
