@@ -137,6 +137,7 @@ hmr_add_test(test_world_node world_node_test.cpp LINK hmr_world_node LABEL unit)
 
 # Tools
 hmr_add_test(test_command_line command_line_test.cpp LINK hmr::process LABEL unit)
+hmr_add_test(test_service_manager service_manager_test.cpp LINK hmr::process LABEL unit)
 
 # The executables themselves, as a user runs them.
 add_test(NAME hmr_sim.prints_outcome COMMAND hmr_sim --requests 40 --seed 3)
@@ -214,6 +215,13 @@ set_tests_properties(layers.core_builds_without_dds PROPERTIES LABELS integratio
 add_test(NAME install.gives_consistent_systemd_units
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install-root)
 set_tests_properties(install.gives_consistent_systemd_units PROPERTIES LABELS integration PASS_REGULAR_EXPRESSION "units and env file consistent")
+
+# The systemd units under a real systemd: a container with systemd as PID 1 and this build
+# installed (deploy/systemd/container-test.sh, docs/deployment.md). Needs Docker: skipped (77)
+# without. Builds its images from Debian's packages: the first run also the base image.
+add_test(NAME systemd.units_supervise_the_fleet
+         COMMAND ${PROJECT_SOURCE_DIR}/deploy/systemd/container-test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(systemd.units_supervise_the_fleet PROPERTIES LABELS fleet TIMEOUT 900 SKIP_RETURN_CODE 77)
 
 # The checked-in compose file is deploy/compose/generate.sh's output (the docker-compose
 # integration test itself, deploy/compose/integration-test.sh, needs Docker: not part of ctest).
