@@ -26,6 +26,8 @@ for unit in "$units"/*.service; do
     [[ $doc == file://* && -f $root${doc#file://} ]] || fail "$(basename "$unit") documents itself with '$doc', which is not installed"
   done
 done
+web_root=$(sed -n 's/^ExecStart=.* --web-root \([^ ]*\).*/\1/p' "$units/hmr-request-server.service")
+[[ -n $web_root && -f $root$web_root/index.html ]] || fail "the server's unit serves the dashboard from '$web_root', which is not installed"
 # shellcheck disable=SC1090
 source "$env_file"
 for f in "$HMR_FLEET" "$HMR_MAP" "${CYCLONEDDS_URI#file://}"; do

@@ -147,6 +147,10 @@ awarded_to() {
     sleep 0.5
   done
 }
+# The operator's surface from the installed files: the dashboard at /, the metrics.
+api https://127.0.0.1:8080/ | grep -q '<canvas id="map"' || fail "GET / does not serve the installed dashboard"
+api https://127.0.0.1:8080/metrics | grep -q '^hmr_robots_alive 8$' || fail "/metrics does not count 8 robots alive"
+say "the dashboard at / and /metrics (8 robots alive) served"
 id=$(post '{"pickup": "Pharmacy", "dropoff": "ICU", "type": "T1", "demand_kg": 5, "deadline": 3600, "constraint": "soft"}')
 [[ -n $id ]] || fail "POST /api/v1/requests gave no id"
 robot=$(awarded_to "$id")
