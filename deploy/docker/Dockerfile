@@ -13,7 +13,7 @@ WORKDIR /src
 # The executables' default paths point at the installed data, not at /src.
 RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DBUILD_TESTING=OFF \
           -DCMAKE_INSTALL_PREFIX=/usr/local -DHMR_DATA_DIR=/usr/local/share/hmr-fleet \
- && cmake --build build -j2 --target robot_agent request_server sim_world hmr_load hmr_sim hmr_map \
+ && cmake --build build -j2 --target robot_agent request_server sim_world hmr_load hmr_sim hmr_map hmrctl \
  && DESTDIR=/install cmake --install build --component fleet --strip
 
 # Runtime: Debian's runtime packages of the libraries the executables link, and the installed files.
