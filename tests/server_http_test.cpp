@@ -33,13 +33,11 @@ namespace {
 
 using nlohmann::json;
 using test::body_of;
+using test::post;
 using test::RecordingLink;
 using test::Stack;
 using test::TempDir;
 
-httplib::Result post(httplib::Client& c, const json& body) {
-  return c.Post("/api/v1/requests", body.dump(), "application/json");
-}
 
 std::vector<std::string> fields_of(const httplib::Result& r) {
   const json body = body_of(r);  // held: a range-for over a temporary's member would dangle

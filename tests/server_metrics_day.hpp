@@ -9,7 +9,7 @@ namespace hmr::server::test {
 // Two requests awarded (0.5 s and 4 s after arrival), one delivered 30 s late, one pending, one
 // cancelled, one rejected; two robots heard.
 inline void make_a_day(Stack& stack, RecordingLink& link, httplib::Client& client) {
-  for (int i = 0; i < 5; ++i) ASSERT_EQ(client.Post("/api/v1/requests", good_request().dump(), "application/json")->status, 201);  // all at 0 s
+  for (int i = 0; i < 5; ++i) ASSERT_EQ(post(client, good_request())->status, 201);  // all at 0 s
   stack.service.on_awarded(1, RobotId{1, 0}, 500);
   stack.service.on_awarded(2, RobotId{1, 1}, 4000);
   TaskEvent e;

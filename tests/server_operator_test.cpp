@@ -22,13 +22,11 @@ namespace {
 
 using nlohmann::json;
 using test::body_of;
+using test::post;
 using test::RecordingLink;
 using test::Stack;
 using test::TempDir;
 
-httplib::Result post(httplib::Client& c, const json& body) {
-  return c.Post("/api/v1/requests", body.dump(), "application/json");
-}
 
 struct Event {
   std::string id, type, data;

@@ -148,6 +148,11 @@ struct Stack {
   int port = 0;
 };
 
+// POST /api/v1/requests with `body` as JSON.
+inline httplib::Result post(httplib::Client& c, const json& body) {
+  return c.Post("/api/v1/requests", body.dump(), "application/json");
+}
+
 inline json body_of(const httplib::Result& r) {
   if (!r) return json();
   return json::parse(r->body, nullptr, false);
