@@ -90,10 +90,8 @@ const std::vector<Millis> kLatenessBounds = {0, 10000, 30000, 60000, 120000, 300
 
 constexpr std::array<const char*, 4> kRobotStatuses = {"free", "busy", "charging", "failed"};
 
-}  // namespace
-
-std::string render_metrics(const RequestService& service, const HttpMetrics& http, const ServerGauges& gauges) {
-  Exposition e;
+// The queue, from the store.
+void queue_metrics(Exposition& e, const RequestService& service) {
   const auto tallies = service.tally();
 
   e.family("hmr_requests", "gauge", "Requests in the queue's database by status and type (every request ever accepted).");
@@ -125,51 +123,68 @@ std::string render_metrics(const RequestService& service, const HttpMetrics& htt
   e.histogram({{"constraint", "soft"}}, kLatenessBounds,
               service.distribution(RequestStore::Measure::lateness_soft, kLatenessBounds));
 
-  const nlohmann::json robots = service.robots();
+}
+
+// The robots, as last heard.
+void robot_metrics(Exposition& e, const RequestService& service) {
+  // Each robot's labels and class, worked out once for all its samples.
+  struct Robot {
+    Labels labels;
+    const nlohmann::json* state;
+    const RobotClass* cls;
+  };
+  const nlohmann::json states = service.robots();
+  std::vector<Robot> robots;
+  for (const auto& [id, state] : states.items()) {
+    const auto robot = RobotId::parse(id);
+    const RobotClass* cls = robot && service.fleet().contains(*robot) ? &service.fleet().robot_class(robot->cls) : nullptr;
+    robots.push_back({{{"robot", id}, {"class", cls ? cls->name : ""}}, &state, cls});
+  }
   std::size_t alive = 0;
   std::map<std::string, std::size_t> by_status;
   for (const char* s : kRobotStatuses) by_status[s] = 0;
-  for (const auto& [id, state] : robots.items()) {
-    if (!state.value("alive", false)) continue;
+  for (const Robot& r : robots) {
+    if (!r.state->value("alive", false)) continue;
     ++alive;
-    ++by_status[state.value("status", std::string("free"))];
+    ++by_status[r.state->value("status", std::string("free"))];
   }
   e.family("hmr_robots_alive", "gauge", "Robots whose agent is alive on DDS (liveliness).");
   e.sample({}, static_cast<double>(alive));
   e.family("hmr_robots", "gauge", "Alive robots by reported status.");
   for (const auto& [status, count] : by_status) e.sample({{"status", status}}, static_cast<double>(count));
 
-  const auto robot_labels = [&](const std::string& id) -> Labels {
-    const auto robot = RobotId::parse(id);
-    const std::string cls = robot && service.fleet().contains(*robot) ? service.fleet().robot_class(robot->cls).name : "";
-    return {{"robot", id}, {"class", cls}};
-  };
   e.family("hmr_robot_up", "gauge", "1 while the robot's agent is alive, 0 once it is gone.");
-  for (const auto& [id, state] : robots.items()) e.sample(robot_labels(id), state.value("alive", false) ? 1 : 0);
+  for (const Robot& r : robots) e.sample(r.labels, r.state->value("alive", false) ? 1 : 0);
   e.family("hmr_robot_battery_ratio", "gauge", "Battery energy as a share of the class's full battery (E_RC).");
-  for (const auto& [id, state] : robots.items()) {
-    const auto robot = RobotId::parse(id);
-    if (!robot || !service.fleet().contains(*robot) || !state.contains("energy_j")) continue;
-    const double full = service.fleet().robot_class(robot->cls).initial_energy_j;
-    if (full > 0) e.sample(robot_labels(id), state.value("energy_j", 0.0) / full);
-  }
+  for (const Robot& r : robots)
+    if (r.cls && r.cls->initial_energy_j > 0 && r.state->contains("energy_j"))
+      e.sample(r.labels, r.state->value("energy_j", 0.0) / r.cls->initial_energy_j);
   e.family("hmr_robot_energy_joules", "gauge", "Battery energy the robot last reported.");
-  for (const auto& [id, state] : robots.items())
-    if (state.contains("energy_j")) e.sample(robot_labels(id), state.value("energy_j", 0.0));
+  for (const Robot& r : robots)
+    if (r.state->contains("energy_j")) e.sample(r.labels, r.state->value("energy_j", 0.0));
   e.family("hmr_robot_load_kg", "gauge", "Load on board the robot last reported.");
-  for (const auto& [id, state] : robots.items())
-    if (state.contains("load_kg")) e.sample(robot_labels(id), state.value("load_kg", 0.0));
+  for (const Robot& r : robots)
+    if (r.state->contains("load_kg")) e.sample(r.labels, r.state->value("load_kg", 0.0));
   e.family("hmr_robot_status", "gauge", "1 for the status the robot last reported, 0 for the others.");
-  for (const auto& [id, state] : robots.items()) {
-    if (!state.contains("status")) continue;
-    const std::string status = state.value("status", std::string());
+  for (const Robot& r : robots) {
+    if (!r.state->contains("status")) continue;
+    const std::string status = r.state->value("status", std::string());
+    Labels labels = r.labels;
+    labels.emplace_back("status", "");
     for (const char* s : kRobotStatuses) {
-      Labels labels = robot_labels(id);
-      labels.emplace_back("status", s);
+      labels.back().second = s;
       e.sample(labels, status == s ? 1 : 0);
     }
   }
 
+}
+
+}  // namespace
+
+std::string render_metrics(const RequestService& service, const HttpMetrics& http, const ServerGauges& gauges) {
+  Exposition e;
+  queue_metrics(e, service);
+  robot_metrics(e, service);
   e.family("hmr_trace_records_total", "counter", "Lifecycle trace records written (the trace's last seq).");
   e.sample({}, static_cast<double>(service.last_seq()));
   e.family("hmr_fleet_time_seconds", "gauge", "The fleet's clock (sim_world's simulation time).");
